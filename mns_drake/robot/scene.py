@@ -1,0 +1,422 @@
+"""The mirror scene: the observer, its mirror twin or a partner, and cameras.
+
+The observer stands on a stand (torso welded to the world). In front of it
+stands a demonstrator facing it: in the babbling phase the *twin*, which
+moves the mirrored joints and so shows the observer its mirror image
+(darwin_op_facts.md, "Mirror image by a twin robot"); in the recall phase a
+*partner* that performs actions of its own. The observer's head camera "v0"
+and every perspective camera are Drake RgbdSensors rendered by VTK
+headless.
+
+Robots move either by PD-controlled actuators of a discrete plant tracking
+their commanded state (``motion="pd"``), or kinematically, their commanded
+positions drawn directly (``motion="kinematic"``).
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+
+import xml.etree.ElementTree as ET
+
+import cv2
+import numpy as np
+from pydrake.common.value import Value
+from pydrake.geometry import (
+    MakeRenderEngineVtk, RenderEngineVtkParams, SceneGraph)
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import (
+    AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig)
+from pydrake.multibody.tree import PdControllerGains
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import MatrixGain, Multiplexer, PassThrough
+from pydrake.systems.rendering import MultibodyPositionToGeometryPose
+from pydrake.systems.sensors import (
+    CameraConfig, ImageRgba8U, RgbdSensor)
+
+from mns_drake.robot.actions import Schedule
+from mns_drake.robot.darwin_op import (
+    JOINT_NAMES, NUM_JOINTS, URDF_PATH, mirror_matrix)
+
+TORSO_HEIGHT_M = 0.3417
+# The point perspective cameras look at: the demonstrator's chest.
+CHEST_HEIGHT_M = 0.33
+# Renderers: the head camera sees everything; perspective cameras see only
+# the demonstrator (they stand for "the action seen from elsewhere", and
+# would otherwise see the observer behind it).
+SELF_RENDERER = "self_view"
+PERSPECTIVE_RENDERER = "perspective_view"
+
+
+def _swap_side_colours(text: str) -> str:
+    """The URDF with each left link wearing its right twin's colours."""
+    ET.register_namespace("drake", "http://drake.mit.edu")
+    root = ET.fromstring(text)
+    links = {link.get("name"): link for link in root.iter("link")}
+    colours = {name: [c.get("rgba") for c in link.iter("color")]
+               for name, link in links.items()}
+    for name, link in links.items():
+        if name[:2] in ("l_", "r_"):
+            other = ("r_" if name[0] == "l" else "l_") + name[2:]
+            for c, rgba in zip(link.iter("color"), colours[other]):
+                c.set("rgba", rgba)
+    return ET.tostring(root, encoding="unicode")
+
+
+def AddDarwinOp(plant: MultibodyPlant, *, name: str, X_WT: RigidTransform,
+                renderers=None, mirror_colours: bool = False):
+    """Adds one DARwIn-OP named ``name`` with its torso welded at X_WT.
+
+    With ``renderers``, only those renderers draw its perception geometry.
+    With ``mirror_colours`` its left limbs wear the right limbs' colours and
+    vice versa, as a mirror image does.
+    """
+    text = URDF_PATH.read_text()
+    if mirror_colours:
+        text = _swap_side_colours(text)
+    if renderers is not None:
+        tags = "".join(f'<drake:accepting_renderer name="{r}"/>'
+                       for r in renderers)
+        text = text.replace("</visual>", tags + "</visual>")
+    (instance,) = Parser(plant).AddModelsFromString(text, "urdf")
+    plant.RenameModelInstance(instance, name)
+    plant.WeldFrames(plant.world_frame(),
+                     plant.GetFrameByName("torso", instance), X_WT)
+    return instance
+
+
+@dataclasses.dataclass(frozen=True)
+class JointMap:
+    """Reorders one robot's vectors between ROBOTIS order and the plant's.
+
+    ``P_q`` maps the instance's positions (plant order) to ROBOTIS order;
+    ``P_u`` maps ROBOTIS order to actuator order (the order of the plant's
+    desired-state input).
+    """
+    P_q: np.ndarray
+    P_u: np.ndarray
+
+    @staticmethod
+    def Make(plant: MultibodyPlant, instance) -> "JointMap":
+        P_q = np.zeros((NUM_JOINTS, NUM_JOINTS))
+        P_u = np.zeros((NUM_JOINTS, NUM_JOINTS))
+        start = min(plant.get_joint(j).position_start()
+                    for j in plant.GetJointIndices(instance)
+                    if plant.get_joint(j).num_positions() > 0)
+        for i, joint_name in enumerate(JOINT_NAMES):
+            joint = plant.GetJointByName(joint_name, instance)
+            P_q[i, joint.position_start() - start] = 1.0
+        for k, a in enumerate(plant.GetJointActuatorIndices(instance)):
+            joint_name = plant.get_joint_actuator(a).joint().name()
+            P_u[k, JOINT_NAMES.index(joint_name)] = 1.0
+        return JointMap(P_q, P_u)
+
+    def state_to_robotis(self) -> np.ndarray:
+        """[q; v] of the instance (plant order) -> [q; v] ROBOTIS order."""
+        Z = np.zeros_like(self.P_q)
+        return np.block([[self.P_q, Z], [Z, self.P_q]])
+
+    def robotis_to_desired_state(self, M=None) -> np.ndarray:
+        """[q; v] ROBOTIS -> desired state in actuator order (optionally
+        through the joint map M first, e.g. the mirror)."""
+        A = self.P_u if M is None else self.P_u @ M
+        Z = np.zeros_like(A)
+        return np.block([[A, Z], [Z, A]])
+
+
+class MotorBabbling(LeafSystem):
+    """Outputs the commanded joint state of a schedule (ROBOTIS order).
+
+    Output ``desired_state``: [q; v] (40), the schedule's minimum-jerk
+    profile at the current time.
+    """
+
+    def __init__(self, schedule: Schedule):
+        super().__init__()
+        self._schedule = schedule
+        self.DeclareVectorOutputPort(
+            "desired_state", 2 * NUM_JOINTS, self._calc,
+            prerequisites_of_calc={self.time_ticket()})
+
+    def _calc(self, context, output):
+        q, v = self._schedule.desired_state(context.get_time())
+        output.SetFromVector(np.concatenate([q, v]))
+
+
+class ImageRotation(LeafSystem):
+    """The paper's 2-D perspective: an image rotated in its plane.
+
+    Input ``rgba_image``, output ``rotated_rgba_image`` (same size; corners
+    filled with the background colour).
+    """
+
+    def __init__(self, *, width: int, height: int, roll_deg: float,
+                 background_rgba):
+        super().__init__()
+        self._M = cv2.getRotationMatrix2D(((width - 1) / 2, (height - 1) / 2),
+                                          roll_deg, 1.0)
+        self._size = (width, height)
+        self._fill = tuple(int(round(255 * c)) for c in background_rgba)
+        model = Value(ImageRgba8U(width, height))
+        self.DeclareAbstractInputPort("rgba_image", model)
+        self.DeclareAbstractOutputPort(
+            "rotated_rgba_image", lambda: Value(ImageRgba8U(width, height)),
+            self._calc)
+
+    def _calc(self, context, output):
+        image = self.get_input_port().Eval(context)
+        rotated = cv2.warpAffine(image.data, self._M, self._size,
+                                 flags=cv2.INTER_LINEAR,
+                                 borderMode=cv2.BORDER_CONSTANT,
+                                 borderValue=self._fill)
+        output.get_mutable_value().mutable_data[:] = rotated
+
+
+def perspective_pose(*, target, azimuth_deg: float, elevation_deg: float,
+                     distance_m: float, roll_deg: float = 0.0
+                     ) -> RigidTransform:
+    """X_WC of a camera (Drake convention: +Z view, +X right, +Y down)
+    looking at ``target`` from the given azimuth, elevation and distance.
+
+    Azimuth 0 is on the observer's side of the demonstrator (-X of it);
+    positive azimuth turns counterclockwise seen from above.
+    """
+    az, el = np.radians(azimuth_deg), np.radians(elevation_deg)
+    offset = distance_m * np.array([-np.cos(el) * np.cos(az),
+                                    -np.cos(el) * np.sin(az), np.sin(el)])
+    p = np.asarray(target, float) + offset
+    z = -offset / np.linalg.norm(offset)
+    x = np.cross(z, [0.0, 0.0, 1.0])
+    if np.linalg.norm(x) < 1e-9:           # looking straight up or down
+        x = np.array([0.0, -1.0, 0.0])
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    R = RotationMatrix(np.column_stack([x, y, z])) @ \
+        RotationMatrix.MakeZRotation(np.radians(roll_deg))
+    return RigidTransform(R, p)
+
+
+def _make_sensor(config: CameraConfig, *, name: str, renderer: str,
+                 parent_id, X_PB: RigidTransform) -> RgbdSensor:
+    config = copy.copy(config)
+    config.name, config.renderer_name = name, renderer
+    color, depth = config.MakeCameras()
+    sensor = RgbdSensor(parent_id=parent_id, X_PB=X_PB, color_camera=color,
+                        depth_camera=depth)
+    sensor.set_name(f"camera_{name}")
+    return sensor
+
+
+@dataclasses.dataclass
+class Scene:
+    """What ``AddMirrorScene`` built, for wiring and tests.
+
+    Joint vectors at these ports are in ROBOTIS order. Connect the
+    observer's (and the partner's) ``desired_state`` inputs; the twin's
+    command is the mirror of the observer's, wired here.
+    """
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    motion: str
+    instances: dict          # "observer" / "twin" / "partner" -> instance
+    maps: dict               # robot name -> JointMap
+    desired_state: dict      # robot name -> InputPort [q; v] (40), not twin
+    q_sensed: dict           # robot name -> OutputPort q (20)
+    cameras: dict            # view name -> rgba image OutputPort
+
+    def SetPositions(self, root_context, name: str, q: np.ndarray) -> None:
+        """Sets robot ``name``'s joint positions (ROBOTIS order, its own
+        joints) in a PD scene; in a kinematic scene positions follow the
+        commands and there is nothing to set."""
+        if self.motion != "pd":
+            return
+        plant_context = self.plant.GetMyMutableContextFromRoot(root_context)
+        self.plant.SetPositions(plant_context, self.instances[name],
+                                self.maps[name].P_q.T @ np.asarray(q))
+
+
+class ForegroundShare(LeafSystem):
+    """Per view, the share of pixels that differ from the background colour.
+
+    Inputs ``{view}.rgba_image``; output ``foreground_share`` (one per
+    view), a cheap check that each camera sees the demonstrator.
+    """
+
+    def __init__(self, views, *, width: int, height: int, background_rgba,
+                 tolerance: int = 8):
+        super().__init__()
+        self._background = np.round(255 * np.asarray(background_rgba[:3]))
+        self._tolerance = tolerance
+        model = Value(ImageRgba8U(width, height))
+        self._inputs = [self.DeclareAbstractInputPort(f"{v}.rgba_image",
+                                                      model) for v in views]
+        self.DeclareVectorOutputPort("foreground_share", len(views),
+                                     self._calc)
+
+    def _calc(self, context, output):
+        output.SetFromVector([
+            foreground_share(port.Eval(context).data, self._background,
+                             self._tolerance) for port in self._inputs])
+
+
+def foreground_share(rgba: np.ndarray, background_rgb, tolerance=8) -> float:
+    """Share of pixels whose colour differs from ``background_rgb`` (0-255)
+    by more than ``tolerance`` in some channel."""
+    diff = np.abs(rgba[..., :3].astype(np.int16) - np.asarray(
+        background_rgb, np.int16))
+    return float((diff > tolerance).any(axis=-1).mean())
+
+
+def AddMirrorScene(builder: DiagramBuilder, *, plant_config:
+                   MultibodyPlantConfig, motion: str, kp: float, kd: float,
+                   mirror_distance_m: float, demonstrator: str,
+                   camera: CameraConfig, perspectives) -> Scene:
+    """Adds the plant, the observer, the demonstrator and every camera.
+
+    ``demonstrator`` is "twin" (the mirror image, babbling phase) or
+    "partner" (its own actions, recall phase). Both wear mirrored colours
+    (see ``AddDarwinOp``) and move the mirror of their command, so that a
+    partner commanded with an action looks as the observer's mirror image
+    did while it performed that action. ``perspectives`` are
+    ``scenario.Perspective`` records.
+    """
+    if demonstrator not in ("twin", "partner"):
+        raise ValueError(f"demonstrator must be 'twin' or 'partner', "
+                         f"not {demonstrator!r}")
+    X_WO = RigidTransform([0, 0, TORSO_HEIGHT_M])
+    X_WD = RigidTransform(RotationMatrix.MakeZRotation(np.pi),
+                          [2 * mirror_distance_m, 0, TORSO_HEIGHT_M])
+    if motion == "pd":
+        plant, scene_graph = AddMultibodyPlant(plant_config, builder)
+    else:
+        # Kinematic: the plant only holds the kinematics. It is no system of
+        # the diagram, so nothing integrates its state.
+        scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
+        plant = MultibodyPlant(0.0)
+        plant.RegisterAsSourceForSceneGraph(scene_graph)
+    names = ("observer", demonstrator)
+    instances = {
+        "observer": AddDarwinOp(plant, name="observer", X_WT=X_WO,
+                                renderers=[SELF_RENDERER]),
+        demonstrator: AddDarwinOp(plant, name=demonstrator, X_WT=X_WD,
+                                  mirror_colours=True)}
+    if motion == "pd":
+        for a in plant.GetJointActuatorIndices():
+            plant.get_joint_actuator(a).set_controller_gains(
+                PdControllerGains(p=kp, d=kd))
+    plant.Finalize()
+    for renderer in (SELF_RENDERER, PERSPECTIVE_RENDERER):
+        scene_graph.AddRenderer(renderer, MakeRenderEngineVtk(
+            RenderEngineVtkParams(
+                default_clear_color=camera.background.rgba[:3])))
+    maps = {n: JointMap.Make(plant, instances[n]) for n in names}
+
+    # Each robot's command [q; v] in ROBOTIS order. The demonstrator moves
+    # the mirrored joints of its command: the twin's command is the
+    # observer's own, the partner's its own input, given in the observer's
+    # convention (a partner "performing RAR90" shows what the mirror showed
+    # while the observer performed RAR90).
+    command, desired_state = {}, {}
+    observer_command = builder.AddNamedSystem("observer_command",
+                                              PassThrough(2 * NUM_JOINTS))
+    desired_state["observer"] = observer_command.get_input_port()
+    command["observer"] = observer_command.get_output_port()
+    M = mirror_matrix()
+    Z = np.zeros_like(M)
+    mirror = builder.AddNamedSystem(f"{demonstrator}_mirror",
+                                    MatrixGain(np.block([[M, Z], [Z, M]])))
+    if demonstrator == "twin":
+        builder.Connect(command["observer"], mirror.get_input_port())
+    else:
+        desired_state[demonstrator] = mirror.get_input_port()
+    command[demonstrator] = mirror.get_output_port()
+
+    q_sensed = {}
+    select_q = np.hstack([np.eye(NUM_JOINTS), np.zeros((NUM_JOINTS,
+                                                        NUM_JOINTS))])
+    if motion == "pd":
+        for n in names:
+            to_actuators = builder.AddNamedSystem(
+                f"{n}_to_actuators",
+                MatrixGain(maps[n].robotis_to_desired_state()))
+            builder.Connect(command[n], to_actuators.get_input_port())
+            builder.Connect(to_actuators.get_output_port(),
+                            plant.get_desired_state_input_port(instances[n]))
+            sense = builder.AddNamedSystem(
+                f"{n}_q_sensed",
+                MatrixGain(select_q @ maps[n].state_to_robotis()))
+            builder.Connect(plant.get_state_output_port(instances[n]),
+                            sense.get_input_port())
+            q_sensed[n] = sense.get_output_port()
+    else:
+        mux = builder.AddNamedSystem(
+            "kinematic_commands", Multiplexer([2 * NUM_JOINTS] * 2))
+        P = np.zeros((plant.num_positions(), 4 * NUM_JOINTS))
+        for k, n in enumerate(names):
+            builder.Connect(command[n], mux.get_input_port(k))
+            start = _position_start(plant, instances[n])
+            P[start:start + NUM_JOINTS,
+              2 * NUM_JOINTS * k:2 * NUM_JOINTS * k + NUM_JOINTS] = \
+                maps[n].P_q.T
+            # Kinematically, the sensed positions are the commanded ones.
+            sense = builder.AddNamedSystem(f"{n}_q_sensed",
+                                           MatrixGain(select_q))
+            builder.Connect(command[n], sense.get_input_port())
+            q_sensed[n] = sense.get_output_port()
+        positions = builder.AddNamedSystem("kinematic_positions",
+                                           MatrixGain(P))
+        to_pose = builder.AddNamedSystem(
+            "kinematic_pose", MultibodyPositionToGeometryPose(plant))
+        builder.Connect(mux.get_output_port(), positions.get_input_port())
+        builder.Connect(positions.get_output_port(), to_pose.get_input_port())
+        builder.Connect(to_pose.get_output_port(),
+                        scene_graph.get_source_pose_port(plant.get_source_id()))
+
+    cameras = _add_cameras(builder, plant, scene_graph, camera, perspectives,
+                           observer=instances["observer"],
+                           target=[2 * mirror_distance_m, 0, CHEST_HEIGHT_M])
+    return Scene(plant, scene_graph, motion, instances, maps, desired_state,
+                 q_sensed, cameras)
+
+
+def _position_start(plant, instance) -> int:
+    return min(plant.get_joint(j).position_start()
+               for j in plant.GetJointIndices(instance)
+               if plant.get_joint(j).num_positions() > 0)
+
+
+def _add_cameras(builder, plant, scene_graph, camera, perspectives, *,
+                 observer, target) -> dict:
+    """The head camera "v0" on the observer's head, then each perspective."""
+    cameras = {}
+    head = plant.GetBodyByName("head", observer)
+    mount = plant.GetJointByName("head_camera_mount", observer)
+    X_HC = mount.frame_on_parent().GetFixedPoseInBodyFrame()
+    sensors = [("v0", SELF_RENDERER,
+                plant.GetBodyFrameIdOrThrow(head.index()), X_HC)]
+    world_id = scene_graph.world_frame_id()
+    for p in perspectives:
+        if p.kind == "camera":
+            X_WC = perspective_pose(target=target, azimuth_deg=p.azimuth_deg,
+                                    elevation_deg=p.elevation_deg,
+                                    distance_m=p.distance_m,
+                                    roll_deg=p.roll_deg)
+            sensors.append((p.name, PERSPECTIVE_RENDERER, world_id, X_WC))
+    for name, renderer, parent_id, X_PB in sensors:
+        sensor = builder.AddSystem(_make_sensor(
+            camera, name=name, renderer=renderer, parent_id=parent_id,
+            X_PB=X_PB))
+        builder.Connect(scene_graph.get_query_output_port(),
+                        sensor.query_object_input_port())
+        cameras[name] = sensor.color_image_output_port()
+    for p in perspectives:
+        if p.kind == "image_rotation":
+            rotation = builder.AddNamedSystem(f"camera_{p.name}", ImageRotation(
+                width=camera.width, height=camera.height, roll_deg=p.roll_deg,
+                background_rgba=camera.background.rgba))
+            builder.Connect(cameras["v0"], rotation.get_input_port())
+            cameras[p.name] = rotation.get_output_port()
+    return {name: cameras[name]
+            for name in ["v0"] + [p.name for p in perspectives]}

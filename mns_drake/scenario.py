@@ -1,0 +1,333 @@
+"""The scenario: everything a run of mns-drake is configured by.
+
+One dataclass schema in Drake's pattern (``examples/hardware_sim``): fields
+are plain values or Drake's own config structs (``CameraConfig``,
+``MultibodyPlantConfig``, ``VisualizationConfig``), loaded from YAML with
+``pydrake.common.yaml.yaml_load_typed``. Several files may be given; each
+later file is laid over the earlier ones. The defaults of ``Scenario`` are
+the built-in default scenario (``diagrams/default.yaml`` spells them out).
+
+Bad input raises ``ScenarioError`` naming the field, what was given and
+what is allowed; the command line turns it into one line and exit status 2.
+
+(No ``from __future__ import annotations`` here: ``yaml_load_typed`` reads
+the dataclass field types, which must stay types, not strings.)
+"""
+
+
+import dataclasses
+import difflib
+import math
+import pathlib
+import typing
+
+import yaml
+from pydrake.common.yaml import yaml_load_typed
+from pydrake.geometry import Rgba
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.sensors import CameraConfig
+from pydrake.visualization import VisualizationConfig
+
+from mns_drake.robot.actions import LABELS
+from mns_drake.robot.darwin_op import HEAD_TILT_DEFAULT
+
+
+class ScenarioError(ValueError):
+    """A scenario file or field that cannot be used."""
+
+
+@dataclasses.dataclass
+class Perspective:
+    """A viewpoint on the demonstrator besides the observer's own head camera.
+
+    A ``camera`` perspective is a 3-D RgbdSensor at ``azimuth_deg`` around
+    the demonstrator (0 = the observer's side, counterclockwise seen from
+    above), ``elevation_deg`` above its chest height, ``distance_m`` from
+    it, looking at it, rolled by ``roll_deg`` about the view axis. An
+    ``image_rotation`` perspective is the paper's: the head camera's image
+    rotated in its plane by ``roll_deg`` (azimuth, elevation and distance
+    unused).
+    """
+    name: str = "v1"
+    kind: str = "camera"
+    azimuth_deg: float = 0.0
+    elevation_deg: float = 10.0
+    distance_m: float = 0.8
+    roll_deg: float = 0.0
+    # Whether the brain learns from this view (views never trained test
+    # STSa's view invariance in the recall phase).
+    trained: bool = True
+
+
+def _default_perspectives() -> list[Perspective]:
+    return [Perspective(name=f"v{i + 1}", azimuth_deg=az)
+            for i, az in enumerate((45.0, 90.0, 135.0, 180.0, 270.0, 315.0))]
+
+
+@dataclasses.dataclass
+class Robot:
+    """The robots and how they move."""
+    # "pd": a discrete plant whose PD-controlled actuators track the
+    # commanded trajectory (the sensed angles come from the dynamics);
+    # "kinematic": the commanded positions are drawn directly (faster).
+    motion: str = "pd"
+    # PD gains of every actuator (N m/rad, N m s/rad).
+    kp: float = 40.0
+    kd: float = 0.5
+    # The observer's head tilt while babbling (rad; the camera is level at
+    # about 0.7).
+    head_tilt_rad: float = HEAD_TILT_DEFAULT
+    # Distance from the observer's torso to the mirror plane (m); the twin
+    # (and the partner in the recall phase) stands at twice this.
+    mirror_distance_m: float = 0.4
+
+
+@dataclasses.dataclass
+class Babbling:
+    """The body-babbling schedule (all randomness from the scenario seed)."""
+    # Table 1 labels to babble; a lower brings in its raise and vice versa.
+    actions: list[str] = dataclasses.field(
+        default_factory=lambda: list(LABELS))
+    # How often each raise-lower pair occurs.
+    repetitions: int = 3
+    # Each primitive's duration is drawn uniformly from this range (s).
+    duration_range_s: list[float] = dataclasses.field(
+        default_factory=lambda: [1.0, 2.0])
+    # Pause between primitives, drawn uniformly from this range (s).
+    pause_range_s: list[float] = dataclasses.field(
+        default_factory=lambda: [0.3, 1.0])
+    # Probability that a primitive follows the previous with no pause.
+    fluid_probability: float = 0.25
+
+
+@dataclasses.dataclass
+class GroundTruth:
+    """The joint-based segmentation that segmentation is scored against."""
+    # A frame is moving when some arm joint's sensed speed exceeds this
+    # (rad/s); one threshold for every view.
+    speed_threshold_rad_s: float = 0.05
+    # Moving runs shorter than this many frames are dropped.
+    min_frames: int = 3
+
+
+def _default_camera() -> CameraConfig:
+    # 160 x 120 is the Webots DARwIn-OP camera's default: cheap to render in
+    # software (~2 ms a frame) and finer than any STSp input size.
+    return CameraConfig(width=160, height=120,
+                        focal=CameraConfig.FovDegrees(y=46.0), fps=30.0,
+                        background=Rgba(0.55, 0.60, 0.65, 1.0),
+                        clipping_near=0.01, z_near=0.05, z_far=5.0)
+
+
+def _default_plant() -> MultibodyPlantConfig:
+    return MultibodyPlantConfig(time_step=0.001,
+                                discrete_contact_approximation="sap")
+
+
+def _default_visualization() -> VisualizationConfig:
+    return VisualizationConfig(publish_period=1 / 30, publish_proximity=False,
+                               publish_contacts=False, publish_inertia=False)
+
+
+@dataclasses.dataclass
+class Scenario:
+    """One run of mns-drake: the robots, the cameras, the schedule."""
+    # The one seed every random choice flows from.
+    random_seed: int = 0
+    plant: MultibodyPlantConfig = dataclasses.field(
+        default_factory=_default_plant)
+    robot: Robot = dataclasses.field(default_factory=Robot)
+    # Intrinsics and rate of every camera: the observer's head camera "v0"
+    # and each 3-D perspective. Its pose fields are ignored (poses come from
+    # the head mount and from `perspectives`).
+    camera: CameraConfig = dataclasses.field(default_factory=_default_camera)
+    perspectives: list[Perspective] = dataclasses.field(
+        default_factory=_default_perspectives)
+    babbling: Babbling = dataclasses.field(default_factory=Babbling)
+    ground_truth: GroundTruth = dataclasses.field(default_factory=GroundTruth)
+    # Meshcat: its publish_period sets the replay's frame rate; the LCM
+    # fields are unused (Meshcat is driven directly).
+    visualization: VisualizationConfig = dataclasses.field(
+        default_factory=_default_visualization)
+
+    def view_names(self) -> list[str]:
+        return ["v0"] + [p.name for p in self.perspectives]
+
+
+# ---------------------------------------------------------------------------
+# Loading.
+
+
+def _schema_fields(schema) -> dict[str, typing.Any] | None:
+    if dataclasses.is_dataclass(schema):
+        hints = typing.get_type_hints(schema)
+        return {f.name: hints[f.name] for f in dataclasses.fields(schema)}
+    fields = getattr(schema, "__fields__", None)
+    if fields is not None:
+        return {f.name: f.type for f in fields}
+    return None
+
+
+def _check_keys(data, schema, path: str) -> None:
+    """Names the first unknown key in ``data``, with the nearest valid one."""
+    fields = _schema_fields(schema)
+    if fields is None or not isinstance(data, dict):
+        origin = typing.get_origin(schema)
+        if origin is list and isinstance(data, list):
+            (item,) = typing.get_args(schema)
+            for i, value in enumerate(data):
+                _check_keys(value, item, f"{path}[{i}]")
+        return
+    for key, value in data.items():
+        if key not in fields:
+            near = difflib.get_close_matches(str(key), fields, n=1)
+            hint = f"; did you mean '{near[0]}'?" if near else ""
+            where = f"{path}.{key}" if path else str(key)
+            raise ScenarioError(
+                f"unknown scenario field '{where}'{hint} (allowed: "
+                f"{', '.join(fields)})")
+        _check_keys(value, fields[key], f"{path}.{key}" if path else key)
+
+
+class _TaggedLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, reading Drake's type tags (``!FovDegrees``) as
+    plain values; only used to check field names before Drake loads."""
+
+
+def _untagged(loader, suffix, node):
+    if isinstance(node, yaml.MappingNode):
+        return loader.construct_mapping(node, deep=True)
+    if isinstance(node, yaml.SequenceNode):
+        return loader.construct_sequence(node, deep=True)
+    return loader.construct_scalar(node)
+
+
+_TaggedLoader.add_multi_constructor("!", _untagged)
+
+
+def load_scenario(paths=(), *, overrides: str | None = None) -> Scenario:
+    """Loads scenario files in order, each laid over the ones before.
+
+    No path gives the built-in default scenario. ``overrides`` is YAML text
+    laid over everything (the command line's ``--set``).
+    """
+    scenario = Scenario()
+    sources = [(str(p), None) for p in paths]
+    if overrides:
+        sources.append(("overrides", overrides))
+    for name, text in sources:
+        if text is None:
+            path = pathlib.Path(name)
+            if not path.is_file():
+                raise ScenarioError(f"scenario file '{name}' does not exist")
+            text = path.read_text()
+        try:
+            data = yaml.load(text, Loader=_TaggedLoader) or {}
+        except yaml.YAMLError as e:
+            raise ScenarioError(f"scenario file '{name}' is not valid YAML: "
+                                f"{str(e).splitlines()[0]}") from None
+        if not isinstance(data, dict):
+            raise ScenarioError(f"scenario file '{name}' must hold a mapping "
+                                "of field names to values")
+        _check_keys(data, Scenario, "")
+        try:
+            scenario = yaml_load_typed(schema=Scenario, data=text,
+                                       defaults=scenario)
+        except (RuntimeError, ValueError, TypeError) as e:
+            raise ScenarioError(f"scenario file '{name}': "
+                                f"{str(e).splitlines()[0]}") from None
+    validate(scenario)
+    return scenario
+
+
+# ---------------------------------------------------------------------------
+# Validation.
+
+
+def _require(ok: bool, field: str, value, allowed: str) -> None:
+    if not ok:
+        raise ScenarioError(
+            f"scenario field '{field}' = {value!r} is out of range "
+            f"(allowed: {allowed})")
+
+
+def _finite(x) -> bool:
+    return isinstance(x, (int, float)) and math.isfinite(x)
+
+
+def _check_range_pair(value, field: str, lo: float, hi: float) -> None:
+    _require(isinstance(value, list) and len(value) == 2
+             and all(_finite(v) for v in value)
+             and lo <= value[0] <= value[1] <= hi,
+             field, value, f"[min, max] with {lo} <= min <= max <= {hi}")
+
+
+def validate(s: Scenario) -> None:
+    """Checks every field against its allowed range."""
+    _require(isinstance(s.random_seed, int) and 0 <= s.random_seed < 2**32,
+             "random_seed", s.random_seed, "an integer in [0, 2^32)")
+    _require(_finite(s.plant.time_step) and 0 < s.plant.time_step <= 0.01,
+             "plant.time_step", s.plant.time_step, "(0, 0.01] s")
+    r = s.robot
+    _require(r.motion in ("pd", "kinematic"), "robot.motion", r.motion,
+             "'pd' or 'kinematic'")
+    _require(_finite(r.kp) and 0 < r.kp <= 1e4, "robot.kp", r.kp,
+             "(0, 1e4] N m/rad")
+    _require(_finite(r.kd) and 0 <= r.kd <= 1e3, "robot.kd", r.kd,
+             "[0, 1e3] N m s/rad")
+    _require(_finite(r.head_tilt_rad) and -0.36 <= r.head_tilt_rad <= 0.94,
+             "robot.head_tilt_rad", r.head_tilt_rad,
+             "[-0.36, 0.94] rad (the joint limits)")
+    _require(_finite(r.mirror_distance_m)
+             and 0.2 <= r.mirror_distance_m <= 3.0,
+             "robot.mirror_distance_m", r.mirror_distance_m, "[0.2, 3.0] m "
+             "(closer and the robots' arms collide)")
+    c = s.camera
+    _require(isinstance(c.width, int) and 16 <= c.width <= 1280,
+             "camera.width", c.width, "16..1280 pixels")
+    _require(isinstance(c.height, int) and 12 <= c.height <= 960,
+             "camera.height", c.height, "12..960 pixels")
+    _require(_finite(c.fps) and 1 <= c.fps <= 120, "camera.fps", c.fps,
+             "[1, 120] Hz")
+    names = set()
+    for i, p in enumerate(s.perspectives):
+        f = f"perspectives[{i}]"
+        _require(isinstance(p.name, str) and p.name.isidentifier()
+                 and p.name != "v0" and p.name not in names,
+                 f"{f}.name", p.name,
+                 "a unique identifier other than 'v0' (the head camera)")
+        names.add(p.name)
+        _require(p.kind in ("camera", "image_rotation"), f"{f}.kind", p.kind,
+                 "'camera' or 'image_rotation'")
+        _require(_finite(p.azimuth_deg) and -360 <= p.azimuth_deg <= 360,
+                 f"{f}.azimuth_deg", p.azimuth_deg, "[-360, 360] deg")
+        _require(_finite(p.elevation_deg) and -60 <= p.elevation_deg <= 80,
+                 f"{f}.elevation_deg", p.elevation_deg, "[-60, 80] deg")
+        _require(_finite(p.distance_m) and 0.4 <= p.distance_m <= 5.0,
+                 f"{f}.distance_m", p.distance_m, "[0.4, 5.0] m")
+        _require(_finite(p.roll_deg) and -360 <= p.roll_deg <= 360,
+                 f"{f}.roll_deg", p.roll_deg, "[-360, 360] deg")
+    b = s.babbling
+    _require(len(b.actions) > 0, "babbling.actions", b.actions,
+             "a non-empty list of Table 1 labels")
+    for i, label in enumerate(b.actions):
+        _require(label in LABELS, f"babbling.actions[{i}]", label,
+                 ", ".join(LABELS))
+    _require(isinstance(b.repetitions, int) and 1 <= b.repetitions <= 100,
+             "babbling.repetitions", b.repetitions, "1..100")
+    _check_range_pair(b.duration_range_s, "babbling.duration_range_s",
+                      0.3, 10.0)
+    _check_range_pair(b.pause_range_s, "babbling.pause_range_s", 0.0, 10.0)
+    _require(_finite(b.fluid_probability) and 0 <= b.fluid_probability <= 1,
+             "babbling.fluid_probability", b.fluid_probability, "[0, 1]")
+    g = s.ground_truth
+    _require(_finite(g.speed_threshold_rad_s)
+             and 0 < g.speed_threshold_rad_s <= 0.1,
+             "ground_truth.speed_threshold_rad_s", g.speed_threshold_rad_s,
+             "(0, 0.1] rad/s")
+    _require(isinstance(g.min_frames, int) and 1 <= g.min_frames <= 30,
+             "ground_truth.min_frames", g.min_frames, "1..30")
+    _require(_finite(s.visualization.publish_period)
+             and 1e-3 <= s.visualization.publish_period <= 1.0,
+             "visualization.publish_period", s.visualization.publish_period,
+             "[0.001, 1] s")

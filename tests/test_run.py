@@ -1,0 +1,102 @@
+"""`mns-drake run diagrams/quick.yaml --out X`, end to end."""
+
+import base64
+import json
+import pathlib
+import re
+import shutil
+import subprocess
+import sys
+import unittest
+
+import cv2
+import msgpack
+import numpy as np
+
+from mns_drake.robot.scene import foreground_share
+from mns_drake.scenario import load_scenario
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+OUT = ROOT / "tests" / "artifacts" / "quick_run"
+
+
+def animation_tracks(html: str) -> dict:
+    """Meshcat path -> positions (frames x 3) of the replay's animation."""
+    for blob in re.findall(r"data:application/octet-binary;base64,"
+                           r"([A-Za-z0-9+/=]+)", html):
+        command = msgpack.unpackb(base64.b64decode(blob),
+                                  strict_map_key=False)
+        if command.get("type") == "set_animation":
+            tracks = {}
+            for animation in command["animations"]:
+                for track in animation["clip"]["tracks"]:
+                    if track["name"] == ".position":
+                        tracks[animation["path"]] = np.array(
+                            [k["value"] for k in track["keys"]])
+            return tracks
+    return {}
+
+
+class TestQuickRun(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        shutil.rmtree(OUT, ignore_errors=True)
+        cls.result = subprocess.run(
+            [sys.executable, "-m", "mns_drake.cli", "run",
+             "diagrams/quick.yaml", "--out", str(OUT)],
+            cwd=ROOT, capture_output=True, text=True, timeout=600)
+        cls.scenario = load_scenario([ROOT / "diagrams/quick.yaml"])
+
+    def test_exits_0(self):
+        self.assertEqual(self.result.returncode, 0, self.result.stderr)
+
+    def test_report(self):
+        report = json.loads((OUT / "report.json").read_text())
+        self.assertEqual(report["schema"], 1)
+        self.assertEqual(report["seed"], 1)
+        self.assertRegex(report["drake_version"], r"^1\.\d+")
+        self.assertGreater(report["timing"]["sim_s"], 10)
+        self.assertGreater(report["timing"]["wall_s"], 0)
+        babbling = report["babbling"]
+        self.assertEqual(babbling["primitives"], 12)
+        self.assertEqual(set(babbling["views"]), {"v0", "v1", "v2"})
+        for view, stats in babbling["views"].items():
+            self.assertGreater(stats["min_foreground_share"], 0.03, view)
+
+    def test_ground_truth_segments_follow_the_schedule(self):
+        segments = json.loads((OUT / "segments.json").read_text())
+        self.assertEqual([s["label"] for s in segments["ground_truth"]],
+                         [p["label"] for p in segments["schedule"]])
+        fps = segments["frame_rate_hz"]
+        for truth, planned in zip(segments["ground_truth"],
+                                  segments["schedule"]):
+            self.assertLess(abs(truth["start"] / fps - planned["t0"]), 0.25)
+            self.assertLess(abs(truth["end"] / fps - planned["t1"]), 0.25)
+
+    def test_a_frame_per_camera(self):
+        background = np.round(
+            255 * np.array(self.scenario.camera.background.rgba[:3]))
+        for view in ("v0", "v1", "v2"):
+            image = cv2.imread(str(OUT / "frames" / f"{view}.png"))
+            self.assertEqual(image.shape, (120, 160, 3), view)
+            rgb = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
+            self.assertGreater(foreground_share(rgb, background), 0.03, view)
+        self.assertTrue((OUT / "frames" / "contact_sheet.png").is_file())
+
+    def test_replay_shows_both_robots_moving(self):
+        tracks = animation_tracks((OUT / "recording.html").read_text())
+        for robot in ("observer", "twin"):
+            for side in ("l", "r"):
+                path = f"/drake/visualizer/{robot}/{side}_forearm"
+                self.assertIn(path, tracks)
+                travel = np.ptp(tracks[path], axis=0).max()
+                self.assertGreater(travel, 0.1, path)
+
+    def test_block_diagram(self):
+        dot = (OUT / "diagram.dot").read_text()
+        for name in ("motor_babbling", "camera_v0", "camera_v2", "twin_mirror"):
+            self.assertIn(name, dot)
+
+
+if __name__ == "__main__":
+    unittest.main()

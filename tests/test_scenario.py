@@ -1,0 +1,85 @@
+"""Scenario files: defaults, overrides, and one clear error for bad input."""
+
+import pathlib
+import subprocess
+import sys
+import unittest
+
+from pydrake.common.yaml import yaml_dump_typed
+
+from mns_drake.scenario import Scenario, ScenarioError, load_scenario
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def cli(*args, cwd=ROOT):
+    return subprocess.run([sys.executable, "-m", "mns_drake.cli", *args],
+                          cwd=cwd, capture_output=True, text=True,
+                          timeout=120)
+
+
+class TestScenario(unittest.TestCase):
+    def test_default_yaml_spells_out_the_built_in_default(self):
+        self.assertEqual(yaml_dump_typed(load_scenario(
+            [ROOT / "diagrams/default.yaml"])), yaml_dump_typed(Scenario()))
+
+    def test_later_files_override_earlier_ones(self):
+        s = load_scenario([ROOT / "diagrams/default.yaml",
+                           ROOT / "diagrams/quick.yaml"],
+                          overrides="{random_seed: 9}")
+        self.assertEqual(s.random_seed, 9)
+        self.assertEqual(s.babbling.repetitions, 2)
+        self.assertEqual([p.name for p in s.perspectives], ["v1", "v2"])
+        self.assertEqual(s.camera.width, 160)      # from default.yaml
+
+    def test_unknown_field_is_named_with_the_nearest_valid_name(self):
+        with self.assertRaisesRegex(ScenarioError,
+                                    r"'babbling\.repetitons'.*'repetitions'"):
+            load_scenario(overrides="babbling: {repetitons: 2}")
+        with self.assertRaisesRegex(ScenarioError,
+                                    r"'perspectives\[0\]\.azimuth'"):
+            load_scenario(overrides="perspectives: [{azimuth: 3}]")
+
+    def test_out_of_range_values_are_named_with_what_is_allowed(self):
+        cases = {
+            "robot: {head_tilt_rad: 2.0}": "robot.head_tilt_rad",
+            "camera: {width: 4}": "camera.width",
+            "babbling: {repetitions: 0}": "babbling.repetitions",
+            "babbling: {actions: [RAR45]}": r"babbling.actions\[0\]",
+            "babbling: {duration_range_s: [2.0, 1.0]}":
+                "babbling.duration_range_s",
+            "perspectives: [{name: v1, distance_m: 0.1}]":
+                r"perspectives\[0\].distance_m",
+            "perspectives: [{name: v0}]": r"perspectives\[0\].name",
+            "ground_truth: {speed_threshold_rad_s: 0.5}":
+                "ground_truth.speed_threshold_rad_s",
+            "robot: {motion: teleport}": "robot.motion",
+        }
+        for text, field in cases.items():
+            with self.assertRaisesRegex(ScenarioError,
+                                        f"'{field}'.*allowed", msg=text):
+                load_scenario(overrides=text)
+
+    def test_wrong_type_names_the_file(self):
+        with self.assertRaisesRegex(ScenarioError, "overrides"):
+            load_scenario(overrides="babbling: {repetitions: many}")
+
+    def test_cli_bad_field_exits_2_with_one_line_and_no_output(self):
+        out = ROOT / "tests" / "artifacts" / "bad_run"
+        result = cli("run", "--set", "babbling: {repetitons: 2}",
+                     "--out", str(out))
+        self.assertEqual(result.returncode, 2)
+        self.assertEqual(len(result.stderr.strip().splitlines()), 1,
+                         result.stderr)
+        self.assertIn("babbling.repetitons", result.stderr)
+        self.assertNotIn("Traceback", result.stderr)
+        self.assertFalse(out.exists())
+
+    def test_cli_missing_file_exits_2(self):
+        result = cli("run", "no_such.yaml", "--out", "unused")
+        self.assertEqual(result.returncode, 2)
+        self.assertIn("no_such.yaml", result.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main()

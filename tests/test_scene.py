@@ -1,0 +1,179 @@
+"""The simulated scene: cameras see the demonstrator, PD tracking, truth."""
+
+import pathlib
+import unittest
+
+import cv2
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+
+from mns_drake.build import BuildMnsDiagram
+from mns_drake.experiment import simulate
+from mns_drake.robot.actions import (
+    RAISE_LABELS, joint_segments, make_action, make_schedule)
+from mns_drake.robot.darwin_op import ARM_INDICES, NUM_JOINTS, mirror_matrix
+from mns_drake.robot.scene import (
+    AddMirrorScene, ImageRotation, foreground_share)
+from mns_drake.scenario import Perspective, Scenario, load_scenario
+
+ARTIFACTS = pathlib.Path(__file__).resolve().parent / "artifacts"
+HAND_TIP = np.array([0.130, 0.0, 0.0])
+
+
+class TestCamerasSeeTheDemonstrator(unittest.TestCase):
+    """Every camera of the default scenario sees the demonstrator in every
+    Table 1 end pose: enough non-background pixels, and both hands inside
+    the image."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.scenario = load_scenario(["diagrams/default.yaml"])
+        builder = DiagramBuilder()
+        cls.scene = AddMirrorScene(
+            builder, plant_config=cls.scenario.plant, motion="kinematic",
+            kp=1, kd=0, mirror_distance_m=cls.scenario.robot.mirror_distance_m,
+            demonstrator="twin", camera=cls.scenario.camera,
+            perspectives=cls.scenario.perspectives)
+        builder.ExportInput(cls.scene.desired_state["observer"], "q")
+        cls.diagram = builder.Build()
+        cls.context = cls.diagram.CreateDefaultContext()
+
+    def render(self, q):
+        self.diagram.get_input_port().FixValue(
+            self.context, np.concatenate([q, np.zeros(NUM_JOINTS)]))
+        return {view: np.array(port.Eval(port.get_system()
+                                         .GetMyContextFromRoot(self.context))
+                               .data[..., :3])
+                for view, port in self.scene.cameras.items()}
+
+    def plant_context(self, q):
+        """A context of the (kinematic) plant with both robots posed."""
+        plant, scene = self.scene.plant, self.scene
+        context = plant.CreateDefaultContext()
+        for name, q_robot in (("observer", q), ("twin", mirror_matrix() @ q)):
+            plant.SetPositions(context, scene.instances[name],
+                               scene.maps[name].P_q.T @ q_robot)
+        return context
+
+    def project(self, view, p_W, plant_context):
+        """Pixel (u, v) of world point p_W in camera ``view``."""
+        sensor = self.scene.cameras[view].get_system()
+        camera = sensor.default_color_render_camera().core()
+        plant = self.scene.plant
+        if view == "v0":
+            head = plant.GetBodyByName("head", self.scene.instances["observer"])
+            X_WC = plant.EvalBodyPoseInWorld(plant_context, head) @ \
+                sensor.default_X_PB()
+        else:
+            X_WC = sensor.default_X_PB()
+        p_C = X_WC.inverse() @ p_W
+        K = camera.intrinsics().intrinsic_matrix()
+        uvw = K @ p_C
+        return uvw[:2] / uvw[2], p_C[2]
+
+    def test_every_view_sees_every_end_pose(self):
+        ARTIFACTS.mkdir(exist_ok=True)
+        c = self.scenario.camera
+        background = np.round(255 * np.array(c.background.rgba[:3]))
+        twin = self.scene.instances["twin"]
+        plant = self.scene.plant
+        for label in RAISE_LABELS:
+            q = make_action(label).q_end
+            images = self.render(q)
+            plant_context = self.plant_context(q)
+            for view, image in images.items():
+                share = foreground_share(image, background)
+                self.assertGreater(share, 0.03, f"{view} {label}")
+                for side in ("l", "r"):
+                    forearm = plant.GetBodyByName(f"{side}_forearm", twin)
+                    p_W = plant.CalcPointsPositions(
+                        plant_context, forearm.body_frame(), HAND_TIP,
+                        plant.world_frame()).ravel()
+                    if self.scenario.perspectives and view != "v0" and \
+                            self._rotated(view):
+                        continue
+                    (u, v), depth = self.project(view, p_W, plant_context)
+                    self.assertGreater(depth, 0, f"{view} {label}")
+                    self.assertTrue(0 <= u < c.width and 0 <= v < c.height,
+                                    f"{view} {label}: {side} hand at "
+                                    f"({u:.0f}, {v:.0f})")
+            if label == "BAR180":
+                sheet = np.hstack(list(images.values()))
+                cv2.imwrite(str(ARTIFACTS / "end_pose_BAR180.png"),
+                            cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
+
+    def _rotated(self, view):
+        return any(p.name == view and p.kind == "image_rotation"
+                   for p in self.scenario.perspectives)
+
+    def test_frames_change_when_the_twin_moves(self):
+        # Both arms: from a side view a single arm can hide behind the torso.
+        images_rest = self.render(make_action("BAR90").q_start)
+        images_up = self.render(make_action("BAR90").q_end)
+        for view in images_rest:
+            changed = np.abs(images_rest[view].astype(int)
+                             - images_up[view]).max(axis=-1) > 8
+            self.assertGreater(changed.mean(), 0.002, view)
+
+
+class TestImageRotation(unittest.TestCase):
+    def test_rotating_by_180_degrees_flips_both_axes(self):
+        rotation = ImageRotation(width=8, height=6, roll_deg=180,
+                                 background_rgba=(0, 0, 0, 1))
+        context = rotation.CreateDefaultContext()
+        from pydrake.systems.sensors import ImageRgba8U
+        image = ImageRgba8U(8, 6)
+        rng = np.random.default_rng(0)
+        image.mutable_data[:] = rng.integers(0, 255, (6, 8, 4), np.uint8)
+        rotation.get_input_port().FixValue(context, image)
+        out = rotation.get_output_port().Eval(context).data
+        np.testing.assert_array_equal(out, image.data[::-1, ::-1])
+
+
+class TestPdTracking(unittest.TestCase):
+    """A short babbling run of the PD plant: sensed joints track the
+    command, the twin is the observer's mirror, and the joint-based truth
+    agrees with the command."""
+
+    @classmethod
+    def setUpClass(cls):
+        scenario = Scenario()
+        scenario.perspectives = [Perspective(name="v1", azimuth_deg=90)]
+        cls.scenario = scenario
+        cls.schedule = make_schedule(
+            labels=["RAR180", "RBAF90"], repetitions=1,
+            duration_range_s=[1.0, 1.5], pause_range_s=[0.3, 0.6],
+            fluid_probability=0.3, rng=np.random.default_rng(2))
+        cls.mns = BuildMnsDiagram(scenario=scenario, schedule=cls.schedule)
+        cls.context, _ = simulate(cls.mns, record=False)
+        cls.t, cls.q = cls.mns.log(cls.context, "observer.q_sensed")
+        _, cls.q_twin = cls.mns.log(cls.context, "twin.q_sensed")
+        _, desired = cls.mns.log(cls.context, "motor_babbling.desired_state")
+        cls.q_des = desired[:, :NUM_JOINTS]
+
+    def test_sensed_angles_track_the_command(self):
+        err = np.abs(self.q - self.q_des)
+        # Tolerance: 0.05 rad at any frame, 0.02 rad RMS on the arms.
+        self.assertLess(err.max(), 0.05)
+        self.assertLess(np.sqrt((err[:, ARM_INDICES] ** 2).mean()), 0.02)
+
+    def test_twin_moves_the_mirrored_joints(self):
+        np.testing.assert_allclose(self.q_twin, self.q @ mirror_matrix().T,
+                                   atol=1e-3)
+
+    def test_truth_from_sensed_angles_within_2_frames_of_the_command(self):
+        g = self.scenario.ground_truth
+        sensed = joint_segments(self.t, self.q, self.schedule,
+                                speed_threshold=g.speed_threshold_rad_s)
+        commanded = joint_segments(self.t, self.q_des, self.schedule,
+                                   speed_threshold=g.speed_threshold_rad_s)
+        self.assertEqual([s.label for s in sensed],
+                         [p.label for p in self.schedule.primitives])
+        self.assertEqual(len(sensed), len(commanded))
+        for a, b in zip(sensed, commanded):
+            self.assertLessEqual(abs(a.start - b.start), 2)
+            self.assertLessEqual(abs(a.end - b.end), 2)
+
+
+if __name__ == "__main__":
+    unittest.main()

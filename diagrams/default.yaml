@@ -9,8 +9,8 @@ robot:
   head_tilt_rad: 0.66
   mirror_distance_m: 0.4
 camera:
-  width: 160
-  height: 120
+  width: 320
+  height: 240
   focal: !FovDegrees {y: 46.0}
   fps: 30.0
   background: {rgba: [0.55, 0.60, 0.65, 1.0]}
@@ -29,6 +29,23 @@ babbling:
   duration_range_s: [1.0, 2.0]
   pause_range_s: [0.3, 1.0]
   fluid_probability: 0.25
+stsp:
+  features: inc_ksfa    # inc_ksfa | linear_sfa | pca
+  image_width: 40
+  image_height: 30
+  median_filter: 0
+  n_components: 16
+  gamma: 0.2
+  max_dictionary: 150
+  ald_threshold: 0.01
+  max_rank: 60
+  whiten_tol: 0.001
+  warm_up_frames: 150
+  block_frames: 10
+  tau: 0.0125
+  on_frames: 2
+  off_frames: 4
+  min_frames: 6
 ground_truth:
-  speed_threshold_rad_s: 0.05
+  speed_threshold_rad_s: 0.1
   min_frames: 3

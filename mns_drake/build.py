@@ -17,6 +17,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
     ConstantVectorSource, LogVectorOutput)
 
+from mns_drake.areas.stsp import STSp
 from mns_drake.robot.actions import Schedule
 from mns_drake.robot.darwin_op import NUM_JOINTS, rest_pose
 from mns_drake.robot.scene import (
@@ -36,6 +37,8 @@ class MnsDiagram:
     # Signal name -> logger, sampled at the camera rate.
     loggers: dict
     visualizer: MeshcatVisualizer | None
+    # View name -> its STSp channel.
+    stsp: dict
 
     def log(self, root_context, name: str):
         """(times, values frames x n) of logged signal ``name``."""
@@ -78,9 +81,17 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         builder.Connect(hold.get_output_port(),
                         scene.desired_state["observer"])
 
-    # Add the loggers, sampled at the camera rate.
+    # Add an STSp channel per view.
     period = 1.0 / scenario.camera.fps
     views = list(scene.cameras)
+    stsp = {}
+    for view in views:
+        stsp[view] = builder.AddNamedSystem(f"stsp_{view}", STSp(
+            scenario.stsp, width=scenario.camera.width,
+            height=scenario.camera.height, period=period, view=view))
+        builder.Connect(scene.cameras[view], stsp[view].get_input_port())
+
+    # Add the loggers, sampled at the camera rate.
     share = builder.AddNamedSystem("foreground_share", ForegroundShare(
         views, width=scenario.camera.width, height=scenario.camera.height,
         background_rgba=scenario.camera.background.rgba))
@@ -92,6 +103,9 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         "motor_babbling.desired_state": babbling.get_output_port(),
         "cameras.foreground_share": share.get_output_port(),
     }
+    for view, area in stsp.items():
+        for port in ("significance_ratio", "segment_state", "slow_features"):
+            signals[f"stsp_{view}.{port}"] = area.GetOutputPort(port)
     loggers = {}
     for name, port in signals.items():
         logger = LogVectorOutput(port, builder, publish_period=period)
@@ -116,5 +130,6 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
 
     diagram = builder.Build()
     diagram.set_name(f"mns_{phase}")
-    return MnsDiagram(diagram, scene, schedule, phase, loggers, visualizer)
+    return MnsDiagram(diagram, scene, schedule, phase, loggers, visualizer,
+                      stsp)
 

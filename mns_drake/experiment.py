@@ -23,6 +23,8 @@ from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 
 from mns_drake.build import BuildMnsDiagram, MnsDiagram
+from mns_drake.figures import significance_figure
+from mns_drake.metrics import segmentation_scores
 from mns_drake.robot.actions import Schedule, joint_segments, make_schedule
 from mns_drake.robot.darwin_op import mirror_matrix, rest_pose
 from mns_drake.scenario import Scenario
@@ -105,6 +107,87 @@ def contact_sheet(images: dict) -> np.ndarray:
     return np.hstack(tiles)
 
 
+def _mean(values):
+    return float(np.mean(values)) if len(values) else 0.0
+
+
+def score_segmentation(mns: MnsDiagram, context, truth) -> dict:
+    """Table 1: each view's found primitives against the joint-based truth,
+    per view and per action, for STSp and for the raw-difference baseline."""
+    true_frames = [(g.start, g.end) for g in truth]
+    labels = [g.label for g in truth]
+    result = {"per_view": {}, "per_action": {}, "per_view_action": {},
+              "baseline_raw_difference": {"per_view": {}}}
+    per_action = {}
+    for view, area in mns.stsp.items():
+        channel = area.channel(area.GetMyContextFromRoot(context))
+        for found, table in ((channel.segmenter_.segments_, result),
+                             (channel.baseline_.segments_,
+                              result["baseline_raw_difference"])):
+            scores = segmentation_scores(true_frames, found)
+            table["per_view"][view] = {
+                "start_accuracy_pct": _mean(scores["start_accuracy_pct"]),
+                "end_accuracy_pct": _mean(scores["end_accuracy_pct"]),
+                "boundary_f1": scores["boundary_f1"],
+                "precision": scores["precision"],
+                "recall": scores["recall"],
+                "mean_abs_error_frames": scores["mean_abs_error_frames"],
+                "found": len(found), "true": len(true_frames)}
+            if table is result:
+                by_label = {}
+                for label, s_acc, e_acc in zip(
+                        labels, scores["start_accuracy_pct"],
+                        scores["end_accuracy_pct"]):
+                    by_label.setdefault(label, ([], []))
+                    by_label[label][0].append(s_acc)
+                    by_label[label][1].append(e_acc)
+                    per_action.setdefault(label, ([], []))
+                    per_action[label][0].append(s_acc)
+                    per_action[label][1].append(e_acc)
+                result["per_view_action"][view] = {
+                    label: {"start_accuracy_pct": _mean(s),
+                            "end_accuracy_pct": _mean(e)}
+                    for label, (s, e) in by_label.items()}
+    result["per_action"] = {
+        label: {"start_accuracy_pct": _mean(s), "end_accuracy_pct": _mean(e)}
+        for label, (s, e) in per_action.items()}
+    return result
+
+
+def report_markdown(report: dict) -> str:
+    """The report's numbers as tables a person reads."""
+    lines = ["# mns-drake run", "",
+             f"Seed {report['seed']}, Drake {report['drake_version']}; "
+             f"{report['timing']['sim_s']:.1f} s simulated in "
+             f"{report['timing']['wall_s']:.1f} s.", ""]
+    seg = report.get("segmentation")
+    if seg:
+        lines += ["## Segmentation (Table 1)", "",
+                  "Per view: STSp's primitives against the joint-based "
+                  "truth; F1 within +/-3 frames.", "",
+                  "| view | start acc % | end acc % | F1 | mean abs error "
+                  "(frames) | raw-difference F1 |", "|---|---|---|---|---|---|"]
+        for view, v in seg["per_view"].items():
+            b = seg["baseline_raw_difference"]["per_view"][view]
+            lines.append(f"| {view} | {v['start_accuracy_pct']:.1f} | "
+                         f"{v['end_accuracy_pct']:.1f} | "
+                         f"{v['boundary_f1']:.3f} | "
+                         f"{v['mean_abs_error_frames']:.2f} | "
+                         f"{b['boundary_f1']:.3f} |")
+        views = list(seg["per_view_action"])
+        lines += ["", "Per action and view: start / end accuracy (%).", "",
+                  "| action | " + " | ".join(views) + " |",
+                  "|---|" + "---|" * len(views)]
+        for label in seg["per_action"]:
+            cells = []
+            for view in views:
+                a = seg["per_view_action"][view].get(label)
+                cells.append(f"{a['start_accuracy_pct']:.1f} / "
+                             f"{a['end_accuracy_pct']:.1f}" if a else "-")
+            lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
         realtime_rate: float = 0.0) -> dict:
     """Runs the babbling phase of ``scenario`` and writes into ``out_dir``.
@@ -137,6 +220,19 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
                                schedule,
                                speed_threshold=g.speed_threshold_rad_s,
                                min_frames=g.min_frames)
+
+    segmentation = score_segmentation(mns, context, truth)
+    (out_dir / "figures").mkdir(exist_ok=True)
+    true_frames = [(g.start, g.end) for g in truth]
+    for view, area in mns.stsp.items():
+        _, zeta = mns.log(context, f"stsp_{view}.significance_ratio")
+        significance_figure(
+            out_dir / "figures" / f"significance_{view}.png", view=view,
+            times=times, zeta=zeta[:, 0], tau=scenario.stsp.tau,
+            true_segments=true_frames,
+            found_segments=area.channel(
+                area.GetMyContextFromRoot(context)).segmenter_.segments_,
+            fps=scenario.camera.fps)
 
     # Frames: every camera at the end of the first raise.
     _, images = snapshots[0]
@@ -182,7 +278,9 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
             "ground_truth_segments": len(truth),
             "commanded_segments": len(commanded),
         },
+        "segmentation": segmentation,
     }
+    _write_atomically(out_dir / "report.md", report_markdown(report).encode())
     _write_atomically(out_dir / "report.json",
                       json.dumps(report, indent=1).encode())
     return report

@@ -32,6 +32,10 @@ from mns_drake.robot.actions import LABELS
 from mns_drake.robot.darwin_op import HEAD_TILT_DEFAULT
 
 
+# STSp's feature blocks, by scenario name.
+FEATURE_BLOCKS = ("inc_ksfa", "linear_sfa", "pca")
+
+
 class ScenarioError(ValueError):
     """A scenario file or field that cannot be used."""
 
@@ -105,15 +109,50 @@ class GroundTruth:
     """The joint-based segmentation that segmentation is scored against."""
     # A frame is moving when some arm joint's sensed speed exceeds this
     # (rad/s); one threshold for every view.
-    speed_threshold_rad_s: float = 0.05
+    speed_threshold_rad_s: float = 0.1
     # Moving runs shorter than this many frames are dropped.
     min_frames: int = 3
 
 
+@dataclasses.dataclass
+class STSp:
+    """STSp, one channel per view: slow features and episodic segmentation.
+
+    The defaults were tuned on diagrams/quick.yaml (see the issue note).
+    """
+    # The feature block: "inc_ksfa" (the paper), "linear_sfa" or "pca".
+    features: str = "inc_ksfa"
+    # Preprocessing: grey, then (optionally) a median filter of this odd
+    # size (0 = none), then area-downsampled to this size, scaled to [0, 1].
+    image_width: int = 40
+    image_height: int = 30
+    median_filter: int = 0
+    # Slow features used for the change delta (l of Eq 12).
+    n_components: int = 16
+    # Inc-KSFA: RBF width (1 / squared distance of [0, 1] images), the
+    # dictionary budget and the residual a frame needs to join it.
+    gamma: float = 0.2
+    max_dictionary: int = 150
+    ald_threshold: float = 0.01
+    # linear_sfa / pca: principal directions tracked.
+    max_rank: int = 60
+    # Whitening floor, relative to the largest singular value.
+    whiten_tol: float = 1e-3
+    # Learning schedule: frame by frame at first, then in blocks.
+    warm_up_frames: int = 150
+    block_frames: int = 10
+    # Segmentation (Eq 13) and its debouncing.
+    tau: float = 0.0125
+    on_frames: int = 2
+    off_frames: int = 4
+    min_frames: int = 6
+
+
 def _default_camera() -> CameraConfig:
-    # 160 x 120 is the Webots DARwIn-OP camera's default: cheap to render in
-    # software (~2 ms a frame) and finer than any STSp input size.
-    return CameraConfig(width=160, height=120,
+    # 320 x 240 is the DARwIn-OP camera's own resolution. At the Webots
+    # default 160 x 120 a limb's first movement stays sub-pixel for longer:
+    # from a side view boundary F1 fell from 0.96 to 0.79 (quick scenario).
+    return CameraConfig(width=320, height=240,
                         focal=CameraConfig.FovDegrees(y=46.0), fps=30.0,
                         background=Rgba(0.55, 0.60, 0.65, 1.0),
                         clipping_near=0.01, z_near=0.05, z_far=5.0)
@@ -144,6 +183,7 @@ class Scenario:
     perspectives: list[Perspective] = dataclasses.field(
         default_factory=_default_perspectives)
     babbling: Babbling = dataclasses.field(default_factory=Babbling)
+    stsp: STSp = dataclasses.field(default_factory=STSp)
     ground_truth: GroundTruth = dataclasses.field(default_factory=GroundTruth)
     # Meshcat: its publish_period sets the replay's frame rate; the LCM
     # fields are unused (Meshcat is driven directly).
@@ -327,6 +367,38 @@ def validate(s: Scenario) -> None:
              "(0, 0.1] rad/s")
     _require(isinstance(g.min_frames, int) and 1 <= g.min_frames <= 30,
              "ground_truth.min_frames", g.min_frames, "1..30")
+    a = s.stsp
+    _require(a.features in FEATURE_BLOCKS, "stsp.features", a.features,
+             " | ".join(FEATURE_BLOCKS))
+    _require(isinstance(a.image_width, int) and 4 <= a.image_width
+             <= c.width, "stsp.image_width", a.image_width,
+             f"4..camera.width ({c.width})")
+    _require(isinstance(a.image_height, int) and 3 <= a.image_height
+             <= c.height, "stsp.image_height", a.image_height,
+             f"3..camera.height ({c.height})")
+    _require(a.median_filter in (0, 3, 5, 7), "stsp.median_filter",
+             a.median_filter, "0 (none), 3, 5 or 7")
+    _require(isinstance(a.n_components, int) and 1 <= a.n_components <= 200,
+             "stsp.n_components", a.n_components, "1..200")
+    _require(_finite(a.gamma) and a.gamma > 0, "stsp.gamma", a.gamma, "> 0")
+    _require(isinstance(a.max_dictionary, int)
+             and 2 <= a.max_dictionary <= 2000, "stsp.max_dictionary",
+             a.max_dictionary, "2..2000")
+    _require(_finite(a.ald_threshold) and 0 < a.ald_threshold < 1,
+             "stsp.ald_threshold", a.ald_threshold, "(0, 1)")
+    _require(isinstance(a.max_rank, int) and 1 <= a.max_rank <= 2000,
+             "stsp.max_rank", a.max_rank, "1..2000")
+    _require(_finite(a.whiten_tol) and 0 < a.whiten_tol < 1,
+             "stsp.whiten_tol", a.whiten_tol, "(0, 1)")
+    _require(isinstance(a.warm_up_frames, int) and a.warm_up_frames >= 0,
+             "stsp.warm_up_frames", a.warm_up_frames, ">= 0")
+    _require(isinstance(a.block_frames, int) and 1 <= a.block_frames <= 100,
+             "stsp.block_frames", a.block_frames, "1..100")
+    _require(_finite(a.tau) and a.tau > 0, "stsp.tau", a.tau, "> 0")
+    for name in ("on_frames", "off_frames", "min_frames"):
+        value = getattr(a, name)
+        _require(isinstance(value, int) and 1 <= value <= 60,
+                 f"stsp.{name}", value, "1..60")
     _require(_finite(s.visualization.publish_period)
              and 1e-3 <= s.visualization.publish_period <= 1.0,
              "visualization.publish_period", s.visualization.publish_period,

@@ -78,7 +78,7 @@ class TestQuickRun(unittest.TestCase):
             255 * np.array(self.scenario.camera.background.rgba[:3]))
         for view in ("v0", "v1", "v2"):
             image = cv2.imread(str(OUT / "frames" / f"{view}.png"))
-            self.assertEqual(image.shape, (120, 160, 3), view)
+            self.assertEqual(image.shape, (240, 320, 3), view)
             rgb = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
             self.assertGreater(foreground_share(rgb, background), 0.03, view)
         self.assertTrue((OUT / "frames" / "contact_sheet.png").is_file())
@@ -92,9 +92,31 @@ class TestQuickRun(unittest.TestCase):
                 travel = np.ptp(tracks[path], axis=0).max()
                 self.assertGreater(travel, 0.1, path)
 
+    def test_segmentation_of_the_rendered_video(self):
+        """Boundary F1 within +/-3 frames against the joint-based truth:
+        >= 0.95 from the self view, >= 0.85 from every other view."""
+        seg = json.loads((OUT / "report.json").read_text())["segmentation"]
+        self.assertEqual(set(seg["per_view"]), {"v0", "v1", "v2"})
+        self.assertGreaterEqual(seg["per_view"]["v0"]["boundary_f1"], 0.95)
+        for view in ("v1", "v2"):
+            self.assertGreaterEqual(seg["per_view"][view]["boundary_f1"],
+                                    0.85, view)
+        for view, v in seg["per_view"].items():
+            self.assertGreater(v["start_accuracy_pct"], 90, view)
+            self.assertGreater(v["end_accuracy_pct"], 90, view)
+        self.assertEqual(set(seg["per_action"]),
+                         {"RAR90", "RAL90", "RRAF90", "LRAF90", "BAR180",
+                          "BAL180"})
+        self.assertIn("v1", seg["baseline_raw_difference"]["per_view"])
+        for view in ("v0", "v1", "v2"):
+            self.assertTrue((OUT / "figures" / f"significance_{view}.png")
+                            .is_file())
+        self.assertIn("| RAR90 |", (OUT / "report.md").read_text())
+
     def test_block_diagram(self):
         dot = (OUT / "diagram.dot").read_text()
-        for name in ("motor_babbling", "camera_v0", "camera_v2", "twin_mirror"):
+        for name in ("motor_babbling", "camera_v0", "camera_v2", "twin_mirror",
+                     "stsp_v0", "stsp_v2"):
             self.assertIn(name, dot)
 
 

@@ -30,7 +30,7 @@ class TestScenario(unittest.TestCase):
         self.assertEqual(s.random_seed, 9)
         self.assertEqual(s.babbling.repetitions, 2)
         self.assertEqual([p.name for p in s.perspectives], ["v1", "v2"])
-        self.assertEqual(s.camera.width, 160)      # from default.yaml
+        self.assertEqual(s.camera.width, 320)      # from default.yaml
 
     def test_unknown_field_is_named_with_the_nearest_valid_name(self):
         with self.assertRaisesRegex(ScenarioError,
@@ -54,6 +54,9 @@ class TestScenario(unittest.TestCase):
             "ground_truth: {speed_threshold_rad_s: 0.5}":
                 "ground_truth.speed_threshold_rad_s",
             "robot: {motion: teleport}": "robot.motion",
+            "stsp: {features: sift}": "stsp.features",
+            "stsp: {tau: -1.0}": "stsp.tau",
+            "stsp: {image_width: 1000}": "stsp.image_width",
         }
         for text, field in cases.items():
             with self.assertRaisesRegex(ScenarioError,

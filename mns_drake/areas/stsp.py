@@ -1,0 +1,117 @@
+"""STSp, the posterior superior temporal sulcus: view-dependent vision.
+
+One STSp channel per camera view, each with its own model (STSp is
+view-dependent). At every camera frame it preprocesses the image (grey,
+optional median filter, area downsampling, scaling to [0, 1]), learns its
+slow features online (Inc-KSFA, Eqs 7-11, or an ablation's block) and
+segments the stream into primitives (Eqs 12-13). The learned model lives in
+the context (abstract state), never on ``self``.
+
+Ports
+-----
+input ``rgba_image``; outputs ``slow_features`` (n_components),
+``significance_ratio`` (zeta of Eq 13), ``segment_state`` (0 idle, 1
+active) and ``segment_index`` (primitives completed).
+"""
+
+from __future__ import annotations
+
+import copy
+
+import cv2
+import numpy as np
+from pydrake.common.value import Value
+from pydrake.systems.framework import LeafSystem
+from pydrake.systems.sensors import ImageRgba8U
+
+from mns_drake.learning.inc_ksfa import (
+    IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA)
+from mns_drake.learning.segmentation import SlowFeatureSegmenter
+
+# Large enough for plots; zeta is infinite only at the very first change.
+_ZETA_CAP = 1e6
+
+
+def make_feature_model(config):
+    """The feature block named by ``config.features`` (an ``STSp``
+    scenario record)."""
+    if config.features == "inc_ksfa":
+        return IncrementalKernelSFA(
+            n_components=config.n_components, gamma=config.gamma,
+            max_dictionary=config.max_dictionary,
+            ald_threshold=config.ald_threshold, whiten_tol=config.whiten_tol)
+    cls = {"linear_sfa": IncrementalLinearSFA, "pca": IncrementalPCA}[
+        config.features]
+    return cls(n_components=config.n_components, whiten_tol=config.whiten_tol,
+               max_rank=config.max_rank)
+
+
+def make_channel(config) -> SlowFeatureSegmenter:
+    return SlowFeatureSegmenter(
+        make_feature_model(config), warm_up_frames=config.warm_up_frames,
+        block_frames=config.block_frames, tau=config.tau,
+        on_frames=config.on_frames, off_frames=config.off_frames,
+        min_frames=config.min_frames)
+
+
+def preprocess(rgba: np.ndarray, config) -> np.ndarray:
+    """Image -> STSp input vector: grey, median filter, downsample, [0, 1]."""
+    grey = cv2.cvtColor(np.ascontiguousarray(rgba), cv2.COLOR_RGBA2GRAY)
+    if config.median_filter:
+        grey = cv2.medianBlur(grey, config.median_filter)
+    small = cv2.resize(grey, (config.image_width, config.image_height),
+                       interpolation=cv2.INTER_AREA)
+    return small.astype(float).ravel() / 255.0
+
+
+class STSp(LeafSystem):
+    """One view's STSp channel (see the module docstring)."""
+
+    def __init__(self, config, *, width: int, height: int, period: float,
+                 view: str = "v0"):
+        super().__init__()
+        self._config = copy.deepcopy(config)
+        self.view = view
+        self.DeclareAbstractInputPort("rgba_image",
+                                      Value(ImageRgba8U(width, height)))
+        self._state_index = self.DeclareAbstractState(
+            Value(make_channel(self._config)))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
+        ticket = {self.abstract_state_ticket(self._state_index)}
+        n = config.n_components
+        self.DeclareVectorOutputPort("slow_features", n, self._calc_features,
+                                     prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort(
+            "significance_ratio", 1,
+            lambda c, o: o.SetAtIndex(0, min(self._channel(c).zeta_,
+                                             _ZETA_CAP)),
+            prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort(
+            "segment_state", 1,
+            lambda c, o: o.SetAtIndex(0, self._channel(c).segmenter_.state_),
+            prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort(
+            "segment_index", 1,
+            lambda c, o: o.SetAtIndex(
+                0, self._channel(c).segmenter_.segment_index),
+            prerequisites_of_calc=ticket)
+
+    def _channel(self, context) -> SlowFeatureSegmenter:
+        return context.get_abstract_state(self._state_index).get_value()
+
+    def channel(self, context) -> SlowFeatureSegmenter:
+        """The learned channel in ``context`` (read only)."""
+        return self._channel(context)
+
+    def _update(self, context, state):
+        image = self.get_input_port().Eval(context)
+        x = preprocess(image.data, self._config)
+        state.get_mutable_abstract_state(self._state_index) \
+            .get_mutable_value().step(x)
+
+    def _calc_features(self, context, output):
+        features = self._channel(context).features_
+        values = np.zeros(output.size())
+        if features is not None:
+            values[:len(features)] = features
+        output.SetFromVector(values)

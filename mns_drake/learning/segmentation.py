@@ -1,0 +1,162 @@
+"""Episodic segmentation (Eqs 12-13): primitives found online in a stream.
+
+The change delta between consecutive frames (Eq 12, computed by the
+feature model) is compared with the mean change so far: the significance
+ratio zeta_t = (t - 1) delta_t / sum_{i<t} delta_i (Eq 13). The running sum
+is kept exactly (one number); the paper's remark that the largest
+eigenvalues of H approximate it is not needed.
+
+On rendered frames a still robot gives delta = 0 exactly, so zeta > tau is
+a motion detector; a primitive starts on a rising and ends on a falling
+edge, debounced: it starts once ``on_frames`` consecutive frames pass tau
+(dated to the first of them) and ends once ``off_frames`` consecutive
+frames fail (dated to the last frame that passed). So starts are known
+``on_frames - 1`` frames and ends ``off_frames`` frames after the fact: that
+is the look-ahead. Runs shorter than ``min_frames`` are dropped.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+IDLE, ACTIVE = 0, 1
+
+
+@dataclasses.dataclass
+class EpisodicSegmenter:
+    """Online start/end detection from a stream of changes delta_t.
+
+    Parameters
+    ----------
+    tau : threshold on the significance ratio (the paper: 0.0125).
+    on_frames, off_frames : debouncing (see the module docstring).
+    min_frames : shortest primitive kept.
+
+    Attributes
+    ----------
+    n_frames_ : frames seen. sum_delta_ : sum of their changes.
+    state_ : IDLE or ACTIVE. segments_ : (start, end) frames, inclusive.
+    """
+    tau: float = 0.0125
+    on_frames: int = 2
+    off_frames: int = 3
+    min_frames: int = 6
+    n_frames_: int = 0
+    sum_delta_: float = 0.0
+    state_: int = IDLE
+    segments_: list = dataclasses.field(default_factory=list)
+    _run: int = 0
+    _start: int = -1
+    _last_above: int = -1
+
+    def significance(self, delta: float) -> float:
+        """zeta of Eq 13 for the next frame's change (inf if nothing has
+        changed before and this does)."""
+        if self.sum_delta_ > 0:
+            return self.n_frames_ * delta / self.sum_delta_
+        return 0.0 if delta == 0 else np.inf
+
+    def update(self, delta: float) -> float:
+        """Takes the next frame's change; returns its zeta."""
+        if not np.isfinite(delta) or delta < 0:
+            raise ValueError(f"delta must be finite and >= 0, not {delta}")
+        zeta = self.significance(delta)
+        t = self.n_frames_
+        self.n_frames_ += 1
+        self.sum_delta_ += delta
+        above = zeta > self.tau
+        if self.state_ == IDLE:
+            self._run = self._run + 1 if above else 0
+            if self._run >= self.on_frames:
+                self.state_, self._run = ACTIVE, 0
+                self._start, self._last_above = t - self.on_frames + 1, t
+        else:
+            if above:
+                self._run, self._last_above = 0, t
+            else:
+                self._run += 1
+                if self._run >= self.off_frames:
+                    if self._last_above - self._start + 1 >= self.min_frames:
+                        self.segments_.append((self._start, self._last_above))
+                    self.state_, self._run = IDLE, 0
+        return zeta
+
+    @property
+    def segment_index(self) -> int:
+        """Primitives completed so far (the current one's index if active)."""
+        return len(self.segments_)
+
+
+def segment_stream(deltas, **kwargs) -> tuple[np.ndarray, list]:
+    """Runs a fresh segmenter over ``deltas``; returns (zeta, segments)."""
+    segmenter = EpisodicSegmenter(**kwargs)
+    zeta = np.array([segmenter.update(float(d)) for d in deltas])
+    return zeta, list(segmenter.segments_)
+
+
+def raw_frame_changes(frames: np.ndarray) -> np.ndarray:
+    """The baseline's delta: squared raw difference of consecutive frames
+    (rows), zero for the first."""
+    frames = np.asarray(frames, float)
+    d = np.zeros(len(frames))
+    d[1:] = np.sum(np.diff(frames, axis=0) ** 2, axis=1)
+    return d
+
+
+class SlowFeatureSegmenter:
+    """STSp's stream: slow features learned online, segmented by Eqs 12-13.
+
+    Each frame x_t (a preprocessed image as a vector) is first learned, so
+    that a pose never seen before already has features, then measured:
+    delta_t = |W^T (z_t - z_{t-1})|^2 (Eq 12) feeds the segmenter. The model
+    is updated frame by frame for the first ``warm_up_frames`` frames, then
+    in blocks of ``block_frames`` (a block update is cheaper, and once the
+    features have settled a few frames of lag cost nothing), except that a
+    novel frame (one that joins the kernel dictionary) is learned at once:
+    a model that has not learned a pose yet is blind to movement there.
+    Beside it runs the plain baseline: the same rule on raw frame
+    differences.
+
+    Parameters
+    ----------
+    model : an estimator of ``mns_drake.learning.inc_ksfa``.
+    segmenter_params : keyword arguments of ``EpisodicSegmenter``.
+    """
+
+    def __init__(self, model, *, warm_up_frames=150, block_frames=10,
+                 **segmenter_params):
+        self.model = model
+        self.warm_up_frames = warm_up_frames
+        self.block_frames = block_frames
+        self.segmenter_ = EpisodicSegmenter(**segmenter_params)
+        self.baseline_ = EpisodicSegmenter(**segmenter_params)
+        self.n_frames_ = 0
+        self.last_frame_ = None
+        self.pending_ = []
+        self.features_ = None
+        self.zeta_ = 0.0
+
+    def step(self, x: np.ndarray) -> None:
+        """Learns and segments the next frame."""
+        x = np.asarray(x, dtype=float).ravel()
+        if not np.all(np.isfinite(x)):
+            raise ValueError("frame holds NaN or infinite values")
+        novel = self.model.is_novel(x)
+        self.pending_.append(x)
+        block = 1 if self.n_frames_ < self.warm_up_frames else \
+            self.block_frames
+        if len(self.pending_) >= block or novel:
+            self.model.partial_fit(np.array(self.pending_))
+            self.pending_ = []
+        if self.last_frame_ is None:
+            delta = raw = 0.0
+        else:
+            delta = self.model.change(self.last_frame_, x)
+            raw = float(np.sum((x - self.last_frame_) ** 2))
+        self.zeta_ = self.segmenter_.update(delta)
+        self.baseline_.update(raw)
+        self.features_ = self.model.transform(x[None])[0]
+        self.last_frame_ = x
+        self.n_frames_ += 1

@@ -1,0 +1,145 @@
+"""The STSp LeafSystem and its stream on synthetic video."""
+
+import unittest
+
+import numpy as np
+from pydrake.common.value import Value
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.sensors import ImageRgba8U
+
+from mns_drake.areas.stsp import STSp, preprocess
+from mns_drake.learning.segmentation import (
+    EpisodicSegmenter, raw_frame_changes, segment_stream)
+from mns_drake.metrics import segmentation_scores
+from mns_drake.scenario import STSp as STSpConfig
+
+W, H, FPS = 80, 60, 30.0
+MOVES = [(20, 40), (70, 95)]     # frames in which the square moves
+
+
+class MovingSquare(LeafSystem):
+    """A grey square that slides right during MOVES, still otherwise."""
+
+    def __init__(self):
+        super().__init__()
+        self.DeclareAbstractOutputPort(
+            "rgba_image", lambda: Value(ImageRgba8U(W, H)), self._calc)
+
+    @staticmethod
+    def position(frame):
+        x = 10.0
+        for s, e in MOVES:
+            x += 25.0 * np.clip((frame - s) / (e - s), 0, 1)
+        return x
+
+    def _calc(self, context, output):
+        frame = int(round(context.get_time() * FPS))
+        image = np.full((H, W, 4), 60, np.uint8)
+        x = self.position(frame)
+        x0 = int(np.floor(x))
+        image[20:40, x0:x0 + 12, :3] = 220
+        # Sub-pixel motion shows in the column the edge is crossing.
+        image[20:40, x0 + 12, :3] = 60 + int(160 * (x - x0))
+        output.get_mutable_value().mutable_data[:] = image
+
+
+def build(config):
+    builder = DiagramBuilder()
+    source = builder.AddSystem(MovingSquare())
+    stsp = builder.AddSystem(STSp(config, width=W, height=H, period=1 / FPS))
+    builder.Connect(source.get_output_port(), stsp.get_input_port())
+    return builder.Build(), stsp
+
+
+class TestSTSpArea(unittest.TestCase):
+    def setUp(self):
+        self.config = STSpConfig(image_width=40, image_height=30,
+                                 warm_up_frames=30, gamma=0.5)
+
+    def test_finds_the_movements_of_a_synthetic_video(self):
+        diagram, stsp = build(self.config)
+        simulator = Simulator(diagram)
+        simulator.AdvanceTo(130 / FPS)
+        context = stsp.GetMyContextFromRoot(simulator.get_context())
+        channel = stsp.channel(context)
+        self.assertEqual(channel.n_frames_, 130)
+        scores = segmentation_scores(MOVES, channel.segmenter_.segments_)
+        self.assertEqual(scores["boundary_f1"], 1.0,
+                         channel.segmenter_.segments_)
+        self.assertEqual(stsp.GetOutputPort("segment_index").Eval(context)[0],
+                         2)
+        self.assertEqual(stsp.GetOutputPort("slow_features").Eval(
+            context).shape, (self.config.n_components,))
+
+    def test_learned_model_lives_in_the_context(self):
+        diagram, stsp = build(self.config)
+        simulator = Simulator(diagram)
+        fresh = diagram.CreateDefaultContext()
+        simulator.AdvanceTo(50 / FPS)
+        learned = stsp.channel(stsp.GetMyContextFromRoot(
+            simulator.get_context()))
+        self.assertEqual(learned.n_frames_, 50)
+        self.assertEqual(stsp.channel(stsp.GetMyContextFromRoot(fresh))
+                         .n_frames_, 0)
+        self.assertFalse(any(k.endswith("_") for k in vars(stsp)))
+        # Simulating again from a fresh context gives the same model.
+        again = Simulator(diagram)
+        again.AdvanceTo(50 / FPS)
+        np.testing.assert_array_equal(
+            stsp.channel(stsp.GetMyContextFromRoot(again.get_context()))
+            .model.W_, learned.model.W_)
+
+    def test_every_feature_block_segments(self):
+        for block in ("linear_sfa", "pca"):
+            config = STSpConfig(image_width=40, image_height=30,
+                                features=block, warm_up_frames=30)
+            diagram, stsp = build(config)
+            simulator = Simulator(diagram)
+            simulator.AdvanceTo(130 / FPS)
+            channel = stsp.channel(stsp.GetMyContextFromRoot(
+                simulator.get_context()))
+            scores = segmentation_scores(MOVES, channel.segmenter_.segments_)
+            self.assertGreaterEqual(scores["boundary_f1"], 0.75, block)
+
+    def test_preprocess(self):
+        rgba = np.zeros((H, W, 4), np.uint8)
+        rgba[:, W // 2:, :3] = 255
+        x = preprocess(rgba, self.config)
+        self.assertEqual(x.shape, (40 * 30,))
+        self.assertAlmostEqual(x.min(), 0.0)
+        self.assertAlmostEqual(x.max(), 1.0)
+
+
+class TestEpisodicSegmenter(unittest.TestCase):
+    def test_eq13_significance_ratio(self):
+        seg = EpisodicSegmenter(tau=0.5)
+        seg.update(0.0)
+        self.assertEqual(seg.update(2.0), np.inf)     # the first change
+        self.assertAlmostEqual(seg.update(1.0), 2 * 1.0 / 2.0)
+        self.assertAlmostEqual(seg.update(3.0), 3 * 3.0 / 3.0)
+
+    def test_debouncing_and_minimum_length(self):
+        deltas = np.zeros(60)
+        deltas[10:30] = 1.0
+        deltas[18] = 0.0               # a one-frame dip: not an end
+        deltas[40] = 1.0               # a one-frame blip: not a start
+        deltas[45:48] = 1.0            # too short to keep
+        _, segments = segment_stream(deltas, tau=0.1, on_frames=2,
+                                     off_frames=3, min_frames=6)
+        self.assertEqual(segments, [(10, 29)])
+
+    def test_raw_frame_changes(self):
+        frames = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 2.0]])
+        np.testing.assert_allclose(raw_frame_changes(frames), [0, 1, 4])
+
+    def test_rejects_bad_delta_and_keeps_state(self):
+        seg = EpisodicSegmenter()
+        seg.update(1.0)
+        with self.assertRaises(ValueError):
+            seg.update(float("nan"))
+        self.assertEqual((seg.n_frames_, seg.sum_delta_), (1, 1.0))
+
+
+if __name__ == "__main__":
+    unittest.main()

@@ -46,6 +46,15 @@ stsp:
   on_frames: 2
   off_frames: 4
   min_frames: 6
+f5:
+  model: tgar_hmm
+  vigilance: 0.85
+  initial_covariance: 0.3
+  covariance_floor: 0.001
+  pi0: 0.1
+  a0: 0.1
+  class_match: 0.3
+  sweep_vigilance: [0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95]
 ground_truth:
   speed_threshold_rad_s: 0.1
   min_frames: 3

@@ -17,6 +17,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
     ConstantVectorSource, LogVectorOutput)
 
+from mns_drake.areas.f5 import F5
 from mns_drake.areas.stsp import STSp
 from mns_drake.robot.actions import Schedule
 from mns_drake.robot.darwin_op import NUM_JOINTS, rest_pose
@@ -39,6 +40,7 @@ class MnsDiagram:
     visualizer: MeshcatVisualizer | None
     # View name -> its STSp channel.
     stsp: dict
+    f5: F5 | None
 
     def log(self, root_context, name: str):
         """(times, values frames x n) of logged signal ``name``."""
@@ -91,6 +93,15 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
             height=scenario.camera.height, period=period, view=view))
         builder.Connect(scene.cameras[view], stsp[view].get_input_port())
 
+    # Add F5: it learns the primitives that the self view's STSp finds.
+    f5 = None
+    if phase == "babbling":
+        f5 = builder.AddNamedSystem("f5", F5(scenario.f5, period=period))
+        builder.Connect(scene.q_sensed["observer"],
+                        f5.GetInputPort("q_sensed"))
+        builder.Connect(stsp["v0"].GetOutputPort("last_segment"),
+                        f5.GetInputPort("segment"))
+
     # Add the loggers, sampled at the camera rate.
     share = builder.AddNamedSystem("foreground_share", ForegroundShare(
         views, width=scenario.camera.width, height=scenario.camera.height,
@@ -106,6 +117,9 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     for view, area in stsp.items():
         for port in ("significance_ratio", "segment_state", "slow_features"):
             signals[f"stsp_{view}.{port}"] = area.GetOutputPort(port)
+    if f5 is not None:
+        for port in ("active_node", "node_count", "motor_class"):
+            signals[f"f5.{port}"] = f5.GetOutputPort(port)
     loggers = {}
     for name, port in signals.items():
         logger = LogVectorOutput(port, builder, publish_period=period)
@@ -131,5 +145,5 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     diagram = builder.Build()
     diagram.set_name(f"mns_{phase}")
     return MnsDiagram(diagram, scene, schedule, phase, loggers, visualizer,
-                      stsp)
+                      stsp, f5)
 

@@ -9,6 +9,7 @@ join as their issues land.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.metadata
 import json
 import os
@@ -23,10 +24,13 @@ from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 
 from mns_drake.build import BuildMnsDiagram, MnsDiagram
-from mns_drake.figures import significance_figure
-from mns_drake.metrics import segmentation_scores
+from mns_drake.areas.f5 import make_repertoire
+from mns_drake.figures import (
+    significance_figure, trajectory_figure, vigilance_figure)
+from mns_drake.metrics import aligned_rms, segmentation_scores
 from mns_drake.robot.actions import Schedule, joint_segments, make_schedule
-from mns_drake.robot.darwin_op import mirror_matrix, rest_pose
+from mns_drake.robot.darwin_op import (
+    ARM_INDICES, ARM_JOINTS, mirror_matrix, rest_pose)
 from mns_drake.scenario import Scenario
 
 REPORT_SCHEMA = 1
@@ -154,6 +158,61 @@ def score_segmentation(mns: MnsDiagram, context, truth) -> dict:
     return result
 
 
+def _label_of(first, last, truth) -> str | None:
+    """The true action overlapping frames [first, last] most, if any."""
+    best, label = 0, None
+    for g in truth:
+        overlap = min(last, g.end) - max(first, g.start) + 1
+        if overlap > best:
+            best, label = overlap, g.label
+    return label
+
+
+def score_f5(mns: MnsDiagram, context, truth, q_sensed, scenario) -> dict:
+    """F5's motor classes against the true actions, regeneration error,
+    and the compression/error sweep over vigilance (Figs 13-14)."""
+    state = mns.f5.state(mns.f5.GetMyContextFromRoot(context))
+    repertoire = state.repertoire
+    segments = [(first, last, c, _label_of(first, last, truth))
+                for first, last, c in state.learned]
+    names = {}
+    for c in range(len(repertoire.classes_)):
+        labels = [lab for _, _, k, lab in segments if k == c and lab]
+        names[c] = max(set(labels), key=labels.count) if labels else None
+    labelled = [(c, lab) for _, _, c, lab in segments if lab]
+    purity = (sum(names[c] == lab for c, lab in labelled) / len(labelled)
+              if labelled else 0.0)
+    arm = q_sensed[:, ARM_INDICES]
+    rms = []
+    for first, last, c, _ in segments:
+        O = arm[first:last + 1]
+        rms.append(aligned_rms(repertoire.classes_[c].generate(len(O)), O))
+    sweep = []
+    for rho in scenario.f5.sweep_vigilance:
+        config = dataclasses.replace(scenario.f5, vigilance=rho)
+        model = make_repertoire(config)
+        for first, last, _, _ in segments:
+            model.learn_segment(arm[first:last + 1])
+        sweep.append({"vigilance": rho, "nodes": model.n_nodes_,
+                      "motor_classes": len(model.classes_),
+                      "compression_ratio": model.compression_ratio(),
+                      "generalization_error": model.generalization_error()})
+    true_actions = {g.label for g in truth}
+    return {
+        "nodes": repertoire.n_nodes_, "states": repertoire.n_nodes_,
+        "motor_classes": len(repertoire.classes_),
+        "true_actions": len(true_actions),
+        "segments_learned": len(segments),
+        "class_purity": purity,
+        "class_names": {str(c): n for c, n in names.items()},
+        "compression_ratio": repertoire.compression_ratio(),
+        "generalization_error": repertoire.generalization_error(),
+        "regeneration_rms_rad": {"mean": _mean(rms),
+                                 "max": float(max(rms)) if rms else 0.0},
+        "vigilance_sweep": sweep,
+    }
+
+
 def report_markdown(report: dict) -> str:
     """The report's numbers as tables a person reads."""
     lines = ["# mns-drake run", "",
@@ -185,6 +244,25 @@ def report_markdown(report: dict) -> str:
                 cells.append(f"{a['start_accuracy_pct']:.1f} / "
                              f"{a['end_accuracy_pct']:.1f}" if a else "-")
             lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    f5 = report.get("f5")
+    if f5:
+        lines += ["", "## F5 (TGAR-HMM)", "",
+                  f"{f5['motor_classes']} motor classes for "
+                  f"{f5['true_actions']} true actions from "
+                  f"{f5['segments_learned']} segments; purity "
+                  f"{100 * f5['class_purity']:.1f} %; {f5['nodes']} nodes; "
+                  f"compression ratio {f5['compression_ratio']:.2f}; "
+                  f"generalisation error {f5['generalization_error']:.4f} "
+                  f"rad; regeneration RMS (after DTW) mean "
+                  f"{f5['regeneration_rms_rad']['mean']:.4f}, max "
+                  f"{f5['regeneration_rms_rad']['max']:.4f} rad.", "",
+                  "| vigilance | nodes | classes | CR | error (rad) |",
+                  "|---|---|---|---|---|"]
+        for row in f5["vigilance_sweep"]:
+            lines.append(f"| {row['vigilance']} | {row['nodes']} | "
+                         f"{row['motor_classes']} | "
+                         f"{row['compression_ratio']:.2f} | "
+                         f"{row['generalization_error']:.4f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -222,6 +300,7 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
                                min_frames=g.min_frames)
 
     segmentation = score_segmentation(mns, context, truth)
+    f5_report = score_f5(mns, context, truth, q_sensed, scenario)
     (out_dir / "figures").mkdir(exist_ok=True)
     true_frames = [(g.start, g.end) for g in truth]
     for view, area in mns.stsp.items():
@@ -233,6 +312,20 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
             found_segments=area.channel(
                 area.GetMyContextFromRoot(context)).segmenter_.segments_,
             fps=scenario.camera.fps)
+
+    vigilance_figure(out_dir / "figures" / "f5_vigilance.png",
+                     f5_report["vigilance_sweep"])
+    f5_state = mns.f5.state(mns.f5.GetMyContextFromRoot(context))
+    if f5_state.learned:
+        first, last, c = f5_state.learned[0]
+        demo = q_sensed[first:last + 1, ARM_INDICES]
+        trajectory_figure(
+            out_dir / "figures" / "f5_generated.png", demonstrated=demo,
+            generated=f5_state.repertoire.classes_[c].generate(len(demo)),
+            joint_names=ARM_JOINTS, fps=scenario.camera.fps,
+            title=f"class {c} "
+                  f"({f5_report['class_names'][str(c)]}): demonstrated "
+                  "(solid) and generated (dashed)")
 
     # Frames: every camera at the end of the first raise.
     _, images = snapshots[0]
@@ -279,6 +372,7 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
             "commanded_segments": len(commanded),
         },
         "segmentation": segmentation,
+        "f5": f5_report,
     }
     _write_atomically(out_dir / "report.md", report_markdown(report).encode())
     _write_atomically(out_dir / "report.json",

@@ -30,3 +30,41 @@ def significance_figure(path, *, view, times, zeta, tau, true_segments,
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def vigilance_figure(path, sweep):
+    """Compression ratio and generalisation error against vigilance, and
+    the number of nodes (the paper's Fig 13)."""
+    rho = [r["vigilance"] for r in sweep]
+    fig, (ax1, ax3) = plt.subplots(1, 2, figsize=(10, 3.5))
+    ax1.plot(rho, [r["compression_ratio"] for r in sweep], "o-",
+             color="tab:blue")
+    ax1.set_xlabel("vigilance")
+    ax1.set_ylabel("compression ratio (samples / nodes)", color="tab:blue")
+    ax2 = ax1.twinx()
+    ax2.plot(rho, [r["generalization_error"] for r in sweep], "s--",
+             color="tab:red")
+    ax2.set_ylabel("generalisation error (rad)", color="tab:red")
+    ax3.plot(rho, [r["nodes"] for r in sweep], "o-", color="black")
+    ax3.set_xlabel("vigilance")
+    ax3.set_ylabel("nodes")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def trajectory_figure(path, *, demonstrated, generated, joint_names, fps,
+                      title):
+    """Demonstrated against generated joint trajectories (Fig 14)."""
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    t = np.arange(len(demonstrated)) / fps
+    for k, name in enumerate(joint_names):
+        line, = ax.plot(t, demonstrated[:, k], lw=1.5, label=name)
+        ax.plot(t, generated[:, k], "--", lw=1.5, color=line.get_color())
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("joint angle (rad)")
+    ax.set_title(title)
+    ax.legend(fontsize=7, ncol=3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -148,6 +148,27 @@ class STSp:
     min_frames: int = 6
 
 
+@dataclasses.dataclass
+class F5:
+    """F5: motor classes by TGAR-HMM on the sensed arm joint angles."""
+    # "tgar_hmm" (the paper).
+    model: str = "tgar_hmm"
+    # TGARM: vigilance rho (Eq 15), initial covariance Y (rad^2, times the
+    # identity; the paper: diag(0.3)) and the covariance floor (rad^2).
+    vigilance: float = 0.85
+    initial_covariance: float = 0.3
+    covariance_floor: float = 1e-3
+    # New states' prior and new edges' transition probability.
+    pi0: float = 0.1
+    a0: float = 0.1
+    # The resonance (Eq 15, geometric mean over a segment's frames) a
+    # segment needs to join a motor class; below it founds a new class.
+    class_match: float = 0.3
+    # Vigilance values of the compression/error sweep (Fig 13).
+    sweep_vigilance: list[float] = dataclasses.field(
+        default_factory=lambda: [0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95])
+
+
 def _default_camera() -> CameraConfig:
     # 320 x 240 is the DARwIn-OP camera's own resolution. At the Webots
     # default 160 x 120 a limb's first movement stays sub-pixel for longer:
@@ -184,6 +205,7 @@ class Scenario:
         default_factory=_default_perspectives)
     babbling: Babbling = dataclasses.field(default_factory=Babbling)
     stsp: STSp = dataclasses.field(default_factory=STSp)
+    f5: F5 = dataclasses.field(default_factory=F5)
     ground_truth: GroundTruth = dataclasses.field(default_factory=GroundTruth)
     # Meshcat: its publish_period sets the replay's frame rate; the LCM
     # fields are unused (Meshcat is driven directly).
@@ -399,6 +421,24 @@ def validate(s: Scenario) -> None:
         value = getattr(a, name)
         _require(isinstance(value, int) and 1 <= value <= 60,
                  f"stsp.{name}", value, "1..60")
+    f = s.f5
+    _require(f.model in ("tgar_hmm",), "f5.model", f.model, "tgar_hmm")
+    _require(_finite(f.vigilance) and 0 < f.vigilance < 1, "f5.vigilance",
+             f.vigilance, "(0, 1)")
+    _require(_finite(f.initial_covariance) and f.initial_covariance > 0,
+             "f5.initial_covariance", f.initial_covariance, "> 0 rad^2")
+    _require(_finite(f.covariance_floor)
+             and 0 < f.covariance_floor <= f.initial_covariance,
+             "f5.covariance_floor", f.covariance_floor,
+             "(0, f5.initial_covariance]")
+    for name in ("pi0", "a0", "class_match"):
+        value = getattr(f, name)
+        _require(_finite(value) and 0 < value < 1, f"f5.{name}", value,
+                 "(0, 1)")
+    _require(len(f.sweep_vigilance) >= 2 and all(
+        _finite(v) and 0 < v < 1 for v in f.sweep_vigilance),
+        "f5.sweep_vigilance", f.sweep_vigilance,
+        "two or more values in (0, 1)")
     _require(_finite(s.visualization.publish_period)
              and 1e-3 <= s.visualization.publish_period <= 1.0,
              "visualization.publish_period", s.visualization.publish_period,

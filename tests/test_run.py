@@ -113,10 +113,28 @@ class TestQuickRun(unittest.TestCase):
                             .is_file())
         self.assertIn("| RAR90 |", (OUT / "report.md").read_text())
 
+    def test_f5_motor_classes(self):
+        """Repetitions share a class, primitives differ (purity, at most
+        1.5x as many classes as actions), regeneration within 0.05 rad,
+        and Fig 13: as vigilance falls, CR rises and the error grows."""
+        f5 = json.loads((OUT / "report.json").read_text())["f5"]
+        self.assertEqual(f5["segments_learned"], 12)
+        self.assertGreaterEqual(f5["class_purity"], 0.95)
+        self.assertLessEqual(f5["motor_classes"], 1.5 * f5["true_actions"])
+        self.assertGreaterEqual(f5["motor_classes"], f5["true_actions"])
+        self.assertLess(f5["regeneration_rms_rad"]["max"], 0.05)
+        sweep = sorted(f5["vigilance_sweep"], key=lambda r: r["vigilance"])
+        cr = [r["compression_ratio"] for r in sweep]
+        err = [r["generalization_error"] for r in sweep]
+        self.assertTrue(all(a > b for a, b in zip(cr, cr[1:])), cr)
+        self.assertTrue(all(a > b for a, b in zip(err, err[1:])), err)
+        for name in ("f5_vigilance.png", "f5_generated.png"):
+            self.assertTrue((OUT / "figures" / name).is_file())
+
     def test_block_diagram(self):
         dot = (OUT / "diagram.dot").read_text()
         for name in ("motor_babbling", "camera_v0", "camera_v2", "twin_mirror",
-                     "stsp_v0", "stsp_v2"):
+                     "stsp_v0", "stsp_v2", "f5"):
             self.assertIn(name, dot)
 
 

@@ -11,7 +11,9 @@ Ports
 -----
 input ``rgba_image``; outputs ``slow_features`` (n_components),
 ``significance_ratio`` (zeta of Eq 13), ``segment_state`` (0 idle, 1
-active) and ``segment_index`` (primitives completed).
+active), ``segment_index`` (primitives completed) and ``last_segment``
+([primitives completed, first frame, last frame] of the latest one, frames
+counted from 0 at t = 0; -1 before any).
 """
 
 from __future__ import annotations
@@ -95,6 +97,14 @@ class STSp(LeafSystem):
             lambda c, o: o.SetAtIndex(
                 0, self._channel(c).segmenter_.segment_index),
             prerequisites_of_calc=ticket)
+
+        self.DeclareVectorOutputPort("last_segment", 3, self._calc_last,
+                                     prerequisites_of_calc=ticket)
+
+    def _calc_last(self, context, output):
+        segments = self._channel(context).segmenter_.segments_
+        start, end = segments[-1] if segments else (-1, -1)
+        output.SetFromVector([len(segments), start, end])
 
     def _channel(self, context) -> SlowFeatureSegmenter:
         return context.get_abstract_state(self._state_index).get_value()

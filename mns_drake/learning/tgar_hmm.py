@@ -18,8 +18,9 @@ along a primitive, or runs it backwards, is unlikely under it.
 joins the class under which its Viterbi path resonates best: its score is
 the match (Eq 15) of the segment's frames with the states of their
 path, the path constrained to start where the class starts and end where
-it ends (the geometric mean over frames). A score below ``class_match``
-founds a new class. Classes never
+it ends (the geometric mean over frames), and its first and last frames
+must pass vigilance against the class's first and last states. A score
+below ``class_match`` founds a new class. Classes never
 share nodes, so learning one never disturbs another.
 """
 
@@ -162,12 +163,21 @@ class TGARHMM:
         """The match (Eq 15) of the frames with their Viterbi states, as the
         geometric mean over frames, exp(-1/2 mean d_M^2): one frame far from
         its state weighs more than in an arithmetic mean. 0 if no path
-        exists."""
+        exists, or if the first or last frame fails the vigilance test
+        against its state under Y (a raise to 90 deg is not the first half
+        of a raise to 180)."""
         O = np.atleast_2d(np.asarray(O, float))
         path, logp = self.decode(O)
         if logp <= _LOG0 / 2:
             return 0.0
         means, chol = self.map_.means_[path], self.map_.cholesky_[path]
+        # The ends must resonate with the states they decode to, under the
+        # initial covariance Y (a node's own covariance may be far tighter
+        # than a few frames' error in where a segment was cut).
+        Y_inv = np.linalg.inv(self.map_.Y_)
+        for o, m in ((O[0], means[0]), (O[-1], means[-1])):
+            if np.exp(-0.5 * (o - m) @ Y_inv @ (o - m)) < self.vigilance:
+                return 0.0
         y = np.linalg.solve(chol, (O - means)[..., None])[..., 0]
         return float(np.exp(-0.5 * np.mean(np.sum(y * y, axis=1))))
 

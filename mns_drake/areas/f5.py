@@ -1,0 +1,106 @@
+"""F5, the ventral premotor area: motor classes learned by TGAR-HMM.
+
+F5 keeps the last few seconds of the observer's sensed arm joint angles.
+When STSp reports a completed primitive (its ``last_segment``), F5 takes
+that primitive's frames, finds its motor class (or founds one) and learns
+it (``MotorClasses``: TGARM structure, Baum-Welch parameters, Eqs 14-22).
+The learned repertoire lives in the context (abstract state).
+
+Ports
+-----
+inputs ``q_sensed`` (20, ROBOTIS order) and ``segment`` ([primitives
+completed, first frame, last frame], from STSp); outputs ``active_node``
+(the most likely node of the current pose, numbered across classes; -1
+before any), ``node_count``, ``motor_class`` (of the last primitive
+learned; -1 before any) and ``class_count``.
+"""
+
+from __future__ import annotations
+
+import collections
+import copy
+import dataclasses
+
+import numpy as np
+from pydrake.common.value import Value
+from pydrake.systems.framework import LeafSystem
+
+from mns_drake.learning.tgar_hmm import MotorClasses
+from mns_drake.robot.darwin_op import ARM_INDICES, NUM_JOINTS
+
+
+@dataclasses.dataclass
+class F5State:
+    """What F5 has learned and what it still needs to see."""
+    repertoire: MotorClasses
+    recent: collections.deque          # (frame, arm joint angles)
+    segments_seen: int = 0
+    last_class: int = -1
+    active_node: int = -1
+    # Each learned segment: (first frame, last frame, class).
+    learned: list = dataclasses.field(default_factory=list)
+
+
+def make_repertoire(config) -> MotorClasses:
+    """F5's estimator from an ``F5`` scenario record."""
+    return MotorClasses(vigilance=config.vigilance,
+                        initial_covariance=config.initial_covariance,
+                        covariance_floor=config.covariance_floor,
+                        pi0=config.pi0, a0=config.a0,
+                        class_match=config.class_match)
+
+
+class F5(LeafSystem):
+    """F5 (see the module docstring)."""
+
+    def __init__(self, config, *, period: float, memory_s: float = 10.0):
+        super().__init__()
+        self._config = copy.deepcopy(config)
+        self._period = period
+        self._memory = int(round(memory_s / period))
+        self.DeclareVectorInputPort("q_sensed", NUM_JOINTS)
+        self.DeclareVectorInputPort("segment", 3)
+        self._state_index = self.DeclareAbstractState(Value(F5State(
+            make_repertoire(self._config),
+            collections.deque(maxlen=self._memory))))
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
+        ticket = {self.abstract_state_ticket(self._state_index)}
+        for name, value in (
+                ("active_node", lambda s: s.active_node),
+                ("node_count", lambda s: s.repertoire.n_nodes_),
+                ("motor_class", lambda s: s.last_class),
+                ("class_count", lambda s: len(s.repertoire.classes_))):
+            self.DeclareVectorOutputPort(
+                name, 1, lambda c, o, value=value: o.SetAtIndex(
+                    0, value(self.state(c))), prerequisites_of_calc=ticket)
+
+    def state(self, context) -> F5State:
+        """The learned state in ``context`` (read only)."""
+        return context.get_abstract_state(self._state_index).get_value()
+
+    def _update(self, context, state):
+        s = state.get_mutable_abstract_state(self._state_index) \
+            .get_mutable_value()
+        frame = int(round(context.get_time() / self._period))
+        q = self.get_input_port(0).Eval(context)[ARM_INDICES]
+        s.recent.append((frame, np.array(q)))
+        completed, first, last = self.get_input_port(1).Eval(context)
+        if int(completed) > s.segments_seen:
+            s.segments_seen = int(completed)
+            O = np.array([q_k for k, q_k in s.recent
+                          if first <= k <= last])
+            if len(O) >= 2:
+                s.last_class = s.repertoire.learn_segment(O)
+                s.learned.append((int(first), int(last), s.last_class))
+        s.active_node = self._active_node(s.repertoire, q)
+
+    @staticmethod
+    def _active_node(repertoire, q) -> int:
+        best, best_ll, offset = -1, -np.inf, 0
+        for model in repertoire.classes_:
+            ll = model.map_.log_likelihood(q)
+            j = int(np.argmax(ll))
+            if ll[j] > best_ll:
+                best, best_ll = offset + j, ll[j]
+            offset += model.n_states_
+        return best

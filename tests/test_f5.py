@@ -1,0 +1,92 @@
+"""The F5 LeafSystem: learns the primitives STSp reports, in its context."""
+
+import unittest
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+
+from mns_drake.areas.f5 import F5
+from mns_drake.robot.actions import make_action, min_jerk
+from mns_drake.robot.darwin_op import NUM_JOINTS
+from mns_drake.scenario import F5 as F5Config
+
+FPS = 30.0
+# Frames of each primitive: RAR180 then its lower, then RAR180 again.
+PLAN = [("RAR180", 10, 50), ("RAL180", 70, 105), ("RAR180", 130, 160)]
+
+
+def joint_angles(frame):
+    q = make_action("RAR180").q_start.copy()
+    for label, first, last in PLAN:
+        a = make_action(label)
+        if frame >= first:
+            s, _ = min_jerk(np.array((frame - first) / (last - first)))
+            q = a.q_start + s * (a.q_end - a.q_start)
+    return q
+
+
+class Demonstrator(LeafSystem):
+    """Feeds F5 the joint angles and the segments STSp would report (each
+    known a few frames after it ended)."""
+
+    def __init__(self):
+        super().__init__()
+        self.DeclareVectorOutputPort("q", NUM_JOINTS, self._q)
+        self.DeclareVectorOutputPort("segment", 3, self._segment)
+
+    @staticmethod
+    def frame(context):
+        return int(round(context.get_time() * FPS))
+
+    def _q(self, context, output):
+        output.SetFromVector(joint_angles(self.frame(context)))
+
+    def _segment(self, context, output):
+        done = [(a, b) for _, a, b in PLAN if b + 4 <= self.frame(context)]
+        output.SetFromVector([len(done), *(done[-1] if done else (-1, -1))])
+
+
+class TestF5(unittest.TestCase):
+    def setUp(self):
+        builder = DiagramBuilder()
+        source = builder.AddSystem(Demonstrator())
+        self.f5 = builder.AddSystem(F5(F5Config(covariance_floor=1e-3),
+                                       period=1 / FPS))
+        builder.Connect(source.GetOutputPort("q"),
+                        self.f5.GetInputPort("q_sensed"))
+        builder.Connect(source.GetOutputPort("segment"),
+                        self.f5.GetInputPort("segment"))
+        self.diagram = builder.Build()
+
+    def test_learns_each_reported_primitive(self):
+        simulator = Simulator(self.diagram)
+        simulator.AdvanceTo(170 / FPS)
+        context = self.f5.GetMyContextFromRoot(simulator.get_context())
+        state = self.f5.state(context)
+        self.assertEqual([(a, b) for a, b, _ in state.learned],
+                         [(a, b) for _, a, b in PLAN])
+        classes = [c for _, _, c in state.learned]
+        self.assertEqual(classes[0], classes[2])      # a repetition
+        self.assertNotEqual(classes[0], classes[1])   # its lower
+        self.assertEqual(self.f5.GetOutputPort("class_count").Eval(context)[0],
+                         2)
+        self.assertEqual(self.f5.GetOutputPort("node_count").Eval(context)[0],
+                         state.repertoire.n_nodes_)
+        self.assertGreaterEqual(
+            self.f5.GetOutputPort("active_node").Eval(context)[0], 0)
+
+    def test_learned_state_lives_in_the_context(self):
+        simulator = Simulator(self.diagram)
+        simulator.AdvanceTo(120 / FPS)
+        fresh = self.f5.GetMyContextFromRoot(
+            self.diagram.CreateDefaultContext())
+        self.assertEqual(self.f5.state(fresh).repertoire.n_nodes_, 0)
+        learned = self.f5.state(self.f5.GetMyContextFromRoot(
+            simulator.get_context()))
+        self.assertEqual(len(learned.learned), 2)
+        self.assertFalse(any(k.endswith("_") for k in vars(self.f5)))
+
+
+if __name__ == "__main__":
+    unittest.main()

@@ -42,9 +42,9 @@ stsp:
   whiten_tol: 0.001
   warm_up_frames: 150
   block_frames: 10
-  tau: 0.0125
-  on_frames: 2
-  off_frames: 4
+  tau: 0.0003
+  on_frames: 1
+  off_frames: 1
   min_frames: 6
 f5:
   model: tgar_hmm

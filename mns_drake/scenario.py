@@ -141,10 +141,14 @@ class STSp:
     # Learning schedule: frame by frame at first, then in blocks.
     warm_up_frames: int = 150
     block_frames: int = 10
-    # Segmentation (Eq 13) and its debouncing.
-    tau: float = 0.0125
-    on_frames: int = 2
-    off_frames: int = 4
+    # Segmentation (Eq 13) and its debouncing. The paper's tau = 0.0125
+    # starts primitives late: a smooth onset changes the image by a sliver
+    # (zeta ~ 1e-4..1e-3 for the first frames). 0.0003 with one frame on
+    # and off scored best over the quick scenario's and a default schedule's
+    # views (the issue note has the sweep).
+    tau: float = 0.0003
+    on_frames: int = 1
+    off_frames: int = 1
     min_frames: int = 6
 
 

@@ -1,5 +1,6 @@
 """The STSp LeafSystem and its stream on synthetic video."""
 
+import copy
 import unittest
 
 import numpy as np
@@ -8,7 +9,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.sensors import ImageRgba8U
 
-from mns_drake.areas.stsp import STSp, preprocess
+from mns_drake.areas.stsp import STSp, make_channel, preprocess
 from mns_drake.learning.segmentation import (
     EpisodicSegmenter, raw_frame_changes, segment_stream)
 from mns_drake.metrics import segmentation_scores
@@ -89,6 +90,19 @@ class TestSTSpArea(unittest.TestCase):
         np.testing.assert_array_equal(
             stsp.channel(stsp.GetMyContextFromRoot(again.get_context()))
             .model.W_, learned.model.W_)
+
+    def test_a_copy_is_independent_of_its_original(self):
+        channel = make_channel(self.config)
+        rng = np.random.default_rng(0)
+        for _ in range(40):
+            channel.step(rng.uniform(size=1200))
+        twin = copy.deepcopy(channel)
+        W, frames = twin.model.W_.copy(), twin.n_frames_
+        for _ in range(40):
+            channel.step(rng.uniform(size=1200))
+        np.testing.assert_array_equal(twin.model.W_, W)
+        self.assertEqual(twin.n_frames_, frames)
+        self.assertFalse(np.array_equal(channel.model.W_, W))
 
     def test_every_feature_block_segments(self):
         for block in ("linear_sfa", "pca"):

@@ -17,7 +17,6 @@ learned; -1 before any) and ``class_count``.
 
 from __future__ import annotations
 
-import collections
 import copy
 import dataclasses
 
@@ -31,14 +30,30 @@ from mns_drake.robot.darwin_op import ARM_INDICES, NUM_JOINTS
 
 @dataclasses.dataclass
 class F5State:
-    """What F5 has learned and what it still needs to see."""
+    """What F5 has learned and what it still needs to see.
+
+    ``recent`` is a ring of the last frames' arm joint angles (row =
+    frame % its length). Copies share the repertoire until one of them
+    learns (copy on write): the framework copies the state at every frame,
+    the repertoire changes once a primitive.
+    """
     repertoire: MotorClasses
-    recent: collections.deque          # (frame, arm joint angles)
+    recent: np.ndarray                 # frames x arm joints
+    recent_frames: np.ndarray          # the frame number of each row
     segments_seen: int = 0
     last_class: int = -1
     active_node: int = -1
     # Each learned segment: (first frame, last frame, class).
     learned: list = dataclasses.field(default_factory=list)
+
+    def __deepcopy__(self, memo):
+        return dataclasses.replace(self, recent=self.recent.copy(),
+                                   recent_frames=self.recent_frames.copy(),
+                                   learned=list(self.learned))
+
+    def learn(self, O) -> int:
+        self.repertoire = copy.deepcopy(self.repertoire)
+        return self.repertoire.learn_segment(O)
 
 
 def make_repertoire(config) -> MotorClasses:
@@ -62,7 +77,8 @@ class F5(LeafSystem):
         self.DeclareVectorInputPort("segment", 3)
         self._state_index = self.DeclareAbstractState(Value(F5State(
             make_repertoire(self._config),
-            collections.deque(maxlen=self._memory))))
+            np.zeros((self._memory, len(ARM_INDICES))),
+            np.full(self._memory, -1))))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
         ticket = {self.abstract_state_ticket(self._state_index)}
         for name, value in (
@@ -83,14 +99,16 @@ class F5(LeafSystem):
             .get_mutable_value()
         frame = int(round(context.get_time() / self._period))
         q = self.get_input_port(0).Eval(context)[ARM_INDICES]
-        s.recent.append((frame, np.array(q)))
+        s.recent[frame % self._memory] = q
+        s.recent_frames[frame % self._memory] = frame
         completed, first, last = self.get_input_port(1).Eval(context)
         if int(completed) > s.segments_seen:
             s.segments_seen = int(completed)
-            O = np.array([q_k for k, q_k in s.recent
-                          if first <= k <= last])
-            if len(O) >= 2:
-                s.last_class = s.repertoire.learn_segment(O)
+            rows = np.flatnonzero((s.recent_frames >= first)
+                                  & (s.recent_frames <= last))
+            rows = rows[np.argsort(s.recent_frames[rows])]
+            if len(rows) >= 2:
+                s.last_class = s.learn(s.recent[rows])
                 s.learned.append((int(first), int(last), s.last_class))
         s.active_node = self._active_node(s.repertoire, q)
 

@@ -295,6 +295,9 @@ class IncrementalKernelSFA(_IncrementalWhitening):
             # The jitter keeps L finite for (near-)duplicate atoms.
             K = self._kernel(D, D) + 1e-10 * np.eye(len(D))
             self.chol_ = np.linalg.cholesky(K)
+            # L^-1 is kept too: a product is much cheaper than a solve.
+            self.chol_inv_ = scipy.linalg.solve_triangular(
+                self.chol_, np.eye(len(D)), lower=True)
         if self.dictionary is not None:
             return
         for x in X:
@@ -307,13 +310,16 @@ class IncrementalKernelSFA(_IncrementalWhitening):
                 L[:m, :m] = self.chol_
                 L[m, :m] = z
                 L[m, m] = np.sqrt(residual)
-                self.chol_ = L
+                L_inv = np.zeros((m + 1, m + 1))
+                L_inv[:m, :m] = self.chol_inv_
+                L_inv[m, :m] = -(z @ self.chol_inv_) / L[m, m]
+                L_inv[m, m] = 1.0 / L[m, m]
+                self.chol_, self.chol_inv_ = L, L_inv
                 self.dictionary_ = np.vstack([self.dictionary_, x])
 
     def _residual(self, x):
         """The ALD residual of frame x and its coordinates z(x)."""
-        k = self._kernel(self.dictionary_, x[None])[:, 0]
-        z = scipy.linalg.solve_triangular(self.chol_, k, lower=True)
+        z = self.chol_inv_ @ self._kernel(self.dictionary_, x[None])[:, 0]
         return 1.0 - z @ z, z
 
     def is_novel(self, x) -> bool:
@@ -325,5 +331,4 @@ class IncrementalKernelSFA(_IncrementalWhitening):
                 > self.ald_threshold)
 
     def _expand(self, X):
-        K = self._kernel(X, self.dictionary_)
-        return scipy.linalg.solve_triangular(self.chol_, K.T, lower=True).T
+        return self._kernel(X, self.dictionary_) @ self.chol_inv_.T

@@ -17,6 +17,7 @@ is the look-ahead. Runs shorter than ``min_frames`` are dropped.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 
 import numpy as np
@@ -123,7 +124,22 @@ class SlowFeatureSegmenter:
     ----------
     model : an estimator of ``mns_drake.learning.inc_ksfa``.
     segmenter_params : keyword arguments of ``EpisodicSegmenter``.
+
+    Copies share the model until one of them learns (copy on write): the
+    systems framework copies a LeafSystem's state at every event, and the
+    model changes only once a block.
     """
+
+    def __deepcopy__(self, memo):
+        other = copy.copy(self)
+        other.segmenter_ = copy.copy(self.segmenter_)
+        other.segmenter_.segments_ = list(self.segmenter_.segments_)
+        other.baseline_ = copy.copy(self.baseline_)
+        other.baseline_.segments_ = list(self.baseline_.segments_)
+        other.pending_ = list(self.pending_)
+        other._model_shared = True
+        self._model_shared = True
+        return other
 
     def __init__(self, model, *, warm_up_frames=150, block_frames=10,
                  **segmenter_params):
@@ -148,6 +164,9 @@ class SlowFeatureSegmenter:
         block = 1 if self.n_frames_ < self.warm_up_frames else \
             self.block_frames
         if len(self.pending_) >= block or novel:
+            if getattr(self, "_model_shared", False):
+                self.model = copy.deepcopy(self.model)
+                self._model_shared = False
             self.model.partial_fit(np.array(self.pending_))
             self.pending_ = []
         if self.last_frame_ is None:

@@ -1,0 +1,96 @@
+"""TGAR-AM: the Topological Gaussian Adaptive Resonance Associative Memory.
+
+Two layers (the paper's "Visuomotor Associative Memory", Algorithm 2,
+Eqs 23-24):
+
+- The memory layer holds one sub-network per class label: a TGARM whose
+  nodes and temporal edges (with the transition structure of a TGAR-HMM,
+  ``learning/tgar_hmm.py``) encode that label's sequences. A new label gets
+  a new sub-network; learning one label never touches another's.
+- The association layer has a node per class and directed edges from key
+  class (e.g. a visual class) to response class (e.g. a motor class),
+  counted over the pairs seen together.
+
+Auto-associative recall (Algorithm 2). As printed, step 7 compares
+|V|^2 - 2 G_k(V) = |V - N_k|^2, a squared distance, with the vigilance
+rho of Eq 23, a number in (0, 1): different units, and the sentence
+before Eq 23 says the opposite of step 7. The sound reading used here
+(paper_notes.md): a frame is recalled by a node when it passes that node's
+vigilance test, exp(-1/2 d_M^2) >= rho (Mahalanobis under the node's
+covariance), and a *sequence* is recalled by the sub-network under which
+its frames, aligned to the sub-network's temporal path, resonate best
+(``TGARHMM.resonance``); below ``recall_match`` the outcome is an explicit
+failure. Aligning the whole sequence is what tells a raise from its lower:
+the same poses in the opposite order have no path.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mns_drake.learning.tgar_hmm import TGARHMM
+
+FAILED = None
+
+
+class TGARAM:
+    """Memory layer (a sub-network per label) and association layer.
+
+    Parameters
+    ----------
+    vigilance, initial_covariance, covariance_floor : of each sub-network's
+        TGARM.
+    recall_match : the resonance a sequence needs to be recalled.
+
+    Attributes
+    ----------
+    memory_ : dict label -> TGARHMM sub-network.
+    associations_ : dict key label -> dict response label -> count.
+    """
+
+    def __init__(self, *, vigilance=0.85, initial_covariance=0.3,
+                 covariance_floor=1e-4, recall_match=0.3):
+        self.vigilance = vigilance
+        self.initial_covariance = initial_covariance
+        self.covariance_floor = covariance_floor
+        self.recall_match = recall_match
+        self.memory_ = {}
+        self.associations_ = {}
+
+    def memorize(self, V, label) -> None:
+        """Learns a sequence of vectors V (rows) into ``label``'s
+        sub-network, creating it for a new label."""
+        V = np.atleast_2d(np.asarray(V, float))
+        if not np.all(np.isfinite(V)) or len(V) < 2:
+            raise ValueError("memorize: a sequence needs >= 2 finite rows")
+        if label not in self.memory_:
+            self.memory_[label] = TGARHMM(
+                vigilance=self.vigilance,
+                initial_covariance=self.initial_covariance,
+                covariance_floor=self.covariance_floor)
+        self.memory_[label].partial_fit(V)
+
+    def associate(self, key, response) -> None:
+        """Adds (or strengthens) the edge key class -> response class."""
+        responses = self.associations_.setdefault(key, {})
+        responses[response] = responses.get(response, 0) + 1
+
+    def recall_auto(self, V):
+        """(label, resonance) of the sub-network that recalls sequence V,
+        or (FAILED, best resonance) when none reaches ``recall_match``."""
+        V = np.atleast_2d(np.asarray(V, float))
+        if not self.memory_ or not np.all(np.isfinite(V)) or len(V) < 2:
+            return FAILED, 0.0
+        scores = {label: m.resonance(V) for label, m in self.memory_.items()}
+        label = max(scores, key=scores.get)
+        if scores[label] < self.recall_match:
+            return FAILED, scores[label]
+        return label, scores[label]
+
+    def recall_hetero(self, key):
+        """The response class most often associated with ``key`` (FAILED if
+        none)."""
+        responses = self.associations_.get(key)
+        if not responses:
+            return FAILED
+        return max(responses, key=responses.get)

@@ -1,0 +1,64 @@
+"""TGAR-AM: memory layer, association layer, auto- and hetero-recall."""
+
+import copy
+import unittest
+
+import numpy as np
+
+from mns_drake.learning.tgar_am import FAILED, TGARAM
+
+
+def sequence(start, end, n, noise=0.0, rng=None):
+    s = np.linspace(0, 1, n)[:, None]
+    V = np.asarray(start) + s * (np.asarray(end) - np.asarray(start))
+    return V + (rng.normal(0, noise, V.shape) if noise else 0)
+
+
+class TestTGARAM(unittest.TestCase):
+    def setUp(self):
+        self.rng = np.random.default_rng(0)
+        self.am = TGARAM(covariance_floor=1e-3)
+        # Two visual classes that share poses in opposite orders, one apart.
+        self.up = ([0, 0, 0], [2, 2, 0])
+        self.side = ([0, 0, 0], [0, -2, 2])
+        for _ in range(3):
+            self.am.memorize(sequence(*self.up, 40, 0.01, self.rng), "up")
+            self.am.memorize(sequence(*self.up[::-1], 40, 0.01, self.rng),
+                             "down")
+            self.am.memorize(sequence(*self.side, 40, 0.01, self.rng), "side")
+        for key, response in (("up", "RAISE"), ("down", "LOWER"),
+                              ("side", "SIDE"), ("up", "RAISE")):
+            self.am.associate(key, response)
+
+    def test_auto_recall_tells_a_raise_from_its_lower(self):
+        self.assertEqual(self.am.recall_auto(sequence(*self.up, 55))[0], "up")
+        self.assertEqual(self.am.recall_auto(
+            sequence(*self.up[::-1], 30))[0], "down")
+        self.assertEqual(self.am.recall_auto(sequence(*self.side, 45))[0],
+                         "side")
+
+    def test_unknown_sequence_fails_explicitly(self):
+        label, score = self.am.recall_auto(sequence([5, 5, 5], [7, 3, 5], 40))
+        self.assertIs(label, FAILED)
+        self.assertLess(score, self.am.recall_match)
+        self.assertIs(TGARAM().recall_auto(np.zeros((5, 3)))[0], FAILED)
+
+    def test_hetero_recall(self):
+        self.assertEqual(self.am.recall_hetero("up"), "RAISE")
+        self.assertEqual(self.am.recall_hetero("down"), "LOWER")
+        self.assertIs(self.am.recall_hetero("nothing"), FAILED)
+
+    def test_a_new_label_leaves_the_others_untouched(self):
+        before = copy.deepcopy(self.am.memory_)
+        self.am.memorize(sequence([1, 1, 1], [3, 0, 1], 40), "new")
+        for label, model in before.items():
+            np.testing.assert_array_equal(self.am.memory_[label].map_.means_,
+                                          model.map_.means_)
+            np.testing.assert_array_equal(self.am.memory_[label].transmat_,
+                                          model.transmat_)
+        self.assertEqual(self.am.recall_auto(sequence([1, 1, 1], [3, 0, 1],
+                                                      35))[0], "new")
+
+
+if __name__ == "__main__":
+    unittest.main()

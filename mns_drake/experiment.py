@@ -207,8 +207,11 @@ def score_f5(mns: MnsDiagram, context, truth, q_sensed, scenario) -> dict:
         "class_names": {str(c): n for c, n in names.items()},
         "compression_ratio": repertoire.compression_ratio(),
         "generalization_error": repertoire.generalization_error(),
-        "regeneration_rms_rad": {"mean": _mean(rms),
-                                 "max": float(max(rms)) if rms else 0.0},
+        "regeneration_rms_rad": {
+            "mean": _mean(rms),
+            "median": float(np.median(rms)) if rms else 0.0,
+            "max": float(max(rms)) if rms else 0.0,
+            "share_below_0_05": _mean([r < 0.05 for r in rms])},
         "vigilance_sweep": sweep,
     }
 
@@ -253,9 +256,12 @@ def report_markdown(report: dict) -> str:
                   f"{100 * f5['class_purity']:.1f} %; {f5['nodes']} nodes; "
                   f"compression ratio {f5['compression_ratio']:.2f}; "
                   f"generalisation error {f5['generalization_error']:.4f} "
-                  f"rad; regeneration RMS (after DTW) mean "
+                  f"rad; regeneration RMS (after DTW) median "
+                  f"{f5['regeneration_rms_rad']['median']:.4f}, mean "
                   f"{f5['regeneration_rms_rad']['mean']:.4f}, max "
-                  f"{f5['regeneration_rms_rad']['max']:.4f} rad.", "",
+                  f"{f5['regeneration_rms_rad']['max']:.4f} rad; "
+                  f"{100 * f5['regeneration_rms_rad']['share_below_0_05']:.1f}"
+                  " % of segments below 0.05 rad.", "",
                   "| vigilance | nodes | classes | CR | error (rad) |",
                   "|---|---|---|---|---|"]
         for row in f5["vigilance_sweep"]:

@@ -50,7 +50,7 @@ f5:
   model: tgar_hmm
   vigilance: 0.85
   initial_covariance: 0.3
-  covariance_floor: 0.001
+  covariance_floor: 0.01
   pi0: 0.1
   a0: 0.1
   class_match: 0.3

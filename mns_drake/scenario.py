@@ -161,7 +161,7 @@ class F5:
     # identity; the paper: diag(0.3)) and the covariance floor (rad^2).
     vigilance: float = 0.85
     initial_covariance: float = 0.3
-    covariance_floor: float = 1e-3
+    covariance_floor: float = 0.01
     # New states' prior and new edges' transition probability.
     pi0: float = 0.1
     a0: float = 0.1

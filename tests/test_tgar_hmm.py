@@ -147,7 +147,7 @@ class TestTGARHMM(unittest.TestCase):
     def test_left_to_right(self):
         model = TGARHMM().partial_fit(demonstration("RAR180", 60))
         A = model.transmat_
-        earlier = model.phase_[None, :] < model.phase_[:, None] - 1e-9
+        earlier = model.phase_[None, :] < model.phase_[:, None] - 0.05
         self.assertTrue(np.all(A[earlier] == 0))
         np.testing.assert_allclose(A.sum(axis=1), 1.0)
         path = model.state_path()

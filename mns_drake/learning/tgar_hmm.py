@@ -34,6 +34,8 @@ from mns_drake.learning.hmm import baum_welch_step, forward_backward, viterbi
 from mns_drake.learning.tgarm import TGARM
 
 _LOG0 = -1e300
+# How much earlier (in phase, 0..1) a state may be and still be entered.
+_PHASE_MARGIN = 0.05
 
 
 def _log(x):
@@ -49,8 +51,6 @@ class TGARHMM:
     vigilance, initial_covariance, covariance_floor : of the TGARM.
     pi0, a0 : prior and transition probabilities given to new states and
         edges.
-    min_boundary_prob : decoding starts (ends) only in states whose prior
-        (end probability) is at least this.
 
     Attributes
     ----------
@@ -59,14 +59,12 @@ class TGARHMM:
     """
 
     def __init__(self, *, vigilance=0.85, initial_covariance=0.3,
-                 covariance_floor=1e-4, pi0=0.1, a0=0.1,
-                 min_boundary_prob=0.01):
+                 covariance_floor=1e-4, pi0=0.1, a0=0.1):
         self.vigilance = vigilance
         self.initial_covariance = initial_covariance
         self.covariance_floor = covariance_floor
         self.pi0 = pi0
         self.a0 = a0
-        self.min_boundary_prob = min_boundary_prob
 
     @property
     def n_states_(self) -> int:
@@ -91,14 +89,17 @@ class TGARHMM:
         for i, j in edges:
             if A[i, j] == 0:
                 A[i, j] = self.a0
-        # Left to right: no transition to a state of earlier phase.
-        A[self.phase_[None, :] < self.phase_[:, None] - 1e-9] = 0.0
+        # Left to right: no transition to a state of clearly earlier phase
+        # (the margin tolerates jitter between neighbouring nodes).
+        A[self.phase_[None, :] < self.phase_[:, None] - _PHASE_MARGIN] = 0.0
         A[np.arange(n), np.arange(n)] = np.maximum(np.diag(A), self.a0 * 1e-3)
         self.transmat_ = A / A.sum(axis=1, keepdims=True)
         self.startprob_ /= self.startprob_.sum()
         self.end_counts_ = np.r_[self.end_counts_, np.zeros(n - n_old)]
         self.end_counts_[winners[-1]] += 1
         self.endprob_ = self.end_counts_ / self.end_counts_.sum()
+        self.start_counts_ = np.r_[self.start_counts_, np.zeros(n - n_old)]
+        self.start_counts_[winners[0]] += 1
 
     def log_emissions(self, O) -> np.ndarray:
         """log b_j(O_t) for every frame and state (T x n)."""
@@ -117,6 +118,7 @@ class TGARHMM:
             self.startprob_ = np.zeros(0)
             self.transmat_ = np.zeros((0, 0))
             self.end_counts_ = np.zeros(0)
+            self.start_counts_ = np.zeros(0)
             self._phase_sum = np.zeros(0)
             self._phase_count = np.zeros(0, int)
             self.n_sequences_ = 0
@@ -150,13 +152,13 @@ class TGARHMM:
 
     def decode(self, O):
         """Viterbi path and its log prob, constrained to start in a state
-        where the model's sequences start and end in one where they end
-        (prior or end probability >= ``min_boundary_prob``)."""
+        where the model's training sequences started and to end in one
+        where they ended (the prior pi weighs the starts)."""
         log_b = self.log_emissions(np.atleast_2d(O))
-        log_b[-1] += np.where(self.endprob_ >= self.min_boundary_prob,
-                              _log(self.endprob_), _LOG0)
-        log_pi = np.where(self.startprob_ >= self.min_boundary_prob,
-                          _log(self.startprob_), _LOG0)
+        log_b[-1] += np.where(self.end_counts_ > 0, _log(self.endprob_),
+                              _LOG0)
+        log_pi = np.where(self.start_counts_ > 0,
+                          _log(np.maximum(self.startprob_, 1e-12)), _LOG0)
         return viterbi(log_b, log_pi, _log(self.transmat_))
 
     def resonance(self, O) -> float:

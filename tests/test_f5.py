@@ -30,8 +30,9 @@ class Demonstrator(LeafSystem):
     """Feeds F5 the joint angles and the segments STSp would report (each
     known a few frames after it ended)."""
 
-    def __init__(self):
+    def __init__(self, bad=()):
         super().__init__()
+        self._bad = set(bad)
         self.DeclareVectorOutputPort("q", NUM_JOINTS, self._q)
         self.DeclareVectorOutputPort("segment", 3, self._segment)
 
@@ -40,7 +41,10 @@ class Demonstrator(LeafSystem):
         return int(round(context.get_time() * FPS))
 
     def _q(self, context, output):
-        output.SetFromVector(joint_angles(self.frame(context)))
+        q = joint_angles(self.frame(context))
+        if self.frame(context) in self._bad:
+            q[2] = np.nan if self.frame(context) % 2 else 40.0
+        output.SetFromVector(q)
 
     def _segment(self, context, output):
         done = [(a, b) for _, a, b in PLAN if b + 4 <= self.frame(context)]
@@ -48,9 +52,9 @@ class Demonstrator(LeafSystem):
 
 
 class TestF5(unittest.TestCase):
-    def setUp(self):
+    def setUp(self, bad=()):
         builder = DiagramBuilder()
-        source = builder.AddSystem(Demonstrator())
+        source = builder.AddSystem(Demonstrator(bad))
         self.f5 = builder.AddSystem(F5(F5Config(covariance_floor=1e-3),
                                        period=1 / FPS))
         builder.Connect(source.GetOutputPort("q"),
@@ -75,6 +79,23 @@ class TestF5(unittest.TestCase):
                          state.repertoire.n_nodes_)
         self.assertGreaterEqual(
             self.f5.GetOutputPort("active_node").Eval(context)[0], 0)
+
+    def test_nan_and_out_of_limit_angles_are_skipped_and_never_learned(self):
+        clean = Simulator(self.diagram)
+        clean.AdvanceTo(170 / FPS)
+        clean_state = self.f5.state(self.f5.GetMyContextFromRoot(
+            clean.get_context()))
+        self.setUp(bad=(30, 31, 80))
+        simulator = Simulator(self.diagram)
+        simulator.AdvanceTo(170 / FPS)
+        state = self.f5.state(self.f5.GetMyContextFromRoot(
+            simulator.get_context()))
+        self.assertEqual(state.rejected_frames, 3)
+        self.assertEqual([c for _, _, c in state.learned],
+                         [c for _, _, c in clean_state.learned])
+        for model in state.repertoire.classes_:
+            self.assertTrue(np.all(np.isfinite(model.map_.means_)))
+            self.assertLess(np.abs(model.map_.means_).max(), 3.2)
 
     def test_learned_state_lives_in_the_context(self):
         simulator = Simulator(self.diagram)

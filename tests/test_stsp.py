@@ -9,7 +9,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.sensors import ImageRgba8U
 
-from mns_drake.areas.stsp import STSp, make_channel, preprocess
+from mns_drake.areas.stsp import (
+    STSp, frame_problem, make_channel, preprocess)
 from mns_drake.learning.segmentation import (
     EpisodicSegmenter, raw_frame_changes, segment_stream)
 from mns_drake.metrics import segmentation_scores
@@ -20,10 +21,12 @@ MOVES = [(20, 40), (70, 95)]     # frames in which the square moves
 
 
 class MovingSquare(LeafSystem):
-    """A grey square that slides right during MOVES, still otherwise."""
+    """A grey square that slides right during MOVES, still otherwise;
+    ``bad`` frames come out all black (a dead camera)."""
 
-    def __init__(self):
+    def __init__(self, bad=()):
         super().__init__()
+        self._bad = set(bad)
         self.DeclareAbstractOutputPort(
             "rgba_image", lambda: Value(ImageRgba8U(W, H)), self._calc)
 
@@ -42,12 +45,14 @@ class MovingSquare(LeafSystem):
         image[20:40, x0:x0 + 12, :3] = 220
         # Sub-pixel motion shows in the column the edge is crossing.
         image[20:40, x0 + 12, :3] = 60 + int(160 * (x - x0))
+        if frame in self._bad:
+            image[:] = 0
         output.get_mutable_value().mutable_data[:] = image
 
 
-def build(config):
+def build(config, bad=()):
     builder = DiagramBuilder()
-    source = builder.AddSystem(MovingSquare())
+    source = builder.AddSystem(MovingSquare(bad))
     stsp = builder.AddSystem(STSp(config, width=W, height=H, period=1 / FPS))
     builder.Connect(source.get_output_port(), stsp.get_input_port())
     return builder.Build(), stsp
@@ -103,6 +108,36 @@ class TestSTSpArea(unittest.TestCase):
         np.testing.assert_array_equal(twin.model.W_, W)
         self.assertEqual(twin.n_frames_, frames)
         self.assertFalse(np.array_equal(channel.model.W_, W))
+
+    def test_bad_frames_are_skipped_counted_and_never_learned(self):
+        diagram, stsp = build(self.config, bad=(60, 61))
+        simulator = Simulator(diagram)
+        context = stsp.GetMyContextFromRoot(simulator.get_context())
+        simulator.AdvanceTo(59.5 / FPS)
+        before = copy.deepcopy(stsp.channel(context))
+        simulator.AdvanceTo(61.5 / FPS)
+        after = stsp.channel(context)
+        self.assertEqual(after.rejected_frames_, 2)
+        self.assertEqual(after.n_frames_, before.n_frames_ + 2)
+        self.assertEqual(after.model.n_samples_seen_,
+                         before.model.n_samples_seen_)
+        np.testing.assert_array_equal(after.model.W_, before.model.W_)
+        np.testing.assert_array_equal(after.last_frame_, before.last_frame_)
+        self.assertEqual(len(after.pending_), len(before.pending_))
+        simulator.AdvanceTo(130 / FPS)
+        scores = segmentation_scores(
+            MOVES, stsp.channel(context).segmenter_.segments_)
+        self.assertEqual(scores["boundary_f1"], 1.0)
+
+    def test_frame_problems(self):
+        ok = np.zeros((H, W, 4), np.uint8)
+        ok[0, 0] = 9
+        self.assertIsNone(frame_problem(ok, (H, W)))
+        self.assertEqual(frame_problem(np.zeros((0, 0, 4), np.uint8),
+                                       (H, W)), "empty")
+        self.assertIn("size", frame_problem(ok[:10], (H, W)))
+        self.assertEqual(frame_problem(np.zeros((H, W, 4), np.uint8),
+                                       (H, W)), "all one colour")
 
     def test_every_feature_block_segments(self):
         for block in ("linear_sfa", "pca"):

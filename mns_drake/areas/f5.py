@@ -13,6 +13,9 @@ completed, first frame, last frame], from STSp); outputs ``active_node``
 (the most likely node of the current pose, numbered across classes; -1
 before any), ``node_count``, ``motor_class`` (of the last primitive
 learned; -1 before any) and ``class_count``.
+
+Joint angles that are NaN or beyond any joint's limits are skipped and
+counted (``F5State.rejected_frames``), never learned.
 """
 
 from __future__ import annotations
@@ -41,6 +44,7 @@ class F5State:
     recent: np.ndarray                 # frames x arm joints
     recent_frames: np.ndarray          # the frame number of each row
     segments_seen: int = 0
+    rejected_frames: int = 0
     last_class: int = -1
     active_node: int = -1
     # Each learned segment: (first frame, last frame, class).
@@ -63,6 +67,10 @@ def make_repertoire(config) -> MotorClasses:
                         covariance_floor=config.covariance_floor,
                         pi0=config.pi0, a0=config.a0,
                         class_match=config.class_match)
+
+
+# No DARwIn-OP joint reaches beyond this (rad): a larger angle is a fault.
+_Q_MAX = 3.2
 
 
 class F5(LeafSystem):
@@ -98,9 +106,16 @@ class F5(LeafSystem):
         s = state.get_mutable_abstract_state(self._state_index) \
             .get_mutable_value()
         frame = int(round(context.get_time() / self._period))
-        q = self.get_input_port(0).Eval(context)[ARM_INDICES]
-        s.recent[frame % self._memory] = q
-        s.recent_frames[frame % self._memory] = frame
+        q_all = self.get_input_port(0).Eval(context)
+        q = q_all[ARM_INDICES]
+        if np.all(np.isfinite(q_all)) and np.all(np.abs(q_all) <= _Q_MAX):
+            s.recent[frame % self._memory] = q
+            s.recent_frames[frame % self._memory] = frame
+        else:
+            # Never learned: the frame stays missing from the ring.
+            s.rejected_frames += 1
+            s.recent_frames[frame % self._memory] = -1
+            q = None
         completed, first, last = self.get_input_port(1).Eval(context)
         if int(completed) > s.segments_seen:
             s.segments_seen = int(completed)
@@ -110,7 +125,8 @@ class F5(LeafSystem):
             if len(rows) >= 2:
                 s.last_class = s.learn(s.recent[rows])
                 s.learned.append((int(first), int(last), s.last_class))
-        s.active_node = self._active_node(s.repertoire, q)
+        if q is not None:
+            s.active_node = self._active_node(s.repertoire, q)
 
     @staticmethod
     def _active_node(repertoire, q) -> int:

@@ -14,6 +14,9 @@ input ``rgba_image``; outputs ``slow_features`` (n_components),
 active), ``segment_index`` (primitives completed) and ``last_segment``
 ([primitives completed, first frame, last frame] of the latest one, frames
 counted from 0 at t = 0; -1 before any).
+
+A frame that is empty, of the wrong size or all one colour is skipped and
+counted (``rejected_frames_`` of the channel), never learned.
 """
 
 from __future__ import annotations
@@ -56,6 +59,18 @@ def make_channel(config) -> SlowFeatureSegmenter:
         min_frames=config.min_frames)
 
 
+def frame_problem(rgba: np.ndarray, size) -> str | None:
+    """Why a camera frame cannot be used (None if it can): empty, of the
+    wrong size (rows, columns), or all one colour (a dead camera)."""
+    if rgba.size == 0:
+        return "empty"
+    if rgba.shape[:2] != tuple(size) or rgba.ndim != 3:
+        return f"size {rgba.shape[:2]} is not {tuple(size)}"
+    if not np.any(rgba[..., :3] != rgba[0, 0, :3]):
+        return "all one colour"
+    return None
+
+
 def preprocess(rgba: np.ndarray, config) -> np.ndarray:
     """Image -> STSp input vector: grey, median filter, downsample, [0, 1]."""
     grey = cv2.cvtColor(np.ascontiguousarray(rgba), cv2.COLOR_RGBA2GRAY)
@@ -74,6 +89,7 @@ class STSp(LeafSystem):
         super().__init__()
         self._config = copy.deepcopy(config)
         self.view = view
+        self._size = (height, width)
         self.DeclareAbstractInputPort("rgba_image",
                                       Value(ImageRgba8U(width, height)))
         self._state_index = self.DeclareAbstractState(
@@ -114,10 +130,13 @@ class STSp(LeafSystem):
         return self._channel(context)
 
     def _update(self, context, state):
-        image = self.get_input_port().Eval(context)
-        x = preprocess(image.data, self._config)
-        state.get_mutable_abstract_state(self._state_index) \
-            .get_mutable_value().step(x)
+        channel = state.get_mutable_abstract_state(self._state_index) \
+            .get_mutable_value()
+        image = self.get_input_port().Eval(context).data
+        if frame_problem(image, self._size) is not None:
+            channel.reject()
+            return
+        channel.step(preprocess(image, self._config))
 
     def _calc_features(self, context, output):
         features = self._channel(context).features_

@@ -84,6 +84,12 @@ class EpisodicSegmenter:
                     self.state_, self._run = IDLE, 0
         return zeta
 
+    def skip(self) -> None:
+        """Counts a frame that could not be used: time moves on, the
+        decision state and the running mean stay as they were."""
+        self.n_frames_ += 1
+        self.sum_delta_ += self.sum_delta_ / max(self.n_frames_ - 1, 1)
+
     @property
     def segment_index(self) -> int:
         """Primitives completed so far (the current one's index if active)."""
@@ -153,6 +159,15 @@ class SlowFeatureSegmenter:
         self.pending_ = []
         self.features_ = None
         self.zeta_ = 0.0
+        self.rejected_frames_ = 0
+
+    def reject(self) -> None:
+        """Skips a frame that failed its checks: nothing is learned, the
+        segmenters only count it (so frame numbers stay those of time)."""
+        self.rejected_frames_ += 1
+        self.segmenter_.skip()
+        self.baseline_.skip()
+        self.n_frames_ += 1
 
     def step(self, x: np.ndarray) -> None:
         """Learns and segments the next frame."""

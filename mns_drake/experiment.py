@@ -379,6 +379,11 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
         },
         "segmentation": segmentation,
         "f5": f5_report,
+        "rejected_inputs": {
+            "camera_frames": {
+                view: area.channel(area.GetMyContextFromRoot(context))
+                .rejected_frames_ for view, area in mns.stsp.items()},
+            "joint_frames": f5_state.rejected_frames},
     }
     _write_atomically(out_dir / "report.md", report_markdown(report).encode())
     _write_atomically(out_dir / "report.json",

@@ -62,6 +62,9 @@ class TestQuickRun(unittest.TestCase):
         self.assertEqual(set(babbling["views"]), {"v0", "v1", "v2"})
         for view, stats in babbling["views"].items():
             self.assertGreater(stats["min_foreground_share"], 0.03, view)
+        self.assertEqual(report["rejected_inputs"],
+                         {"camera_frames": {"v0": 0, "v1": 0, "v2": 0},
+                          "joint_frames": 0})
 
     def test_ground_truth_segments_follow_the_schedule(self):
         segments = json.loads((OUT / "segments.json").read_text())

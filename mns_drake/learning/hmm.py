@@ -35,7 +35,9 @@ def forward_backward(log_b, pi, A) -> Posteriors:
         a = (alpha[t - 1] @ A) * b[t]
         c[t] = a.sum()
         alpha[t] = a / c[t] if c[t] > 0 else a
-    if np.any(c <= 0):
+    # A scale this small means the sequence has (numerically) no path: the
+    # backward pass would overflow dividing by it.
+    if np.any(c < 1e-200):
         return Posteriors(-np.inf, np.zeros((T, n)), np.zeros((n, n)))
     beta[T - 1] = 1.0
     for t in range(T - 2, -1, -1):

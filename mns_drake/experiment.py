@@ -28,6 +28,7 @@ from mns_drake.areas.f5 import make_repertoire
 from mns_drake.figures import (
     significance_figure, trajectory_figure, vigilance_figure)
 from mns_drake.metrics import aligned_rms, segmentation_scores
+from mns_drake.persistence import save_model
 from mns_drake.robot.actions import Schedule, joint_segments, make_schedule
 from mns_drake.robot.darwin_op import (
     ARM_INDICES, ARM_JOINTS, mirror_matrix, rest_pose)
@@ -276,7 +277,8 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
         realtime_rate: float = 0.0) -> dict:
     """Runs the babbling phase of ``scenario`` and writes into ``out_dir``.
 
-    Files: ``report.json``, ``segments.json`` (the ground truth),
+    Files: ``report.json``, ``report.md``, ``model.npz`` (everything
+    learned), ``segments.json`` (the ground truth), ``figures/*.png``,
     ``frames/*.png`` (every camera at the end of the first raise, and a
     contact sheet), ``recording.html`` (the Meshcat replay) and
     ``diagram.dot``. Returns the report.
@@ -386,6 +388,12 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
             "joint_frames": f5_state.rejected_frames},
     }
     _write_atomically(out_dir / "report.md", report_markdown(report).encode())
+    save_model(out_dir / "model.npz", scenario_yaml=yaml_dump_typed(scenario),
+               learned={
+                   "stsp": {view: area.channel(area.GetMyContextFromRoot(
+                       context)) for view, area in mns.stsp.items()},
+                   "f5": f5_state.repertoire,
+                   "f5_segments": f5_state.learned})
     _write_atomically(out_dir / "report.json",
                       json.dumps(report, indent=1).encode())
     return report

@@ -13,6 +13,7 @@ import cv2
 import msgpack
 import numpy as np
 
+from mns_drake.persistence import load_model
 from mns_drake.robot.scene import foreground_share
 from mns_drake.scenario import load_scenario
 
@@ -133,6 +134,14 @@ class TestQuickRun(unittest.TestCase):
         self.assertTrue(all(a > b for a, b in zip(err, err[1:])), err)
         for name in ("f5_vigilance.png", "f5_generated.png"):
             self.assertTrue((OUT / "figures" / name).is_file())
+
+    def test_model_file_holds_what_was_learned(self):
+        learned, scenario = load_model(OUT / "model.npz")
+        self.assertEqual(set(learned["stsp"]), {"v0", "v1", "v2"})
+        f5 = json.loads((OUT / "report.json").read_text())["f5"]
+        self.assertEqual(len(learned["f5"].classes_), f5["motor_classes"])
+        self.assertEqual(len(learned["f5_segments"]), f5["segments_learned"])
+        self.assertIn("random_seed: 1", scenario)
 
     def test_block_diagram(self):
         dot = (OUT / "diagram.dot").read_text()

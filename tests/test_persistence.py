@@ -1,0 +1,122 @@
+"""model.npz: round trip, atomic writes, and clear errors for bad files."""
+
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+import unittest
+import zipfile
+
+import numpy as np
+
+from mns_drake.areas.stsp import make_channel
+from mns_drake.learning.tgar_am import TGARAM
+from mns_drake.learning.tgar_hmm import MotorClasses
+from mns_drake.persistence import (
+    MODEL_SCHEMA, ModelFileError, load_model, save_model)
+from mns_drake.scenario import STSp
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+def learned_things():
+    rng = np.random.default_rng(0)
+    channel = make_channel(STSp(warm_up_frames=20))
+    for _ in range(60):
+        channel.step(rng.uniform(size=1200))
+    repertoire = MotorClasses(covariance_floor=1e-2)
+    line = np.linspace(0, 1, 30)[:, None] * np.ones((1, 6))
+    repertoire.learn_segment(line)
+    repertoire.learn_segment(line[::-1])
+    memory = TGARAM()
+    memory.memorize(line[:, :3], ("v1", 0))
+    memory.associate(("v1", 0), 0)
+    return {"stsp": {"v0": channel}, "f5": repertoire, "am": memory,
+            "segments": [(3, 40, 0)]}
+
+
+class TestPersistence(unittest.TestCase):
+    def setUp(self):
+        self.dir = pathlib.Path(tempfile.mkdtemp())
+        self.path = self.dir / "model.npz"
+
+    def test_round_trip_gives_identical_results(self):
+        learned = learned_things()
+        save_model(self.path, scenario_yaml="random_seed: 1\n",
+                   learned=learned)
+        loaded, scenario = load_model(self.path)
+        self.assertEqual(scenario, "random_seed: 1\n")
+        x = np.random.default_rng(1).uniform(size=(3, 1200))
+        a, b = learned["stsp"]["v0"], loaded["stsp"]["v0"]
+        np.testing.assert_array_equal(a.model.transform(x),
+                                      b.model.transform(x))
+        self.assertEqual(a.segmenter_.segments_, b.segmenter_.segments_)
+        line = np.linspace(0, 1, 40)[:, None] * np.ones((1, 6))
+        self.assertEqual(learned["f5"].classify(line),
+                         loaded["f5"].classify(line))
+        np.testing.assert_array_equal(learned["f5"].classes_[1].generate(20),
+                                      loaded["f5"].classes_[1].generate(20))
+        self.assertEqual(loaded["am"].recall_hetero(("v1", 0)), 0)
+        self.assertEqual(loaded["segments"], [(3, 40, 0)])
+        # Learning goes on from a loaded model as from the original.
+        y = np.random.default_rng(2).uniform(size=1200)
+        a.step(y)
+        b.step(y)
+        np.testing.assert_array_equal(a.model.W_, b.model.W_)
+
+    def test_missing_truncated_corrupt_and_wrong_version_files(self):
+        with self.assertRaisesRegex(ModelFileError, "does not exist"):
+            load_model(self.dir / "nothing.npz")
+        save_model(self.path, scenario_yaml="", learned=learned_things())
+        data = self.path.read_bytes()
+        truncated = self.dir / "truncated.npz"
+        truncated.write_bytes(data[:len(data) // 2])
+        with self.assertRaisesRegex(ModelFileError,
+                                    "truncated.npz' is truncated or corrupt"):
+            load_model(truncated)
+        corrupt = self.dir / "corrupt.npz"
+        corrupt.write_bytes(b"not a model" * 100)
+        with self.assertRaisesRegex(ModelFileError, "corrupt"):
+            load_model(corrupt)
+        old = self.dir / "old.npz"
+        meta = ('{"schema": %d, "scenario": "", "learned": {}, '
+                '"arrays": {}}' % (MODEL_SCHEMA + 1)).encode()
+        np.savez(old, metadata=np.frombuffer(meta, np.uint8))
+        with self.assertRaisesRegex(ModelFileError, "schema version 2"):
+            load_model(old)
+
+    def test_a_killed_writer_leaves_the_previous_file(self):
+        save_model(self.path, scenario_yaml="first", learned={"x": 1})
+        before = self.path.read_bytes()
+        # A writer that stalls halfway through writing its temporary file.
+        script = textwrap.dedent(f"""
+            import os, sys, time
+            import mns_drake.persistence as p
+            real = os.fdopen
+            def slow(fd, mode):
+                f = real(fd, mode)
+                write = f.write
+                def stalled(data):
+                    write(data[:len(data) // 2]); f.flush()
+                    print("stalled", flush=True); time.sleep(60)
+                f.write = stalled
+                return f
+            p.os.fdopen = slow
+            p.save_model({str(self.path)!r}, scenario_yaml="second",
+                         learned={{"x": list(range(100000))}})
+        """)
+        writer = subprocess.Popen([sys.executable, "-c", script],
+                                  stdout=subprocess.PIPE, cwd=ROOT)
+        self.assertEqual(writer.stdout.readline().strip(), b"stalled")
+        os.kill(writer.pid, signal.SIGKILL)
+        writer.wait()
+        self.assertEqual(self.path.read_bytes(), before)
+        self.assertEqual(load_model(self.path)[1], "first")
+
+
+if __name__ == "__main__":
+    unittest.main()

@@ -8,6 +8,7 @@ robot:
   kd: 0.5
   head_tilt_rad: 0.66
   mirror_distance_m: 0.4
+  urdf: ""              # "" = models/darwin_op.urdf
 camera:
   width: 320
   height: 240

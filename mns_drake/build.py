@@ -69,7 +69,7 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         builder, plant_config=scenario.plant, motion=robot.motion,
         kp=robot.kp, kd=robot.kd, mirror_distance_m=robot.mirror_distance_m,
         demonstrator=demonstrator, camera=scenario.camera,
-        perspectives=scenario.perspectives)
+        perspectives=scenario.perspectives, urdf=robot.urdf or None)
 
     # Add the motor commands.
     babbling = builder.AddNamedSystem("motor_babbling",

@@ -20,16 +20,18 @@ import difflib
 import math
 import pathlib
 import typing
+import xml.etree.ElementTree as ET
 
 import yaml
 from pydrake.common.yaml import yaml_load_typed
 from pydrake.geometry import Rgba
-from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.sensors import CameraConfig
 from pydrake.visualization import VisualizationConfig
 
 from mns_drake.robot.actions import LABELS
-from mns_drake.robot.darwin_op import HEAD_TILT_DEFAULT
+from mns_drake.robot.darwin_op import HEAD_TILT_DEFAULT, JOINT_NAMES
 
 
 # STSp's feature blocks, by scenario name.
@@ -84,6 +86,10 @@ class Robot:
     # Distance from the observer's torso to the mirror plane (m); the twin
     # (and the partner in the recall phase) stands at twice this.
     mirror_distance_m: float = 0.4
+    # A URDF to use instead of models/darwin_op.urdf ("" = the built-in).
+    # It must have the DARwIn-OP's 20 revolute joints, named as ROBOTIS
+    # names them, and a head_camera link.
+    urdf: str = ""
 
 
 @dataclasses.dataclass
@@ -328,6 +334,42 @@ def _check_range_pair(value, field: str, lo: float, hi: float) -> None:
              field, value, f"[min, max] with {lo} <= min <= max <= {hi}")
 
 
+def _check_urdf(path: str) -> None:
+    """Names the problem of a replacement URDF: missing, malformed (with
+    the line), or not a DARwIn-OP that the mirror and cameras can use."""
+    where = f"scenario field 'robot.urdf': file '{path}'"
+    file = pathlib.Path(path)
+    if not file.is_file():
+        raise ScenarioError(f"{where} does not exist")
+    try:
+        root = ET.parse(file).getroot()
+    except ET.ParseError as e:
+        line, column = e.position
+        raise ScenarioError(f"{where} is not well-formed XML: line {line}, "
+                            f"column {column}") from None
+    joints = {j.get("name") for j in root.iter("joint")
+              if j.get("type") == "revolute"}
+    missing = [n for n in JOINT_NAMES if n not in joints]
+    if root.tag != "robot" or missing:
+        raise ScenarioError(f"{where} is not a DARwIn-OP model: missing the "
+                            f"revolute joints {', '.join(missing)}")
+    if "head_camera" not in {link.get("name") for link in root.iter("link")}:
+        raise ScenarioError(f"{where} has no 'head_camera' link")
+    for link in root.iter("link"):
+        for mass in link.iter("mass"):
+            if not float(mass.get("value", "nan")) > 0:
+                raise ScenarioError(f"{where}: link '{link.get('name')}' "
+                                    "has a mass that is not > 0")
+    plant = MultibodyPlant(0.0)
+    # Drake's parser needs a model instance besides the world's to report a
+    # failure as an error rather than abort.
+    plant.AddModelInstance("urdf_check")
+    try:
+        Parser(plant).AddModels(str(file))
+    except RuntimeError as e:
+        raise ScenarioError(f"{where}: {str(e).splitlines()[0]}") from None
+
+
 def validate(s: Scenario) -> None:
     """Checks every field against its allowed range."""
     _require(isinstance(s.random_seed, int) and 0 <= s.random_seed < 2**32,
@@ -348,6 +390,8 @@ def validate(s: Scenario) -> None:
              and 0.2 <= r.mirror_distance_m <= 3.0,
              "robot.mirror_distance_m", r.mirror_distance_m, "[0.2, 3.0] m "
              "(closer and the robots' arms collide)")
+    if r.urdf:
+        _check_urdf(r.urdf)
     c = s.camera
     _require(isinstance(c.width, int) and 16 <= c.width <= 1280,
              "camera.width", c.width, "16..1280 pixels")

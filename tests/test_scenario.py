@@ -86,3 +86,59 @@ class TestScenario(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class TestReplacementUrdf(unittest.TestCase):
+    """A missing or malformed URDF names the file (and the line)."""
+
+    def setUp(self):
+        import tempfile
+        self.dir = pathlib.Path(tempfile.mkdtemp())
+
+    def load(self, text=None, name="robot.urdf"):
+        path = self.dir / name
+        if text is not None:
+            path.write_text(text)
+        return load_scenario(overrides=f"robot: {{urdf: '{path}'}}")
+
+    def test_missing(self):
+        with self.assertRaisesRegex(ScenarioError,
+                                    r"robot\.urdf.*missing\.urdf.*not exist"):
+            self.load(name="missing.urdf")
+
+    def test_malformed_names_the_line(self):
+        text = (ROOT / "models/darwin_op.urdf").read_text().splitlines()
+        text[5] = text[5].replace(">", "", 1)
+        with self.assertRaisesRegex(ScenarioError,
+                                    r"robot\.urdf.*not well-formed.*line 6"):
+            self.load("\n".join(text))
+
+    def test_not_a_darwin_op(self):
+        with self.assertRaisesRegex(ScenarioError, "missing the revolute "
+                                    "joints r_shoulder_pitch"):
+            self.load('<robot name="x"><link name="a"/></robot>')
+
+    def test_negative_mass(self):
+        text = (ROOT / "models/darwin_op.urdf").read_text().replace(
+            '<mass value="0.9756"/>', '<mass value="-1"/>')
+        with self.assertRaisesRegex(ScenarioError, "link 'torso' has a mass"):
+            self.load(text)
+
+    def test_drake_rejects_it_with_the_line(self):
+        text = (ROOT / "models/darwin_op.urdf").read_text().replace(
+            '<parent link="torso"/>', '<parent link="nowhere"/>', 1)
+        with self.assertRaisesRegex(ScenarioError,
+                                    r"robot\.urdf.*robot\.urdf:\d+"):
+            self.load(text)
+
+    def test_the_built_in_model_as_a_file_is_accepted(self):
+        s = load_scenario(overrides=f"robot: {{urdf: "
+                                    f"'{ROOT / 'models/darwin_op.urdf'}'}}")
+        self.assertTrue(s.robot.urdf.endswith("darwin_op.urdf"))
+
+    def test_cli_exits_2(self):
+        result = cli("run", "--set", "robot: {urdf: nowhere.urdf}", "--out",
+                     str(self.dir / "out"))
+        self.assertEqual(result.returncode, 2)
+        self.assertIn("nowhere.urdf", result.stderr)
+        self.assertFalse((self.dir / "out").exists())

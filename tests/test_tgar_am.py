@@ -62,3 +62,26 @@ class TestTGARAM(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class TestProperties(unittest.TestCase):
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+    from hypothesis.extra.numpy import arrays
+
+    @settings(max_examples=30, deadline=None)
+    @given(arrays(np.float64, st.tuples(st.integers(2, 20), st.just(4)),
+                  elements=st.floats(-10, 10)),
+           st.floats(0.05, 0.99))
+    def test_random_finite_input_keeps_memory_valid(self, V, vigilance):
+        am = TGARAM(vigilance=vigilance)
+        am.memorize(V, "a")
+        am.memorize(V[::-1], "b")
+        for model in am.memory_.values():
+            for C in model.map_.covariances_:
+                self.assertGreater(np.linalg.eigvalsh(C).min(), 0)
+            np.testing.assert_allclose(model.transmat_.sum(axis=1), 1.0,
+                                       atol=1e-9)
+        label, score = am.recall_auto(V)
+        self.assertTrue(np.isfinite(score))
+        self.assertIn(label, ("a", "b", FAILED))

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import pathlib
 
 import xml.etree.ElementTree as ET
 
@@ -66,14 +67,15 @@ def _swap_side_colours(text: str) -> str:
 
 
 def AddDarwinOp(plant: MultibodyPlant, *, name: str, X_WT: RigidTransform,
-                renderers=None, mirror_colours: bool = False):
+                renderers=None, mirror_colours: bool = False, urdf=None):
     """Adds one DARwIn-OP named ``name`` with its torso welded at X_WT.
 
     With ``renderers``, only those renderers draw its perception geometry.
     With ``mirror_colours`` its left limbs wear the right limbs' colours and
-    vice versa, as a mirror image does.
+    vice versa, as a mirror image does. ``urdf`` replaces the built-in
+    model (a path).
     """
-    text = URDF_PATH.read_text()
+    text = pathlib.Path(urdf or URDF_PATH).read_text()
     if mirror_colours:
         text = _swap_side_colours(text)
     if renderers is not None:
@@ -272,7 +274,7 @@ def foreground_share(rgba: np.ndarray, background_rgb, tolerance=8) -> float:
 def AddMirrorScene(builder: DiagramBuilder, *, plant_config:
                    MultibodyPlantConfig, motion: str, kp: float, kd: float,
                    mirror_distance_m: float, demonstrator: str,
-                   camera: CameraConfig, perspectives) -> Scene:
+                   camera: CameraConfig, perspectives, urdf=None) -> Scene:
     """Adds the plant, the observer, the demonstrator and every camera.
 
     ``demonstrator`` is "twin" (the mirror image, babbling phase) or
@@ -299,9 +301,9 @@ def AddMirrorScene(builder: DiagramBuilder, *, plant_config:
     names = ("observer", demonstrator)
     instances = {
         "observer": AddDarwinOp(plant, name="observer", X_WT=X_WO,
-                                renderers=[SELF_RENDERER]),
+                                renderers=[SELF_RENDERER], urdf=urdf),
         demonstrator: AddDarwinOp(plant, name=demonstrator, X_WT=X_WD,
-                                  mirror_colours=True)}
+                                  mirror_colours=True, urdf=urdf)}
     if motion == "pd":
         for a in plant.GetJointActuatorIndices():
             plant.get_joint_actuator(a).set_controller_gains(

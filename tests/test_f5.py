@@ -8,7 +8,8 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from mns_drake.areas.f5 import F5
 from mns_drake.robot.actions import make_action, min_jerk
-from mns_drake.robot.darwin_op import NUM_JOINTS
+from mns_drake.metrics import aligned_rms
+from mns_drake.robot.darwin_op import ARM_INDICES, NUM_JOINTS
 from mns_drake.scenario import F5 as F5Config
 
 FPS = 30.0
@@ -111,3 +112,49 @@ class TestF5(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class Recall(LeafSystem):
+    """Recalls ``c`` from frame ``at`` on (-1 before)."""
+
+    def __init__(self, c, at):
+        super().__init__()
+        self.DeclareVectorOutputPort(
+            "recalled_class", 1, lambda ctx, o: o.SetAtIndex(
+                0, c if ctx.get_time() * FPS >= at - 1e-9 else -1))
+
+
+class TestImitation(unittest.TestCase):
+    def test_desired_state_plays_the_recalled_primitive(self):
+        builder = DiagramBuilder()
+        source = builder.AddSystem(Demonstrator())
+        f5 = builder.AddSystem(F5(F5Config(covariance_floor=1e-2),
+                                  period=1 / FPS))
+        recall = builder.AddSystem(Recall(1, at=180))     # RAL180's class
+        builder.Connect(source.GetOutputPort("q"), f5.GetInputPort("q_sensed"))
+        builder.Connect(source.GetOutputPort("segment"),
+                        f5.GetInputPort("segment"))
+        builder.Connect(recall.get_output_port(),
+                        f5.GetInputPort("recalled_class"))
+        diagram = builder.Build()
+        simulator = Simulator(diagram)
+        context = f5.GetMyContextFromRoot(simulator.get_context())
+        played = []
+        for frame in range(170, 240):
+            simulator.AdvanceTo(frame / FPS + 1e-6)
+            played.append(f5.GetOutputPort("desired_state").Eval(context))
+        played = np.array(played)
+        state = f5.state(context)
+        self.assertEqual([c for _, _, c in state.learned][1], 1)
+        # Before the recall it holds the pose it had (RAR180's end).
+        np.testing.assert_allclose(played[0, :NUM_JOINTS],
+                                   make_action("RAR180").q_end, atol=1e-9)
+        # Then it lowers the arm like the demonstration of RAL180.
+        _, first, last = PLAN[1]
+        demo = np.array([joint_angles(k) for k in range(first, last + 1)])
+        moving = played[11:11 + last - first + 1, :NUM_JOINTS]
+        self.assertLess(aligned_rms(moving[:, ARM_INDICES],
+                                    demo[:, ARM_INDICES]), 0.05)
+        np.testing.assert_allclose(played[-1, :NUM_JOINTS],
+                                   make_action("RAL180").q_end, atol=0.05)
+        self.assertTrue(np.all(played[-1, NUM_JOINTS:] == 0))

@@ -8,11 +8,16 @@ The learned repertoire lives in the context (abstract state).
 
 Ports
 -----
-inputs ``q_sensed`` (20, ROBOTIS order) and ``segment`` ([primitives
-completed, first frame, last frame], from STSp); outputs ``active_node``
-(the most likely node of the current pose, numbered across classes; -1
-before any), ``node_count``, ``motor_class`` (of the last primitive
-learned; -1 before any) and ``class_count``.
+inputs ``q_sensed`` (20, ROBOTIS order), ``segment`` ([primitives
+completed, first frame, last frame], from STSp) and, optionally,
+``recalled_class`` (the motor class to imitate; -1 none); outputs
+``active_node`` (the most likely node of the current pose, numbered
+across classes; -1 before any), ``node_count``, ``motor_class`` (of the
+last primitive learned; -1 before any), ``class_count`` and
+``desired_state`` ([q; v], 40, ROBOTIS order: when a class is recalled, its
+primitive generated along the most likely state path (``TGARHMM.generate``)
+over the class's mean duration, from the pose held when it was recalled;
+otherwise that pose, still).
 
 Joint angles that are NaN or beyond any joint's limits are skipped and
 counted (``F5State.rejected_frames``), never learned.
@@ -49,11 +54,19 @@ class F5State:
     active_node: int = -1
     # Each learned segment: (first frame, last frame, class).
     learned: list = dataclasses.field(default_factory=list)
+    # Imitation: the pose held (ROBOTIS order), the recalled class being
+    # played, the first frame of its playback and its arm trajectory.
+    hold: np.ndarray = dataclasses.field(
+        default_factory=lambda: np.zeros(NUM_JOINTS))
+    last_recalled: int = -1
+    playback_start: int = -1
+    playback: np.ndarray | None = None
 
     def __deepcopy__(self, memo):
         return dataclasses.replace(self, recent=self.recent.copy(),
                                    recent_frames=self.recent_frames.copy(),
-                                   learned=list(self.learned))
+                                   learned=list(self.learned),
+                                   hold=self.hold.copy())
 
     def learn(self, O) -> int:
         self.repertoire = copy.deepcopy(self.repertoire)
@@ -83,6 +96,8 @@ class F5(LeafSystem):
         self._memory = int(round(memory_s / period))
         self.DeclareVectorInputPort("q_sensed", NUM_JOINTS)
         self.DeclareVectorInputPort("segment", 3)
+        # Optional (the recall phase): the motor class to imitate, -1 none.
+        self.DeclareVectorInputPort("recalled_class", 1)
         self._state_index = self.DeclareAbstractState(Value(F5State(
             make_repertoire(self._config),
             np.zeros((self._memory, len(ARM_INDICES))),
@@ -97,6 +112,9 @@ class F5(LeafSystem):
             self.DeclareVectorOutputPort(
                 name, 1, lambda c, o, value=value: o.SetAtIndex(
                     0, value(self.state(c))), prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort(
+            "desired_state", 2 * NUM_JOINTS, self._calc_desired_state,
+            prerequisites_of_calc=ticket | {self.time_ticket()})
 
     def state(self, context) -> F5State:
         """The learned state in ``context`` (read only)."""
@@ -127,6 +145,42 @@ class F5(LeafSystem):
                 s.learned.append((int(first), int(last), s.last_class))
         if q is not None:
             s.active_node = self._active_node(s.repertoire, q)
+        if s.playback is None and q is not None:
+            s.hold = np.array(q_all)
+        recalled = self.get_input_port(2)
+        if recalled.HasValue(context):
+            self._start_playback(s, int(recalled.Eval(context)[0]), frame,
+                                 q_all)
+
+    @staticmethod
+    def _start_playback(s, c, frame, q_all):
+        """A newly recalled class starts its generated primitive at the
+        next frame, over the class's mean training duration."""
+        if c == s.last_recalled:
+            return
+        s.last_recalled = c
+        if not 0 <= c < len(s.repertoire.classes_):
+            return
+        model = s.repertoire.classes_[c]
+        n = max(2, int(round(model.n_samples_seen_ / model.n_sequences_)))
+        s.playback = model.generate(n)
+        s.playback_start = frame + 1
+        if np.all(np.isfinite(q_all)):
+            s.hold = np.array(q_all)
+
+    def _calc_desired_state(self, context, output):
+        s = self.state(context)
+        q, v = s.hold.copy(), np.zeros(NUM_JOINTS)
+        if s.playback is not None:
+            k = int(round(context.get_time() / self._period)) - \
+                s.playback_start
+            if k >= 0:
+                T = len(s.playback)
+                q[ARM_INDICES] = s.playback[min(k, T - 1)]
+                if k < T - 1:
+                    v[ARM_INDICES] = (s.playback[k + 1] - s.playback[k]) / \
+                        self._period
+        output.SetFromVector(np.concatenate([q, v]))
 
     @staticmethod
     def _active_node(repertoire, q) -> int:

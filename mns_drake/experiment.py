@@ -12,9 +12,7 @@ from __future__ import annotations
 import dataclasses
 import importlib.metadata
 import json
-import os
 import pathlib
-import tempfile
 import time
 
 import cv2
@@ -28,7 +26,7 @@ from mns_drake.areas.f5 import make_repertoire
 from mns_drake.figures import (
     significance_figure, trajectory_figure, vigilance_figure)
 from mns_drake.metrics import aligned_rms, segmentation_scores
-from mns_drake.persistence import save_model
+from mns_drake.persistence import save_model, write_atomically
 from mns_drake.robot.actions import Schedule, joint_segments, make_schedule
 from mns_drake.robot.darwin_op import (
     ARM_INDICES, ARM_JOINTS, mirror_matrix, rest_pose)
@@ -88,17 +86,6 @@ def simulate(mns: MnsDiagram, *, snapshot_times=(), record: bool = True,
         mns.visualizer.StopRecording()
         mns.visualizer.PublishRecording()
     return context, snapshots
-
-
-def _write_atomically(path: pathlib.Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
 
 
 def contact_sheet(images: dict) -> np.ndarray:
@@ -344,9 +331,9 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
                 cv2.cvtColor(contact_sheet(images), cv2.COLOR_RGB2BGR))
 
     # The replay and the block diagram.
-    _write_atomically(out_dir / "recording.html",
+    write_atomically(out_dir / "recording.html",
                       meshcat.StaticHtml().encode())
-    _write_atomically(out_dir / "diagram.dot",
+    write_atomically(out_dir / "diagram.dot",
                       mns.diagram.GetGraphvizString(max_depth=1).encode())
 
     segments = {"frame_rate_hz": scenario.camera.fps,
@@ -355,7 +342,7 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
                              for p in schedule.primitives],
                 "ground_truth": [{"label": s.label, "start": s.start,
                                   "end": s.end} for s in truth]}
-    _write_atomically(out_dir / "segments.json",
+    write_atomically(out_dir / "segments.json",
                       json.dumps(segments, indent=1).encode())
 
     views = list(mns.scene.cameras)
@@ -387,13 +374,13 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
                 .rejected_frames_ for view, area in mns.stsp.items()},
             "joint_frames": f5_state.rejected_frames},
     }
-    _write_atomically(out_dir / "report.md", report_markdown(report).encode())
+    write_atomically(out_dir / "report.md", report_markdown(report).encode())
     save_model(out_dir / "model.npz", scenario_yaml=yaml_dump_typed(scenario),
                learned={
                    "stsp": {view: area.channel(area.GetMyContextFromRoot(
                        context)) for view, area in mns.stsp.items()},
                    "f5": f5_state.repertoire,
                    "f5_segments": f5_state.learned})
-    _write_atomically(out_dir / "report.json",
+    write_atomically(out_dir / "report.json",
                       json.dumps(report, indent=1).encode())
     return report

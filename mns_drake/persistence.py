@@ -104,10 +104,13 @@ def save_model(path, *, scenario_yaml: str, learned: dict) -> None:
     np.savez(buffer, metadata=np.frombuffer(
         json.dumps(metadata).encode(), dtype=np.uint8),
         **{renames[k]: a for k, a in arrays.items()})
-    _write_atomically(path, buffer.getvalue())
+    write_atomically(path, buffer.getvalue())
 
 
-def _write_atomically(path: pathlib.Path, data: bytes) -> None:
+def write_atomically(path, data: bytes) -> None:
+    """Writes ``data`` to ``path`` through a temporary file in the same
+    folder, flushed to disk and renamed over it."""
+    path = pathlib.Path(path)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
     try:
         with os.fdopen(fd, "wb") as f:

@@ -13,6 +13,8 @@ import dataclasses
 import importlib.metadata
 import json
 import pathlib
+import shutil
+import subprocess
 import time
 
 import cv2
@@ -268,7 +270,8 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
     learned), ``segments.json`` (the ground truth), ``figures/*.png``,
     ``frames/*.png`` (every camera at the end of the first raise, and a
     contact sheet), ``recording.html`` (the Meshcat replay) and
-    ``diagram.dot``. Returns the report.
+    ``diagram.dot`` (and ``diagram.svg`` where Graphviz is installed).
+    Returns the report.
     """
     out_dir = pathlib.Path(out_dir)
     (out_dir / "frames").mkdir(parents=True, exist_ok=True)
@@ -333,8 +336,12 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
     # The replay and the block diagram.
     write_atomically(out_dir / "recording.html",
                       meshcat.StaticHtml().encode())
-    write_atomically(out_dir / "diagram.dot",
-                      mns.diagram.GetGraphvizString(max_depth=1).encode())
+    dot = mns.diagram.GetGraphvizString(max_depth=1)
+    write_atomically(out_dir / "diagram.dot", dot.encode())
+    if shutil.which("dot"):
+        svg = subprocess.run(["dot", "-Tsvg"], input=dot.encode(),
+                             capture_output=True, check=True).stdout
+        write_atomically(out_dir / "diagram.svg", svg)
 
     segments = {"frame_rate_hz": scenario.camera.fps,
                 "speed_threshold_rad_s": g.speed_threshold_rad_s,

@@ -145,6 +145,8 @@ class TestQuickRun(unittest.TestCase):
 
     def test_block_diagram(self):
         dot = (OUT / "diagram.dot").read_text()
+        if shutil.which("dot"):
+            self.assertIn("<svg", (OUT / "diagram.svg").read_text())
         for name in ("motor_babbling", "camera_v0", "camera_v2", "twin_mirror",
                      "stsp_v0", "stsp_v2", "f5"):
             self.assertIn(name, dot)

@@ -160,6 +160,7 @@ class SlowFeatureSegmenter:
         self.features_ = None
         self.zeta_ = 0.0
         self.rejected_frames_ = 0
+        self._last_z = None
 
     def reject(self) -> None:
         """Skips a frame that failed its checks: nothing is learned, the
@@ -184,13 +185,20 @@ class SlowFeatureSegmenter:
                 self._model_shared = False
             self.model.partial_fit(np.array(self.pending_))
             self.pending_ = []
+        # Each frame is expanded once; the previous frame's expansion is
+        # reused unless the expansion has grown since.
+        z = self.model.expand(x[None])[0]
         if self.last_frame_ is None:
             delta = raw = 0.0
         else:
-            delta = self.model.change(self.last_frame_, x)
+            z_prev = self._last_z
+            if z_prev is None or len(z_prev) != len(z):
+                z_prev = self.model.expand(self.last_frame_[None])[0]
+            dy = (z - z_prev) @ self.model.W_
+            delta = float(dy @ dy)                                # Eq 12
             raw = float(np.sum((x - self.last_frame_) ** 2))
         self.zeta_ = self.segmenter_.update(delta)
         self.baseline_.update(raw)
-        self.features_ = self.model.transform(x[None])[0]
-        self.last_frame_ = x
+        self.features_ = (z - self.model.mean_) @ self.model.W_
+        self.last_frame_, self._last_z = x, z
         self.n_frames_ += 1

@@ -1,0 +1,43 @@
+"""The default scenario end to end (slow: about 9 minutes on 2 cores).
+
+Run with ``.venv/bin/python -m pytest -m slow``. It guards what the default
+scenario measured when it was written (see the README's "Measured"): F5's
+done-when bars, and floors under the segmentation figures.
+"""
+
+import json
+import pathlib
+import shutil
+import subprocess
+import sys
+import unittest
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+OUT = ROOT / "tests" / "artifacts" / "default_run"
+
+
+@pytest.mark.slow
+class TestDefaultScenario(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        shutil.rmtree(OUT, ignore_errors=True)
+        subprocess.run([sys.executable, "-m", "mns_drake.cli", "run",
+                        "--out", str(OUT)], cwd=ROOT, check=True,
+                       capture_output=True, timeout=3000)
+        cls.report = json.loads((OUT / "report.json").read_text())
+
+    def test_f5_motor_classes(self):
+        f5 = self.report["f5"]
+        self.assertGreaterEqual(f5["class_purity"], 0.95)
+        self.assertLessEqual(f5["motor_classes"], 1.5 * f5["true_actions"])
+        self.assertLess(f5["regeneration_rms_rad"]["median"], 0.05)
+        self.assertGreaterEqual(f5["regeneration_rms_rad"]["share_below_0_05"],
+                                0.95)
+
+    def test_segmentation_floors(self):
+        per_view = self.report["segmentation"]["per_view"]
+        self.assertGreaterEqual(per_view["v0"]["boundary_f1"], 0.93)
+        for view, scores in per_view.items():
+            self.assertGreaterEqual(scores["boundary_f1"], 0.7, view)

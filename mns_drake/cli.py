@@ -37,6 +37,8 @@ def _parser() -> argparse.ArgumentParser:
                      help="interface Meshcat binds to (default: "
                           "%(default)s; '*' is every interface)")
     run.add_argument("--meshcat-port", type=int, default=None)
+    run.add_argument("--quiet", action="store_true",
+                     help="no progress bar")
     return parser
 
 
@@ -54,7 +56,8 @@ def main(argv=None) -> int:
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
     report = experiment.run(scenario=scenario, out_dir=args.out,
                             meshcat=meshcat,
-                            realtime_rate=1.0 if args.meshcat else 0.0)
+                            realtime_rate=1.0 if args.meshcat else 0.0,
+                            progress=not args.quiet)
     print(json.dumps({"out": args.out, "timing": report["timing"]}))
     return 0
 

@@ -19,6 +19,7 @@ import time
 
 import cv2
 import numpy as np
+import tqdm
 from pydrake.common.yaml import yaml_dump_typed
 from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
@@ -55,11 +56,12 @@ def make_meshcat(host: str = "localhost", port: int | None = None) -> Meshcat:
 
 
 def simulate(mns: MnsDiagram, *, snapshot_times=(), record: bool = True,
-             realtime_rate: float = 0.0):
+             realtime_rate: float = 0.0, progress: bool = False):
     """Simulates ``mns`` over its schedule.
 
     Returns the root context and, per snapshot time, every camera's image
-    (view -> H x W x 3 uint8 RGB).
+    (view -> H x W x 3 uint8 RGB). With ``progress``, a progress bar on
+    stderr shows the phase, simulated time and the time left.
     """
     simulator = Simulator(mns.diagram)
     simulator.set_target_realtime_rate(realtime_rate)
@@ -75,15 +77,28 @@ def simulate(mns: MnsDiagram, *, snapshot_times=(), record: bool = True,
     if record and mns.visualizer is not None:
         mns.visualizer.StartRecording(False)
     simulator.Initialize()
+    bar = tqdm.tqdm(total=round(schedule.end_time, 2), unit="sim s",
+                    desc=mns.phase, disable=not progress, leave=False,
+                    bar_format="{desc}: {n:.1f}/{total:.1f} sim s "
+                               "|{bar}| {elapsed}<{remaining}")
+
+    def advance(t):
+        # In steps of a simulated second, so the bar moves.
+        while context.get_time() < t:
+            before = context.get_time()
+            simulator.AdvanceTo(min(t, before + 1.0))
+            bar.update(context.get_time() - before)
+
     snapshots = []
     for t in sorted(snapshot_times):
-        simulator.AdvanceTo(t)
+        advance(t)
         images = {}
         for view, port in scene.cameras.items():
             image = port.Eval(port.get_system().GetMyContextFromRoot(context))
             images[view] = np.array(image.data[..., :3])
         snapshots.append((t, images))
-    simulator.AdvanceTo(schedule.end_time)
+    advance(schedule.end_time)
+    bar.close()
     if record and mns.visualizer is not None:
         mns.visualizer.StopRecording()
         mns.visualizer.PublishRecording()
@@ -263,7 +278,7 @@ def report_markdown(report: dict) -> str:
 
 
 def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
-        realtime_rate: float = 0.0) -> dict:
+        realtime_rate: float = 0.0, progress: bool = False) -> dict:
     """Runs the babbling phase of ``scenario`` and writes into ``out_dir``.
 
     Files: ``report.json``, ``report.md``, ``model.npz`` (everything
@@ -282,7 +297,8 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
                           phase="babbling", meshcat=meshcat)
     first = schedule.primitives[0]
     context, snapshots = simulate(mns, snapshot_times=[first.t1 + 0.1],
-                                  realtime_rate=realtime_rate)
+                                  realtime_rate=realtime_rate,
+                                  progress=progress)
     learning_wall_s = time.perf_counter() - t_start
 
     times, q_sensed = mns.log(context, "observer.q_sensed")

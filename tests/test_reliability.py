@@ -63,3 +63,19 @@ class TestMeshcat(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class TestProgress(unittest.TestCase):
+    def test_progress_bar_and_quiet(self):
+        tiny = ("{babbling: {actions: [RAR90], repetitions: 1}, "
+                "perspectives: []}")
+        for quiet in (False, True):
+            out = OUT / f"progress_{quiet}"
+            shutil.rmtree(out, ignore_errors=True)
+            result = subprocess.run(
+                [sys.executable, "-m", "mns_drake.cli", "run", "--set", tiny,
+                 "--out", str(out)] + (["--quiet"] if quiet else []),
+                cwd=ROOT, capture_output=True, text=True, timeout=600)
+            self.assertEqual(result.returncode, 0, result.stderr)
+            shown = "babbling:" in result.stderr and "sim s" in result.stderr
+            self.assertEqual(shown, not quiet)

@@ -66,7 +66,9 @@ def frame_problem(rgba: np.ndarray, size) -> str | None:
         return "empty"
     if rgba.shape[:2] != tuple(size) or rgba.ndim != 3:
         return f"size {rgba.shape[:2]} is not {tuple(size)}"
-    if not np.any(rgba[..., :3] != rgba[0, 0, :3]):
+    # A coarse grid of pixels settles almost every frame cheaply.
+    if not np.any(rgba[::8, ::8, :3] != rgba[0, 0, :3]) and \
+            not np.any(rgba[..., :3] != rgba[0, 0, :3]):
         return "all one colour"
     return None
 

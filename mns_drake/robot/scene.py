@@ -258,9 +258,11 @@ class ForegroundShare(LeafSystem):
                                      self._calc)
 
     def _calc(self, context, output):
+        # Every 4th pixel each way: a share, not a mask, is wanted.
         output.SetFromVector([
-            foreground_share(port.Eval(context).data, self._background,
-                             self._tolerance) for port in self._inputs])
+            foreground_share(port.Eval(context).data[::4, ::4],
+                             self._background, self._tolerance)
+            for port in self._inputs])
 
 
 def foreground_share(rgba: np.ndarray, background_rgb, tolerance=8) -> float:

@@ -7,9 +7,7 @@ import subprocess
 import sys
 import tempfile
 import textwrap
-import time
 import unittest
-import zipfile
 
 import numpy as np
 

@@ -192,3 +192,32 @@ class TestEpisodicSegmenter(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class TestFrozenChannel(unittest.TestCase):
+    def test_a_frozen_channel_segments_but_learns_nothing(self):
+        config = STSpConfig(image_width=40, image_height=30,
+                            warm_up_frames=30, gamma=0.5)
+        channel = make_channel(config)
+        frames = []
+        for frame in range(130):
+            image = np.full((H, W, 4), 60, np.uint8)
+            x0 = int(MovingSquare.position(frame))
+            image[20:40, x0:x0 + 12, :3] = 220
+            frames.append(preprocess(image, config))
+        for x in frames:
+            channel.step(x)
+        frozen = copy.deepcopy(channel)
+        frozen.learning = False
+        W_, dictionary = frozen.model.W_.copy(), \
+            frozen.model.dictionary_.copy()
+        for x in frames:
+            frozen.step(x)
+        np.testing.assert_array_equal(frozen.model.W_, W_)
+        np.testing.assert_array_equal(frozen.model.dictionary_, dictionary)
+        self.assertEqual(len(frozen.pending_), len(channel.pending_))
+        # It still segments the second pass of the same video.
+        found = [(s - 130, e - 130) for s, e in frozen.segmenter_.segments_
+                 if s >= 130]
+        self.assertEqual(segmentation_scores(MOVES, found)["boundary_f1"],
+                         1.0, found)

@@ -161,6 +161,9 @@ class SlowFeatureSegmenter:
         self.zeta_ = 0.0
         self.rejected_frames_ = 0
         self._last_z = None
+        # Off: the features are frozen (later phases recall with what
+        # babbling learned); segmentation goes on.
+        self.learning = True
 
     def reject(self) -> None:
         """Skips a frame that failed its checks: nothing is learned, the
@@ -175,11 +178,12 @@ class SlowFeatureSegmenter:
         x = np.asarray(x, dtype=float).ravel()
         if not np.all(np.isfinite(x)):
             raise ValueError("frame holds NaN or infinite values")
-        novel = self.model.is_novel(x)
-        self.pending_.append(x)
+        novel = self.learning and self.model.is_novel(x)
+        if self.learning:
+            self.pending_.append(x)
         block = 1 if self.n_frames_ < self.warm_up_frames else \
             self.block_frames
-        if len(self.pending_) >= block or novel:
+        if self.pending_ and (len(self.pending_) >= block or novel):
             if getattr(self, "_model_shared", False):
                 self.model = copy.deepcopy(self.model)
                 self._model_shared = False

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mns_drake.learning.tgar_hmm import TGARHMM
+from mns_drake.learning.tgar_hmm import TGARHMM, best_resonance
 
 FAILED = None
 
@@ -81,11 +81,10 @@ class TGARAM:
         V = np.atleast_2d(np.asarray(V, float))
         if not self.memory_ or not np.all(np.isfinite(V)) or len(V) < 2:
             return FAILED, 0.0
-        scores = {label: m.resonance(V) for label, m in self.memory_.items()}
-        label = max(scores, key=scores.get)
-        if scores[label] < self.recall_match:
-            return FAILED, scores[label]
-        return label, scores[label]
+        label, score = best_resonance(self.memory_, V)
+        if score < self.recall_match:
+            return FAILED, score
+        return label, score
 
     def recall_hetero(self, key):
         """The response class most often associated with ``key`` (FAILED if

@@ -235,6 +235,16 @@ class TGARHMM:
                                 for k in range(means.shape[1])])
 
 
+def best_resonance(models: dict, O) -> tuple[object, float]:
+    """(key, resonance) of the model under which sequence O resonates best
+    (``TGARHMM.resonance``); (None, 0.0) with no models."""
+    scores = {key: m.resonance(O) for key, m in models.items()}
+    if not scores:
+        return None, 0.0
+    key = max(scores, key=scores.get)
+    return key, scores[key]
+
+
 class MotorClasses:
     """F5's repertoire: one TGAR-HMM per motor class (see the module).
 
@@ -269,11 +279,10 @@ class MotorClasses:
     def classify(self, O) -> tuple[int, float]:
         """(class, resonance) of a segment; class -1 if none resonates."""
         O = np.atleast_2d(np.asarray(O, float))
-        scores = [m.resonance(O) for m in self.classes_]
-        if not scores:
-            return -1, 0.0
-        c = int(np.argmax(scores))
-        return (c if scores[c] >= self.class_match else -1), scores[c]
+        c, score = best_resonance(dict(enumerate(self.classes_)), O)
+        if c is None or score < self.class_match:
+            return -1, score
+        return c, score
 
     def learn_segment(self, O) -> int:
         """Learns one segment into its class (or a new one); returns it."""

@@ -107,11 +107,14 @@ class TGARM:
         y = np.linalg.solve(self.cholesky_, diff[..., None])[..., 0]
         return np.sum(y * y, axis=1)
 
+    def _half_logdet(self) -> np.ndarray:
+        """1/2 log |Gamma_j| of every node, from its Cholesky factor."""
+        return np.sum(np.log(np.diagonal(self.cholesky_, axis1=1, axis2=2)),
+                      axis=1)
+
     def log_likelihood(self, o) -> np.ndarray:
         """log p(o | j) of Eq 14 for every node."""
-        half_logdet = np.sum(np.log(np.diagonal(self.cholesky_, axis1=1,
-                                                axis2=2)), axis=1)
-        return (-0.5 * self.mahalanobis2(o) - half_logdet
+        return (-0.5 * self.mahalanobis2(o) - self._half_logdet()
                 - 0.5 * self.dim_ * np.log(2 * np.pi))
 
     def match(self, o) -> np.ndarray:
@@ -131,8 +134,7 @@ class TGARM:
         winner = -1
         if self.n_nodes_:
             d2 = self.mahalanobis2(o)
-            ll = -0.5 * d2 - np.sum(np.log(np.diagonal(
-                self.cholesky_, axis1=1, axis2=2)), axis=1)
+            ll = -0.5 * d2 - self._half_logdet()
             # Candidates by likelihood; the first that passes resonates.
             passes = np.exp(-0.5 * d2) >= self.vigilance
             for j in np.argsort(-ll):

@@ -104,9 +104,7 @@ class JointMap:
     def Make(plant: MultibodyPlant, instance) -> "JointMap":
         P_q = np.zeros((NUM_JOINTS, NUM_JOINTS))
         P_u = np.zeros((NUM_JOINTS, NUM_JOINTS))
-        start = min(plant.get_joint(j).position_start()
-                    for j in plant.GetJointIndices(instance)
-                    if plant.get_joint(j).num_positions() > 0)
+        start = _position_start(plant, instance)
         for i, joint_name in enumerate(JOINT_NAMES):
             joint = plant.GetJointByName(joint_name, instance)
             P_q[i, joint.position_start() - start] = 1.0

@@ -1,6 +1,7 @@
 # The full model (the built-in default scenario, spelled out): the head
-# camera v0 plus six perspective cameras around the demonstrator, every
-# Table 1 action babbled three times.
+# camera v0 plus six trained perspective cameras around the demonstrator
+# and two never trained (recall only), every Table 1 action babbled three
+# times, associated once and recalled once.
 random_seed: 0
 robot:
   motion: pd            # pd | kinematic
@@ -22,6 +23,8 @@ perspectives:
   - {name: v4, azimuth_deg: 180.0}
   - {name: v5, azimuth_deg: 270.0}
   - {name: v6, azimuth_deg: 315.0}
+  - {name: v7, azimuth_deg: 67.5, trained: false}
+  - {name: v8, azimuth_deg: 292.5, trained: false}
 babbling:
   actions: [RAR180, RBAF, RAL180, LBAF, LAR180, RLAF90, LAL180, LLAF90,
             BAR180, RRAF, BAL180, LRAF, LAR90, RRAF90, LAL90, LRAF90,
@@ -56,6 +59,32 @@ f5:
   a0: 0.1
   class_match: 0.3
   sweep_vigilance: [0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95]
+association:            # babbling again, STSp and F5 frozen
+  actions: []           # [] = the babbling's
+  repetitions: 1
+  duration_range_s: [1.0, 2.0]
+  pause_range_s: [0.6, 1.0]
+  fluid_probability: 0.0
+pf:
+  vigilance: 0.85
+  initial_covariance: 30.0
+  covariance_floor: 0.01
+  recall_match: 0.01
+stsa:
+  vigilance: 0.85
+  initial_covariance: 30.0
+  covariance_floor: 0.01
+  recall_match: 0.01
+  enabled: true
+recall:
+  schedule:
+    actions: []
+    repetitions: 1
+    duration_range_s: [1.0, 2.0]
+    pause_range_s: [0.6, 1.0]
+    fluid_probability: 0.0
+  salt_pepper: [0.0, 0.1, 0.2, 0.3, 0.4]
+  denoise_median: 3
 ground_truth:
   speed_threshold_rad_s: 0.1
   min_frames: 3

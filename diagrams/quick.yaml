@@ -1,5 +1,5 @@
 # A quick scenario for tests: three raise-lower pairs, twice each, the head
-# camera and two perspectives.
+# camera, two trained perspectives and one between them never trained.
 random_seed: 1
 babbling:
   actions: [RAR90, RRAF90, BAR180]
@@ -7,3 +7,4 @@ babbling:
 perspectives:
   - {name: v1, azimuth_deg: 90.0}
   - {name: v2, azimuth_deg: 180.0}
+  - {name: v3, azimuth_deg: 135.0, trained: false}

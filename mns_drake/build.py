@@ -14,18 +14,80 @@ import dataclasses
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import (
-    ConstantVectorSource, LogVectorOutput)
+from pydrake.systems.primitives import LogVectorOutput
 
+from mns_drake.areas.aip import AIP
 from mns_drake.areas.f5 import F5
+from mns_drake.areas.pf import PF
+from mns_drake.areas.stsa import STSa
 from mns_drake.areas.stsp import STSp
+from mns_drake.areas.visual_memory import Stream
+from mns_drake.learning.tgar_am import TGARAM
+from mns_drake.learning.tgar_hmm import MotorClasses
 from mns_drake.robot.actions import Schedule
-from mns_drake.robot.darwin_op import NUM_JOINTS, rest_pose
+from mns_drake.robot.darwin_op import rest_pose
 from mns_drake.robot.scene import (
-    AddMirrorScene, ForegroundShare, MotorBabbling, Scene)
-from mns_drake.scenario import Scenario
+    AddMirrorScene, ForegroundShare, MotorBabbling, SaltPepperNoise, Scene)
+from mns_drake.scenario import Perspective, Scenario
 
-PHASES = ("babbling", "recall")
+PHASES = ("babbling", "association", "recall")
+
+
+@dataclasses.dataclass
+class Learned:
+    """Everything the brain has learned, handed from phase to phase (and
+    saved in model.npz)."""
+    # View -> its STSp channel.
+    stsp: dict
+    f5: MotorClasses
+    pf: TGARAM | None = None
+    stsa: TGARAM | None = None
+    # STSa: motor class -> view-invariant unit.
+    stsa_units: dict = dataclasses.field(default_factory=dict)
+    aip: TGARAM | None = None
+
+
+def feature_views(scenario: Scenario) -> dict:
+    """View -> the trained view whose STSp sees it: itself if trained,
+    else the trained perspective nearest in direction (the head camera
+    looks from azimuth 0, elevation 0; an image-rotation view is nearest
+    the trained one of closest roll)."""
+    def direction(p):
+        az, el = np.radians(p.azimuth_deg), np.radians(p.elevation_deg)
+        return np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az),
+                         np.sin(el)])
+
+    head = Perspective(name="v0", azimuth_deg=0.0, elevation_deg=0.0)
+    trained = [head] + [p for p in scenario.perspectives if p.trained]
+    result = {"v0": "v0"}
+    for p in scenario.perspectives:
+        if p.trained:
+            result[p.name] = p.name
+        elif p.kind == "image_rotation":
+            rotations = [q for q in trained if q.kind == "image_rotation"]
+            result[p.name] = min(
+                rotations + [head],
+                key=lambda q: abs((q.roll_deg - p.roll_deg + 180) % 360
+                                  - 180)).name
+        else:
+            cameras = [q for q in trained if q.kind == "camera"]
+            result[p.name] = max(
+                cameras, key=lambda q: direction(q) @ direction(p)).name
+    return result
+
+
+def noise_streams(scenario: Scenario) -> dict:
+    """Name -> (density, median filter size) of each noisy copy of the
+    self view recalled in the recall phase (the clean one is v0)."""
+    r = scenario.recall
+    streams = {}
+    for d in r.salt_pepper:
+        for median in (0, r.denoise_median):
+            if d > 0 or median:
+                streams[f"v0_sp{round(100 * d):02d}"
+                        + (f"_median{median}" if median else "")] = (d,
+                                                                      median)
+    return streams
 
 
 @dataclasses.dataclass
@@ -38,9 +100,31 @@ class MnsDiagram:
     # Signal name -> logger, sampled at the camera rate.
     loggers: dict
     visualizer: MeshcatVisualizer | None
-    # View name -> its STSp channel.
+    # View (or noisy stream) name -> its STSp channel.
     stsp: dict
     f5: F5 | None
+    pf: PF | None = None
+    stsa: STSa | None = None
+    aip: AIP | None = None
+
+    def learned(self, root_context) -> Learned:
+        """What the diagram's areas hold in ``root_context``."""
+        def mine(system):
+            return system.GetMyContextFromRoot(root_context)
+
+        views = [v for v in self.stsp if v in self.scene.cameras]
+        learned = Learned(
+            stsp={v: self.stsp[v].channel(mine(self.stsp[v]))
+                  for v in views},
+            f5=self.f5.state(mine(self.f5)).repertoire)
+        if self.pf is not None:
+            learned.pf = self.pf.state(mine(self.pf)).memory
+        if self.stsa is not None:
+            state = self.stsa.state(mine(self.stsa))
+            learned.stsa, learned.stsa_units = state.memory, state.responses
+        if self.aip is not None:
+            learned.aip = self.aip.memory(mine(self.aip))
+        return learned
 
     def log(self, root_context, name: str):
         """(times, values frames x n) of logged signal ``name``."""
@@ -49,60 +133,137 @@ class MnsDiagram:
 
 
 def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
-                    phase: str = "babbling",
+                    phase: str = "babbling", learned: Learned | None = None,
                     meshcat: Meshcat | None = None) -> MnsDiagram:
     """Builds the diagram of one phase.
 
-    In the ``babbling`` phase the observer performs ``schedule`` in front of
-    its mirror twin; in the ``recall`` phase the partner performs it while
-    the observer holds its rest pose (the brain areas that drive it come
-    with their issues).
+    ``babbling``: the observer performs ``schedule`` before its mirror twin;
+    STSp (a channel per trained view) and F5 learn. ``association``: it
+    babbles again with STSp and F5 frozen (``learned``), while PF and STSa
+    memorize what each view sees with F5's motor class, and AIP links
+    STSa's units to the classes. ``recall``: the partner performs
+    ``schedule`` before every camera (views never trained included); each
+    view is recalled on its own (STSp -> STSa -> AIP, and STSp -> PF for
+    the self view and its noisy copies), and F5 plays the class PF recalls
+    from the self view on the observer's actuators (imitation).
     """
     if phase not in PHASES:
         raise ValueError(f"phase must be one of {PHASES}, not {phase!r}")
+    if phase != "babbling" and learned is None:
+        raise ValueError(f"the {phase} phase needs what babbling learned")
     builder = DiagramBuilder()
 
-    # Add the mirror scene: both robots and every camera.
-    demonstrator = "twin" if phase == "babbling" else "partner"
+    # Add the mirror scene: both robots and every camera. Views never
+    # trained are only rendered in the recall phase.
+    demonstrator = "partner" if phase == "recall" else "twin"
     robot = scenario.robot
+    perspectives = [p for p in scenario.perspectives
+                    if p.trained or phase == "recall"]
     scene = AddMirrorScene(
         builder, plant_config=scenario.plant, motion=robot.motion,
         kp=robot.kp, kd=robot.kd, mirror_distance_m=robot.mirror_distance_m,
         demonstrator=demonstrator, camera=scenario.camera,
-        perspectives=scenario.perspectives, urdf=robot.urdf or None)
+        perspectives=perspectives, urdf=robot.urdf or None)
 
     # Add the motor commands.
     babbling = builder.AddNamedSystem("motor_babbling",
                                       MotorBabbling(schedule))
-    actor = "observer" if phase == "babbling" else "partner"
+    actor = "partner" if phase == "recall" else "observer"
     builder.Connect(babbling.get_output_port(), scene.desired_state[actor])
-    if phase == "recall":
-        hold = builder.AddNamedSystem("observer_hold", ConstantVectorSource(
-            np.concatenate([rest_pose(robot.head_tilt_rad),
-                            np.zeros(NUM_JOINTS)])))
-        builder.Connect(hold.get_output_port(),
-                        scene.desired_state["observer"])
 
-    # Add an STSp channel per view.
+    # Add an STSp channel per view (frozen after babbling); in the recall
+    # phase a view never trained is seen through its nearest trained
+    # view's STSp, and the self view's noisy copies through v0's.
     period = 1.0 / scenario.camera.fps
-    views = list(scene.cameras)
-    stsp = {}
-    for view in views:
-        stsp[view] = builder.AddNamedSystem(f"stsp_{view}", STSp(
-            scenario.stsp, width=scenario.camera.width,
-            height=scenario.camera.height, period=period, view=view))
-        builder.Connect(scene.cameras[view], stsp[view].get_input_port())
+    seen_through = feature_views(scenario)
+    width, height = scenario.camera.width, scenario.camera.height
+    n = scenario.stsp.n_components
 
-    # Add F5: it learns the primitives that the self view's STSp finds.
-    f5 = None
-    if phase == "babbling":
-        f5 = builder.AddNamedSystem("f5", F5(scenario.f5, period=period))
-        builder.Connect(scene.q_sensed["observer"],
-                        f5.GetInputPort("q_sensed"))
+    def add_stsp(name, image_port, channel_of, config=scenario.stsp):
+        channel = None if learned is None else \
+            learned.stsp[channel_of].frozen_copy()
+        area = builder.AddNamedSystem(f"stsp_{name}", STSp(
+            config, width=width, height=height, period=period, view=name,
+            channel=channel))
+        builder.Connect(image_port, area.get_input_port())
+        return area
+
+    stsp = {view: add_stsp(view, port, seen_through[view])
+            for view, port in scene.cameras.items()}
+    if phase == "recall":
+        for k, (name, (density, median)) in enumerate(
+                noise_streams(scenario).items()):
+            image = scene.cameras["v0"]
+            if density > 0:
+                noise = builder.AddNamedSystem(f"noise_{name}",
+                                               SaltPepperNoise(
+                    width=width, height=height, density=density,
+                    period=period, seed=[scenario.random_seed, 3, k]))
+                builder.Connect(image, noise.get_input_port())
+                image = noise.get_output_port()
+            stsp[name] = add_stsp(name, image, "v0", dataclasses.replace(
+                scenario.stsp, median_filter=median))
+
+    # Add F5: it learns (babbling) or classifies (association) the
+    # primitives the self view's STSp finds, and plays what PF recalls.
+    f5 = builder.AddNamedSystem("f5", F5(
+        scenario.f5, period=period, learning=phase == "babbling",
+        repertoire=None if learned is None else learned.f5,
+        hold=rest_pose(robot.head_tilt_rad)))
+    builder.Connect(scene.q_sensed["observer"], f5.GetInputPort("q_sensed"))
+    if phase != "recall":
         builder.Connect(stsp["v0"].GetOutputPort("last_segment"),
                         f5.GetInputPort("segment"))
 
+    # Add the pathways: PF on the self view, STSa on every view and AIP.
+    pf = stsa = aip = None
+    if phase != "babbling":
+        learning = phase == "association"
+
+        def connect_streams(area, streams, segment_of=lambda s: s.name):
+            for s in streams:
+                builder.Connect(stsp[s.name].GetOutputPort("slow_features"),
+                                area.GetInputPort(f"slow_features_{s.name}"))
+                builder.Connect(
+                    stsp[segment_of(s)].GetOutputPort("last_segment"),
+                    area.GetInputPort(f"segment_{s.name}"))
+            if learning:
+                builder.Connect(f5.GetOutputPort("motor_segment"),
+                                area.GetInputPort("motor_segment"))
+
+        # Noisy copies are delimited by the clean self view's segments.
+        pf_streams = [Stream("v0", "v0")] + (
+            [Stream(name, "v0") for name in noise_streams(scenario)]
+            if phase == "recall" else [])
+        pf = builder.AddNamedSystem("pf", PF(
+            scenario.pf, streams=pf_streams, n_features=n, period=period,
+            learning=learning, memory=learned.pf))
+        connect_streams(pf, pf_streams, segment_of=lambda s: "v0")
+        if scenario.stsa.enabled:
+            views = list(scene.cameras)
+            streams = [Stream(v, seen_through[v]) for v in views]
+            stsa = builder.AddNamedSystem("stsa", STSa(
+                scenario.stsa, streams=streams, n_features=n, period=period,
+                learning=learning, memory=learned.stsa,
+                responses=learned.stsa_units))
+            connect_streams(stsa, streams)
+            aip = builder.AddNamedSystem("aip", AIP(
+                streams=views, period=period, learning=learning,
+                memory=learned.aip))
+            for v in views:
+                builder.Connect(stsa.GetOutputPort(f"recall_{v}"),
+                                aip.GetInputPort(f"unit_{v}"))
+            if learning:
+                builder.Connect(stsa.GetOutputPort("learned_pair"),
+                                aip.GetInputPort("learned_pair"))
+    if phase == "recall":
+        builder.Connect(pf.GetOutputPort("recall_v0"),
+                        f5.GetInputPort("recalled_class"))
+        builder.Connect(f5.GetOutputPort("desired_state"),
+                        scene.desired_state["observer"])
+
     # Add the loggers, sampled at the camera rate.
+    views = list(scene.cameras)
     share = builder.AddNamedSystem("foreground_share", ForegroundShare(
         views, width=scenario.camera.width, height=scenario.camera.height,
         background_rgba=scenario.camera.background.rgba))
@@ -117,9 +278,16 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     for view, area in stsp.items():
         for port in ("significance_ratio", "segment_state", "slow_features"):
             signals[f"stsp_{view}.{port}"] = area.GetOutputPort(port)
-    if f5 is not None:
-        for port in ("active_node", "node_count", "motor_class"):
-            signals[f"f5.{port}"] = f5.GetOutputPort(port)
+    for port in ("active_node", "node_count", "motor_class"):
+        signals[f"f5.{port}"] = f5.GetOutputPort(port)
+    for area in (pf, stsa, aip):
+        if area is not None:
+            for s in area.streams:
+                name = getattr(s, "name", s)
+                signals[f"{area.get_name()}.recall_{name}"] = \
+                    area.GetOutputPort(f"recall_{name}")
+    if phase == "recall":
+        signals["f5.desired_state"] = f5.GetOutputPort("desired_state")
     loggers = {}
     for name, port in signals.items():
         logger = LogVectorOutput(port, builder, publish_period=period)
@@ -145,5 +313,5 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     diagram = builder.Build()
     diagram.set_name(f"mns_{phase}")
     return MnsDiagram(diagram, scene, schedule, phase, loggers, visualizer,
-                      stsp, f5)
+                      stsp, f5, pf, stsa, aip)
 

@@ -24,12 +24,15 @@ from pydrake.common.yaml import yaml_dump_typed
 from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 
-from mns_drake.build import BuildMnsDiagram, MnsDiagram
+from mns_drake.build import (
+    BuildMnsDiagram, Learned, MnsDiagram, noise_streams)
 from mns_drake.areas.f5 import make_repertoire
 from mns_drake.figures import (
-    significance_figure, trajectory_figure, vigilance_figure)
+    early_figure, noise_figure, significance_figure, trajectory_figure,
+    vigilance_figure)
 from mns_drake.metrics import aligned_rms, segmentation_scores
-from mns_drake.persistence import save_model, write_atomically
+from mns_drake.persistence import (
+    ModelFileError, load_model, save_model, write_atomically)
 from mns_drake.robot.actions import Schedule, joint_segments, make_schedule
 from mns_drake.robot.darwin_op import (
     ARM_INDICES, ARM_JOINTS, mirror_matrix, rest_pose)
@@ -38,11 +41,18 @@ from mns_drake.scenario import Scenario
 REPORT_SCHEMA = 1
 
 
-def babbling_schedule(scenario: Scenario) -> Schedule:
-    """The babbling schedule of ``scenario``, drawn from its seed."""
-    b = scenario.babbling
-    rng = np.random.default_rng([scenario.random_seed, 0])
-    return make_schedule(labels=b.actions, repetitions=b.repetitions,
+_SCHEDULE_STREAMS = {"babbling": 0, "association": 1, "recall": 2}
+
+
+def phase_schedule(scenario: Scenario, phase: str) -> Schedule:
+    """The schedule of a phase of ``scenario``, drawn from its seed (each
+    phase from its own random stream)."""
+    b = {"babbling": scenario.babbling, "association": scenario.association,
+         "recall": scenario.recall.schedule}[phase]
+    rng = np.random.default_rng([scenario.random_seed,
+                                 _SCHEDULE_STREAMS[phase]])
+    return make_schedule(labels=scenario.actions_of(b),
+                         repetitions=b.repetitions,
                          duration_range_s=b.duration_range_s,
                          pause_range_s=b.pause_range_s,
                          fluid_probability=b.fluid_probability, rng=rng,
@@ -68,8 +78,8 @@ def simulate(mns: MnsDiagram, *, snapshot_times=(), record: bool = True,
     context = simulator.get_mutable_context()
     schedule, scene = mns.schedule, mns.scene
     q0, _ = schedule.desired_state(0.0)
-    actor, other = (("observer", "twin") if mns.phase == "babbling"
-                    else ("partner", "observer"))
+    actor, other = (("partner", "observer") if mns.phase == "recall"
+                    else ("observer", "twin"))
     scene.SetPositions(context, actor, q0 if actor == "observer"
                        else mirror_matrix() @ q0)
     scene.SetPositions(context, other, mirror_matrix() @ q0
@@ -277,21 +287,291 @@ def report_markdown(report: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _true_primitives(mns: MnsDiagram, context, scenario, actor):
+    """(times, q in the observer's convention, joint-based truth) of the
+    robot that performed the phase's schedule."""
+    times, q = mns.log(context, f"{actor}.q_sensed")
+    if actor == "partner":
+        # The partner moves the mirror of its command (an involution).
+        q = q @ mirror_matrix().T
+    g = scenario.ground_truth
+    truth = joint_segments(times, q, mns.schedule,
+                           speed_threshold=g.speed_threshold_rad_s,
+                           min_frames=g.min_frames)
+    return times, q, truth
+
+
+def _best_record(records, g):
+    """The recall whose frames overlap true primitive g most (None if
+    none overlaps)."""
+    best, chosen = 0, None
+    for r in records:
+        overlap = min(r.last, g.end) - max(r.first, g.start) + 1
+        if overlap > best:
+            best, chosen = overlap, r
+    return chosen
+
+
+def _recall_table(records, truth, class_of, names, *, trained: bool):
+    """One stream's recall: per true primitive, the overlapping recall's
+    motor class named by its true action (failed: none or FAILED)."""
+    correct = failed = 0
+    confusion = {}
+    outcomes = []
+    for g in truth:
+        r = _best_record(records, g)
+        c = class_of(r) if r is not None else -1
+        recalled = names.get(c) if c >= 0 else None
+        failed += recalled is None
+        correct += recalled == g.label
+        confusion.setdefault(g.label, {})
+        key = recalled or "FAILED"
+        confusion[g.label][key] = confusion[g.label].get(key, 0) + 1
+        outcomes.append((g, r, recalled))
+    return {"trained": trained, "trials": len(truth), "correct": correct,
+            "recall_rate_pct": 100.0 * correct / max(len(truth), 1),
+            "failed": failed, "recalls": len(records)}, confusion, outcomes
+
+
+def early_recognition(memory, labels, V, true_label, class_of_label, names,
+                      fractions) -> float:
+    """The share of a primitive seen before its recalled class is right and
+    stays right: prefixes of V (``recall_auto(partial=True)``) at each
+    fraction, then the whole; 1.0 if the whole is not recalled right."""
+    earliest = 1.0
+    for f in sorted(fractions, reverse=True):
+        n = max(2, int(np.ceil(f * len(V))))
+        label, _ = memory.recall_auto(V[:n], labels=labels,
+                                      partial=n < len(V))
+        if label is None or names.get(class_of_label(label)) != true_label:
+            break
+        earliest = f
+    return earliest
+
+
+def score_recall(mns: MnsDiagram, context, scenario, learned, names,
+                 ) -> dict:
+    """Table 2, the noise curve (Fig 15), early recognition and imitation
+    from a recall phase's diagram and context."""
+    def mine(system):
+        return system.GetMyContextFromRoot(context)
+
+    times, q_partner, truth = _true_primitives(mns, context, scenario,
+                                               "partner")
+    pf_state = mns.pf.state(mine(mns.pf))
+    pf_class = lambda r: r.response  # noqa: E731
+    trained = set(scenario.view_names(trained_only=True)) & set(learned.stsp)
+    per_view, aip_per_view, confusion = {}, {}, {}
+    outcomes_v0 = []
+    views = list(mns.scene.cameras)
+    if mns.stsa is not None:
+        stsa_state = mns.stsa.state(mine(mns.stsa))
+        aip_memory = mns.aip.memory(mine(mns.aip))
+
+        def aip_class(r):
+            if r.response < 0:
+                return -1
+            c = aip_memory.recall_hetero(r.response)
+            return -1 if c is None else int(c)
+
+        for view in views:
+            aip_per_view[view], conf, _ = _recall_table(
+                stsa_state.recalls[view], truth, aip_class, names,
+                trained=view in trained)
+            if view != "v0":
+                per_view[view] = aip_per_view[view]
+                if view in trained:
+                    for k, row in conf.items():
+                        for r, n in row.items():
+                            confusion.setdefault(k, {})
+                            confusion[k][r] = confusion[k].get(r, 0) + n
+    else:
+        for view in views[1:]:
+            per_view[view] = {"trained": view in trained,
+                              "trials": len(truth), "correct": 0,
+                              "recall_rate_pct": 0.0, "failed": len(truth),
+                              "recalls": 0}
+    per_view["v0"], conf, outcomes_v0 = _recall_table(
+        pf_state.recalls["v0"], truth, pf_class, names, trained=True)
+    for k, row in conf.items():
+        for r, n in row.items():
+            confusion.setdefault(k, {})
+            confusion[k][r] = confusion[k].get(r, 0) + n
+    per_view = {v: per_view[v] for v in views}
+    trained_rows = [v for v in per_view.values() if v["trained"]]
+    overall = 100.0 * sum(v["correct"] for v in trained_rows) / max(
+        sum(v["trials"] for v in trained_rows), 1)
+
+    # Fig 15: the self view's noisy copies, delimited by its clean segments.
+    noise = [{"salt_pepper": 0.0, "denoise": False,
+              "recall_rate_pct": per_view["v0"]["recall_rate_pct"]}]
+    for name, (density, median) in noise_streams(scenario).items():
+        table, _, _ = _recall_table(pf_state.recalls[name], truth, pf_class,
+                                    names, trained=True)
+        noise.append({"salt_pepper": density, "denoise": bool(median),
+                      "recall_rate_pct": table["recall_rate_pct"],
+                      "stream": name})
+    noise.sort(key=lambda row: (row["denoise"], row["salt_pepper"]))
+
+    # Early recognition on the self view (PF).
+    labels = mns.pf.labels_of(pf_state.memory, "v0")
+    class_of_label = pf_state.memory.recall_hetero
+    fractions = np.linspace(0.1, 1.0, 10)
+    early = [early_recognition(pf_state.memory, labels, r.V, g.label,
+                               class_of_label, names, fractions)
+             for g, r, recalled in outcomes_v0 if recalled == g.label]
+
+    # Imitation: each primitive the observer played after a self-view
+    # recall against the partner's demonstration (arm joints, DTW).
+    _, q_observer = mns.log(context, "observer.q_sensed")
+    f5_state = mns.f5.state(mine(mns.f5))
+    by_record = {id(r): g for g, r, _ in outcomes_v0 if r is not None}
+    records = pf_state.recalls["v0"]
+    imitation = []
+    played = f5_state.played
+    for k, (count, start, n_frames, c) in enumerate(played):
+        g = by_record.get(id(records[count - 1]))
+        if g is None:
+            continue
+        stop = min(start + n_frames, len(q_observer),
+                   played[k + 1][1] if k + 1 < len(played) else np.inf)
+        executed = q_observer[start:int(stop), ARM_INDICES]
+        demo = q_partner[g.start:g.end + 1, ARM_INDICES]
+        if len(executed) >= 2:
+            imitation.append({"label": g.label,
+                              "played": names.get(c),
+                              "rms_rad": aligned_rms(executed, demo)})
+    return {
+        "recall": {"per_view": per_view, "overall_pct": overall,
+                   "confusion": confusion,
+                   "pathways": {"pf": {"v0": per_view["v0"]},
+                                "aip": aip_per_view}},
+        "imitation": {
+            "joint_rmse_rad": _mean([m["rms_rad"] for m in imitation]),
+            "max_rmse_rad": max([m["rms_rad"] for m in imitation],
+                                default=0.0),
+            "primitives": imitation},
+        "noise": noise,
+        "early_recognition_fraction": _mean(early),
+        "early_recognition": {"fractions": early},
+        "true_primitives": len(truth),
+    }
+
+
+def _write_diagram(mns: MnsDiagram, out_dir, name: str) -> None:
+    dot = mns.diagram.GetGraphvizString(max_depth=1)
+    write_atomically(out_dir / f"{name}.dot", dot.encode())
+    if shutil.which("dot"):
+        svg = subprocess.run(["dot", "-Tsvg"], input=dot.encode(),
+                             capture_output=True, check=True).stdout
+        write_atomically(out_dir / f"{name}.svg", svg)
+
+
+def run_recall(*, scenario: Scenario, learned: Learned, class_names: dict,
+               out_dir, meshcat: Meshcat | None = None,
+               realtime_rate: float = 0.0, progress: bool = False) -> dict:
+    """The recall phase on what was learned: returns the report's recall
+    parts and writes its figures, recording and diagram into ``out_dir``."""
+    out_dir = pathlib.Path(out_dir)
+    (out_dir / "figures").mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    if meshcat is not None:
+        meshcat.Delete()
+    mns = BuildMnsDiagram(scenario=scenario,
+                          schedule=phase_schedule(scenario, "recall"),
+                          phase="recall", learned=learned, meshcat=meshcat)
+    context, _ = simulate(mns, realtime_rate=realtime_rate,
+                          progress=progress)
+    result = score_recall(mns, context, scenario, learned, class_names)
+    result["recall_wall_s"] = time.perf_counter() - t0
+    result["recall_sim_s"] = mns.schedule.end_time
+    noise_figure(out_dir / "figures" / "recall_noise.png", result["noise"])
+    early_figure(out_dir / "figures" / "early_recognition.png",
+                 result["early_recognition"]["fractions"])
+    if meshcat is not None:
+        write_atomically(out_dir / "recording_recall.html",
+                         meshcat.StaticHtml().encode())
+    _write_diagram(mns, out_dir, "diagram_recall")
+    return result
+
+
+def _save(out_dir, scenario, learned: Learned, class_names, f5_segments):
+    save_model(out_dir / "model.npz", scenario_yaml=yaml_dump_typed(scenario),
+               learned={"stsp": learned.stsp, "f5": learned.f5,
+                        "f5_segments": f5_segments,
+                        "f5_class_names": {int(c): n for c, n in
+                                           class_names.items()},
+                        "pf": learned.pf, "stsa": learned.stsa,
+                        "stsa_units": learned.stsa_units,
+                        "aip": learned.aip})
+
+
+def load_learned(path) -> tuple[Learned, dict, str]:
+    """(learned, motor class names, scenario YAML) of a model file."""
+    data, scenario_yaml = load_model(path)
+    missing = {"stsp", "f5", "pf", "f5_class_names"} - set(data)
+    if missing:
+        raise ModelFileError(f"model file '{path}' lacks "
+                             f"{', '.join(sorted(missing))}: it was not "
+                             "written by a full run")
+    learned = Learned(stsp=data["stsp"], f5=data["f5"], pf=data["pf"],
+                      stsa=data.get("stsa"),
+                      stsa_units=data.get("stsa_units") or {},
+                      aip=data.get("aip"))
+    return learned, data["f5_class_names"], scenario_yaml
+
+
+def recall_only(*, model_path, scenario: Scenario, out_dir,
+                meshcat: Meshcat | None = None, realtime_rate: float = 0.0,
+                progress: bool = False) -> dict:
+    """``mns-drake recall``: the recall phase alone on a saved model."""
+    t0 = time.perf_counter()
+    learned, names, _ = load_learned(model_path)
+    # A perspective the model has no STSp for is one never trained.
+    scenario = dataclasses.replace(scenario, perspectives=[
+        dataclasses.replace(p, trained=p.trained and p.name in learned.stsp)
+        for p in scenario.perspectives])
+    if scenario.stsa.enabled and learned.stsa is None:
+        raise ModelFileError(f"model file '{model_path}' has no STSa: "
+                             "set stsa.enabled: false")
+    result = run_recall(scenario=scenario, learned=learned,
+                        class_names=names, out_dir=out_dir, meshcat=meshcat,
+                        realtime_rate=realtime_rate, progress=progress)
+    report = {
+        "schema": REPORT_SCHEMA,
+        "scenario": yaml_dump_typed(scenario),
+        "seed": scenario.random_seed,
+        "drake_version": importlib.metadata.version("drake"),
+        "model": str(model_path),
+        "timing": {"wall_s": time.perf_counter() - t0,
+                   "sim_s": result.pop("recall_sim_s"),
+                   "learning_wall_s": 0.0,
+                   "recall_wall_s": result.pop("recall_wall_s")},
+        **result}
+    out_dir = pathlib.Path(out_dir)
+    write_atomically(out_dir / "report.md", report_markdown(report).encode())
+    write_atomically(out_dir / "report.json",
+                     json.dumps(report, indent=1).encode())
+    return report
+
+
 def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
         realtime_rate: float = 0.0, progress: bool = False) -> dict:
-    """Runs the babbling phase of ``scenario`` and writes into ``out_dir``.
+    """Runs ``scenario``: babbling, association, recall; writes into
+    ``out_dir``.
 
     Files: ``report.json``, ``report.md``, ``model.npz`` (everything
     learned), ``segments.json`` (the ground truth), ``figures/*.png``,
     ``frames/*.png`` (every camera at the end of the first raise, and a
-    contact sheet), ``recording.html`` (the Meshcat replay) and
-    ``diagram.dot`` (and ``diagram.svg`` where Graphviz is installed).
-    Returns the report.
+    contact sheet), ``recording.html`` (the Meshcat replay of babbling;
+    ``recording_recall.html`` of recall) and ``diagram.dot`` (and
+    ``diagram.svg`` where Graphviz is installed; ``diagram_recall.*`` for
+    the recall phase). Returns the report.
     """
     out_dir = pathlib.Path(out_dir)
     (out_dir / "frames").mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
-    schedule = babbling_schedule(scenario)
+    schedule = phase_schedule(scenario, "babbling")
     meshcat = meshcat or make_meshcat()
     mns = BuildMnsDiagram(scenario=scenario, schedule=schedule,
                           phase="babbling", meshcat=meshcat)
@@ -299,7 +579,7 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
     context, snapshots = simulate(mns, snapshot_times=[first.t1 + 0.1],
                                   realtime_rate=realtime_rate,
                                   progress=progress)
-    learning_wall_s = time.perf_counter() - t_start
+    babbling_wall_s = time.perf_counter() - t_start
 
     times, q_sensed = mns.log(context, "observer.q_sensed")
     _, desired = mns.log(context, "motor_babbling.desired_state")
@@ -351,13 +631,8 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
 
     # The replay and the block diagram.
     write_atomically(out_dir / "recording.html",
-                      meshcat.StaticHtml().encode())
-    dot = mns.diagram.GetGraphvizString(max_depth=1)
-    write_atomically(out_dir / "diagram.dot", dot.encode())
-    if shutil.which("dot"):
-        svg = subprocess.run(["dot", "-Tsvg"], input=dot.encode(),
-                             capture_output=True, check=True).stdout
-        write_atomically(out_dir / "diagram.svg", svg)
+                     meshcat.StaticHtml().encode())
+    _write_diagram(mns, out_dir, "diagram")
 
     segments = {"frame_rate_hz": scenario.camera.fps,
                 "speed_threshold_rad_s": g.speed_threshold_rad_s,
@@ -368,15 +643,42 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
     write_atomically(out_dir / "segments.json",
                       json.dumps(segments, indent=1).encode())
 
-    views = list(mns.scene.cameras)
+    # The association phase: STSp and F5 frozen, PF, STSa and AIP learn.
+    learned = mns.learned(context)
+    t_association = time.perf_counter()
+    association = BuildMnsDiagram(
+        scenario=scenario, schedule=phase_schedule(scenario, "association"),
+        phase="association", learned=learned)
+    a_context, _ = simulate(association, progress=progress)
+    learned = dataclasses.replace(association.learned(a_context),
+                                  stsp=learned.stsp)
+    association_report = score_association(association, a_context,
+                                            scenario)
+    association_wall_s = time.perf_counter() - t_association
+    learning_wall_s = time.perf_counter() - t_start
+    names = {int(c): n for c, n in f5_report["class_names"].items()
+             if n is not None}
+    _save(out_dir, scenario, learned, names, f5_state.learned)
+
+    recall = run_recall(scenario=scenario, learned=learned,
+                        class_names=names, out_dir=out_dir, meshcat=meshcat,
+                        realtime_rate=realtime_rate, progress=progress)
+
+    views = scenario.view_names(trained_only=True)
     wall_s = time.perf_counter() - t_start
     report = {
         "schema": REPORT_SCHEMA,
         "scenario": yaml_dump_typed(scenario),
         "seed": scenario.random_seed,
         "drake_version": importlib.metadata.version("drake"),
-        "timing": {"wall_s": wall_s, "sim_s": schedule.end_time,
-                   "learning_wall_s": learning_wall_s, "recall_wall_s": 0.0},
+        "timing": {"wall_s": wall_s,
+                   "sim_s": schedule.end_time + association.schedule.end_time
+                   + recall.pop("recall_sim_s"),
+                   "learning_wall_s": learning_wall_s,
+                   "babbling_wall_s": babbling_wall_s,
+                   "babbling_sim_s": schedule.end_time,
+                   "association_wall_s": association_wall_s,
+                   "recall_wall_s": recall.pop("recall_wall_s")},
         "babbling": {
             "primitives": len(schedule.primitives),
             "frames": int(len(times)),
@@ -391,6 +693,8 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
         },
         "segmentation": segmentation,
         "f5": f5_report,
+        "association": association_report,
+        **recall,
         "rejected_inputs": {
             "camera_frames": {
                 view: area.channel(area.GetMyContextFromRoot(context))
@@ -398,12 +702,26 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
             "joint_frames": f5_state.rejected_frames},
     }
     write_atomically(out_dir / "report.md", report_markdown(report).encode())
-    save_model(out_dir / "model.npz", scenario_yaml=yaml_dump_typed(scenario),
-               learned={
-                   "stsp": {view: area.channel(area.GetMyContextFromRoot(
-                       context)) for view, area in mns.stsp.items()},
-                   "f5": f5_state.repertoire,
-                   "f5_segments": f5_state.learned})
     write_atomically(out_dir / "report.json",
-                      json.dumps(report, indent=1).encode())
+                     json.dumps(report, indent=1).encode())
     return report
+
+
+def score_association(mns: MnsDiagram, context, scenario) -> dict:
+    """What PF and STSa memorized in the association phase."""
+    def summary(area):
+        state = area.state(area.GetMyContextFromRoot(context))
+        per_stream = {}
+        for stream, *_ in state.learned:
+            per_stream[stream] = per_stream.get(stream, 0) + 1
+        return {"pairs_learned": len(state.learned),
+                "per_stream": per_stream, "unpaired": state.unpaired,
+                "visual_classes": len(state.memory.memory_)}
+
+    result = {"primitives": len(mns.schedule.primitives),
+              "pf": summary(mns.pf)}
+    if mns.stsa is not None:
+        result["stsa"] = summary(mns.stsa)
+        result["stsa"]["units"] = len(
+            mns.stsa.state(mns.stsa.GetMyContextFromRoot(context)).responses)
+    return result

@@ -68,3 +68,42 @@ def trajectory_figure(path, *, demonstrated, generated, joint_names, fps,
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def noise_figure(path, noise):
+    """Recall rate against salt-and-pepper density, with and without the
+    median filter (the paper's Fig 15)."""
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    for denoise, style in ((False, "o-"), (True, "s--")):
+        rows = sorted((r for r in noise if r["denoise"] == denoise),
+                      key=lambda r: r["salt_pepper"])
+        if rows:
+            ax.plot([r["salt_pepper"] for r in rows],
+                    [r["recall_rate_pct"] for r in rows], style,
+                    label="median filter" if denoise else "raw")
+    ax.set_xlabel("salt-and-pepper density")
+    ax.set_ylabel("recall rate, self view (%)")
+    ax.set_ylim(0, 102)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def early_figure(path, fractions):
+    """The share of primitives recognised for good against the share of
+    each seen (early recognition)."""
+    seen = np.linspace(0, 1, 101)
+    fractions = np.asarray(fractions, float)
+    share = [100.0 * np.mean(fractions <= s) if len(fractions) else 0.0
+             for s in seen]
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    ax.plot(100 * seen, share)
+    ax.set_xlabel("share of the primitive seen (%)")
+    ax.set_ylabel("recognised and staying right (%)")
+    ax.set_ylim(0, 102)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

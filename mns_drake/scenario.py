@@ -66,8 +66,13 @@ class Perspective:
 
 
 def _default_perspectives() -> list[Perspective]:
-    return [Perspective(name=f"v{i + 1}", azimuth_deg=az)
-            for i, az in enumerate((45.0, 90.0, 135.0, 180.0, 270.0, 315.0))]
+    trained = [Perspective(name=f"v{i + 1}", azimuth_deg=az)
+               for i, az in enumerate((45.0, 90.0, 135.0, 180.0, 270.0,
+                                       315.0))]
+    # Two views between trained ones, seen only in the recall phase.
+    return trained + [
+        Perspective(name="v7", azimuth_deg=67.5, trained=False),
+        Perspective(name="v8", azimuth_deg=292.5, trained=False)]
 
 
 @dataclasses.dataclass
@@ -179,6 +184,59 @@ class F5:
         default_factory=lambda: [0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95])
 
 
+@dataclasses.dataclass
+class PF:
+    """PF's TGAR-AM over the self view's slow features (Algorithm 2)."""
+    # TGARM of each visual sub-network: vigilance, initial covariance Y
+    # (times the identity) and floor. Slow features have unit variance over
+    # babbling, but a few frames' difference in where a view cuts a
+    # primitive moves its first and last frames by several units: at Y = 1
+    # or 3 those fail the end tests of the resonance (quick scenario: 4-5
+    # of 6 recalled per view), at 30 all pass; at 100 nodes grow too coarse
+    # to tell primitives apart (2 of 6).
+    vigilance: float = 0.85
+    initial_covariance: float = 30.0
+    covariance_floor: float = 0.01
+    # The resonance (Eq 15, geometric mean over frames) a sequence needs to
+    # be recalled; below it, recall fails.
+    recall_match: float = 0.01
+
+
+@dataclasses.dataclass
+class STSa(PF):
+    """STSa's TGAR-AM over every trained view (``enabled: false`` is the
+    ablation without STSa and the AIP pathway: only the self view is
+    recalled)."""
+    enabled: bool = True
+
+
+@dataclasses.dataclass
+class Recall:
+    """The recall phase: a partner performs primitives before the cameras.
+
+    Its schedule draws a new order and new speeds from the seed;
+    ``schedule.actions: []`` means the babbling's actions.
+    """
+    schedule: Babbling = dataclasses.field(default_factory=lambda: Babbling(
+        actions=[], repetitions=1, duration_range_s=[1.0, 2.0],
+        pause_range_s=[0.6, 1.0], fluid_probability=0.0))
+    # Salt-and-pepper noise densities added to the self view's images
+    # (Fig 15), each recalled with and without a median filter of size
+    # ``denoise_median``. Noisy primitives are delimited by the clean self
+    # view's segmentation (raw noisy frames never stop changing).
+    salt_pepper: list[float] = dataclasses.field(
+        default_factory=lambda: [0.0, 0.1, 0.2, 0.3, 0.4])
+    denoise_median: int = 3
+
+
+def _default_association() -> Babbling:
+    # After babbling, the observer babbles each pair once more with its
+    # slow features frozen: what PF and STSa memorize must be in the
+    # features recall will use (they drift while Inc-KSFA learns).
+    return Babbling(actions=[], repetitions=1, duration_range_s=[1.0, 2.0],
+                    pause_range_s=[0.6, 1.0], fluid_probability=0.0)
+
+
 def _default_camera() -> CameraConfig:
     # 320 x 240 is the DARwIn-OP camera's own resolution. At the Webots
     # default 160 x 120 a limb's first movement stays sub-pixel for longer:
@@ -216,14 +274,24 @@ class Scenario:
     babbling: Babbling = dataclasses.field(default_factory=Babbling)
     stsp: STSp = dataclasses.field(default_factory=STSp)
     f5: F5 = dataclasses.field(default_factory=F5)
+    association: Babbling = dataclasses.field(
+        default_factory=_default_association)
+    pf: PF = dataclasses.field(default_factory=PF)
+    stsa: STSa = dataclasses.field(default_factory=STSa)
+    recall: Recall = dataclasses.field(default_factory=Recall)
     ground_truth: GroundTruth = dataclasses.field(default_factory=GroundTruth)
     # Meshcat: its publish_period sets the replay's frame rate; the LCM
     # fields are unused (Meshcat is driven directly).
     visualization: VisualizationConfig = dataclasses.field(
         default_factory=_default_visualization)
 
-    def view_names(self) -> list[str]:
-        return ["v0"] + [p.name for p in self.perspectives]
+    def view_names(self, *, trained_only: bool = False) -> list[str]:
+        return ["v0"] + [p.name for p in self.perspectives
+                         if p.trained or not trained_only]
+
+    def actions_of(self, schedule: Babbling) -> list[str]:
+        """A later phase's actions (empty: the babbling's)."""
+        return list(schedule.actions) or list(self.babbling.actions)
 
 
 # ---------------------------------------------------------------------------
@@ -277,14 +345,16 @@ def _untagged(loader, suffix, node):
 _TaggedLoader.add_multi_constructor("!", _untagged)
 
 
-def load_scenario(paths=(), *, overrides: str | None = None) -> Scenario:
+def load_scenario(paths=(), *, overrides: str | None = None,
+                  base: tuple[str, str] | None = None) -> Scenario:
     """Loads scenario files in order, each laid over the ones before.
 
     No path gives the built-in default scenario. ``overrides`` is YAML text
-    laid over everything (the command line's ``--set``).
+    laid over everything (the command line's ``--set``); ``base`` (name,
+    YAML text) is laid first (a model file's scenario).
     """
     scenario = Scenario()
-    sources = [(str(p), None) for p in paths]
+    sources = ([base] if base else []) + [(str(p), None) for p in paths]
     if overrides:
         sources.append(("overrides", overrides))
     for name, text in sources:
@@ -370,6 +440,37 @@ def _check_urdf(path: str) -> None:
         raise ScenarioError(f"{where}: {str(e).splitlines()[0]}") from None
 
 
+def _check_schedule(s: Scenario, name: str) -> None:
+    b = s
+    for part in name.split("."):
+        b = getattr(b, part)
+    _require(len(b.actions) > 0 or name != "babbling", f"{name}.actions",
+             b.actions, "a non-empty list of Table 1 labels")
+    for i, label in enumerate(b.actions):
+        _require(label in LABELS, f"{name}.actions[{i}]", label,
+                 ", ".join(LABELS))
+    _require(isinstance(b.repetitions, int) and 1 <= b.repetitions <= 100,
+             f"{name}.repetitions", b.repetitions, "1..100")
+    _check_range_pair(b.duration_range_s, f"{name}.duration_range_s",
+                      0.3, 10.0)
+    _check_range_pair(b.pause_range_s, f"{name}.pause_range_s", 0.0, 10.0)
+    _require(_finite(b.fluid_probability) and 0 <= b.fluid_probability <= 1,
+             f"{name}.fluid_probability", b.fluid_probability, "[0, 1]")
+
+
+def _check_memory(m, name: str) -> None:
+    _require(_finite(m.vigilance) and 0 < m.vigilance < 1,
+             f"{name}.vigilance", m.vigilance, "(0, 1)")
+    _require(_finite(m.initial_covariance) and m.initial_covariance > 0,
+             f"{name}.initial_covariance", m.initial_covariance, "> 0")
+    _require(_finite(m.covariance_floor)
+             and 0 < m.covariance_floor <= m.initial_covariance,
+             f"{name}.covariance_floor", m.covariance_floor,
+             f"(0, {name}.initial_covariance]")
+    _require(_finite(m.recall_match) and 0 <= m.recall_match < 1,
+             f"{name}.recall_match", m.recall_match, "[0, 1)")
+
+
 def validate(s: Scenario) -> None:
     """Checks every field against its allowed range."""
     _require(isinstance(s.random_seed, int) and 0 <= s.random_seed < 2**32,
@@ -417,19 +518,8 @@ def validate(s: Scenario) -> None:
                  f"{f}.distance_m", p.distance_m, "[0.4, 5.0] m")
         _require(_finite(p.roll_deg) and -360 <= p.roll_deg <= 360,
                  f"{f}.roll_deg", p.roll_deg, "[-360, 360] deg")
-    b = s.babbling
-    _require(len(b.actions) > 0, "babbling.actions", b.actions,
-             "a non-empty list of Table 1 labels")
-    for i, label in enumerate(b.actions):
-        _require(label in LABELS, f"babbling.actions[{i}]", label,
-                 ", ".join(LABELS))
-    _require(isinstance(b.repetitions, int) and 1 <= b.repetitions <= 100,
-             "babbling.repetitions", b.repetitions, "1..100")
-    _check_range_pair(b.duration_range_s, "babbling.duration_range_s",
-                      0.3, 10.0)
-    _check_range_pair(b.pause_range_s, "babbling.pause_range_s", 0.0, 10.0)
-    _require(_finite(b.fluid_probability) and 0 <= b.fluid_probability <= 1,
-             "babbling.fluid_probability", b.fluid_probability, "[0, 1]")
+    for name in ("babbling", "association", "recall.schedule"):
+        _check_schedule(s, name)
     g = s.ground_truth
     _require(_finite(g.speed_threshold_rad_s)
              and 0 < g.speed_threshold_rad_s <= 0.1,
@@ -487,6 +577,16 @@ def validate(s: Scenario) -> None:
         _finite(v) and 0 < v < 1 for v in f.sweep_vigilance),
         "f5.sweep_vigilance", f.sweep_vigilance,
         "two or more values in (0, 1)")
+    _check_memory(s.pf, "pf")
+    _check_memory(s.stsa, "stsa")
+    _require(isinstance(s.stsa.enabled, bool), "stsa.enabled",
+             s.stsa.enabled, "true or false")
+    r = s.recall
+    _require(len(r.salt_pepper) > 0 and all(
+        _finite(d) and 0 <= d < 1 for d in r.salt_pepper),
+        "recall.salt_pepper", r.salt_pepper, "densities in [0, 1)")
+    _require(r.denoise_median in (3, 5, 7), "recall.denoise_median",
+             r.denoise_median, "3, 5 or 7")
     _require(_finite(s.visualization.publish_period)
              and 1e-3 <= s.visualization.publish_period <= 1.0,
              "visualization.publish_period", s.visualization.publish_period,

@@ -115,13 +115,14 @@ if __name__ == "__main__":
 
 
 class Recall(LeafSystem):
-    """Recalls ``c`` from frame ``at`` on (-1 before)."""
+    """Recalls ``c`` once, at frame ``at`` ([recalls so far, class])."""
 
     def __init__(self, c, at):
         super().__init__()
         self.DeclareVectorOutputPort(
-            "recalled_class", 1, lambda ctx, o: o.SetAtIndex(
-                0, c if ctx.get_time() * FPS >= at - 1e-9 else -1))
+            "recall", 4, lambda ctx, o: o.SetFromVector(
+                [1, c, 1, 0] if ctx.get_time() * FPS >= at - 1e-9
+                else [0, -1, 0, 0]))
 
 
 class TestImitation(unittest.TestCase):

@@ -28,12 +28,15 @@ class TestDeterminism(unittest.TestCase):
             shutil.rmtree(out, ignore_errors=True)
             subprocess.run([sys.executable, "-m", "mns_drake.cli", "run",
                             "diagrams/quick.yaml", "--set",
-                            "{babbling: {actions: [RAR90], repetitions: 1}}",
+                            "{babbling: {actions: [RAR90], repetitions: 1},"
+                            " recall: {salt_pepper: [0.0, 0.2]}}",
                             "--out", str(out)], cwd=ROOT, check=True,
                            capture_output=True, timeout=600)
             reports.append(json.loads((out / "report.json").read_text()))
         self.assertEqual(numbers(reports[0]), numbers(reports[1]))
         self.assertEqual(reports[0]["f5"]["segments_learned"], 2)
+        # The noise and the recall phase's order are drawn from the seed.
+        self.assertEqual(len(reports[0]["noise"]), 4)
 
 
 def listening_addresses(port):
@@ -68,7 +71,7 @@ if __name__ == "__main__":
 class TestProgress(unittest.TestCase):
     def test_progress_bar_and_quiet(self):
         tiny = ("{babbling: {actions: [RAR90], repetitions: 1}, "
-                "perspectives: []}")
+                "perspectives: [], recall: {salt_pepper: [0.0]}}")
         for quiet in (False, True):
             out = OUT / f"progress_{quiet}"
             shutil.rmtree(out, ignore_errors=True)

@@ -14,11 +14,13 @@ import msgpack
 import numpy as np
 
 from mns_drake.persistence import load_model
+from mns_drake.robot.actions import LOWER_OF, RAISE_OF
 from mns_drake.robot.scene import foreground_share
 from mns_drake.scenario import load_scenario
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "tests" / "artifacts" / "quick_run"
+RECALL_OUT = ROOT / "tests" / "artifacts" / "quick_recall"
 
 
 def animation_tracks(html: str) -> dict:
@@ -150,6 +152,72 @@ class TestQuickRun(unittest.TestCase):
         for name in ("motor_babbling", "camera_v0", "camera_v2", "twin_mirror",
                      "stsp_v0", "stsp_v2", "f5"):
             self.assertIn(name, dot)
+        recall = (OUT / "diagram_recall.dot").read_text()
+        for name in ("partner_mirror", "stsp_v3", "stsp_v0_sp20_median3",
+                     "noise_v0_sp20", "pf", "stsa", "aip", "f5"):
+            self.assertIn(name, recall)
+
+    def test_recall(self):
+        """Table 2 on the quick scenario: 100 % from the self view, >= 95 %
+        from the other trained views; the view never trained gets an
+        answer or an explicit failure for every primitive; a raise is never
+        recalled as its lower nor the reverse."""
+        report = json.loads((OUT / "report.json").read_text())
+        per_view = report["recall"]["per_view"]
+        self.assertEqual(set(per_view), {"v0", "v1", "v2", "v3"})
+        self.assertEqual(per_view["v0"]["trials"], 6)
+        self.assertEqual(per_view["v0"]["recall_rate_pct"], 100.0)
+        for view in ("v1", "v2"):
+            self.assertTrue(per_view[view]["trained"])
+            self.assertGreaterEqual(per_view[view]["recall_rate_pct"], 95.0,
+                                    view)
+        untrained = per_view["v3"]
+        self.assertFalse(untrained["trained"])
+        self.assertEqual(untrained["trials"], 6)
+        self.assertEqual(untrained["recalls"], 6)
+        for true, row in report["recall"]["confusion"].items():
+            for recalled in row:
+                self.assertNotIn(recalled, (LOWER_OF.get(true),
+                                            RAISE_OF.get(true)), true)
+        self.assertGreater(report["recall"]["overall_pct"], 95.0)
+
+    def test_noise_early_recognition_and_imitation(self):
+        report = json.loads((OUT / "report.json").read_text())
+        noise = {(r["salt_pepper"], r["denoise"]): r["recall_rate_pct"]
+                 for r in report["noise"]}
+        densities = self.scenario.recall.salt_pepper
+        self.assertEqual(set(noise), {(d, f) for d in densities
+                                      for f in (False, True)})
+        self.assertEqual(noise[(0.0, False)], 100.0)
+        # The median filter restores recall at density 0.2.
+        self.assertGreaterEqual(noise[(0.2, True)], 95.0)
+        self.assertGreater(noise[(0.2, True)], noise[(0.2, False)])
+        early = report["early_recognition_fraction"]
+        self.assertGreater(early, 0.0)
+        self.assertLessEqual(early, 1.0)
+        imitation = report["imitation"]
+        self.assertEqual(len(imitation["primitives"]), 6)
+        for m in imitation["primitives"]:
+            self.assertEqual(m["played"], m["label"])
+        self.assertLess(imitation["joint_rmse_rad"], 0.1)
+        for name in ("recall_noise.png", "early_recognition.png"):
+            self.assertTrue((OUT / "figures" / name).is_file())
+        self.assertTrue((OUT / "recording_recall.html").is_file())
+
+    def test_recall_command_reproduces_the_run(self):
+        """``mns-drake recall`` on the saved model gives the run's recall
+        table (so saving and loading lose nothing)."""
+        shutil.rmtree(RECALL_OUT, ignore_errors=True)
+        result = subprocess.run(
+            [sys.executable, "-m", "mns_drake.cli", "recall", "--model",
+             str(OUT / "model.npz"), "--out", str(RECALL_OUT), "--quiet"],
+            cwd=ROOT, capture_output=True, text=True, timeout=600)
+        self.assertEqual(result.returncode, 0, result.stderr)
+        run = json.loads((OUT / "report.json").read_text())
+        again = json.loads((RECALL_OUT / "report.json").read_text())
+        for key in ("recall", "noise", "early_recognition_fraction",
+                    "imitation"):
+            self.assertEqual(again[key], run[key], key)
 
 
 if __name__ == "__main__":

@@ -29,7 +29,7 @@ class TestScenario(unittest.TestCase):
                           overrides="{random_seed: 9}")
         self.assertEqual(s.random_seed, 9)
         self.assertEqual(s.babbling.repetitions, 2)
-        self.assertEqual([p.name for p in s.perspectives], ["v1", "v2"])
+        self.assertEqual([p.name for p in s.perspectives], ["v1", "v2", "v3"])
         self.assertEqual(s.camera.width, 320)      # from default.yaml
 
     def test_unknown_field_is_named_with_the_nearest_valid_name(self):

@@ -10,14 +10,22 @@ Ports
 -----
 inputs ``q_sensed`` (20, ROBOTIS order), ``segment`` ([primitives
 completed, first frame, last frame], from STSp) and, optionally,
-``recalled_class`` (the motor class to imitate; -1 none); outputs
+``recalled_class`` ([recalls so far, motor class to imitate (-1 none),
+...]: a pathway's ``recall_v0``); ``segment`` is optional too (unconnected
+in the recall phase); outputs
 ``active_node`` (the most likely node of the current pose, numbered
 across classes; -1 before any), ``node_count``, ``motor_class`` (of the
-last primitive learned; -1 before any), ``class_count`` and
+last primitive learned or classified; -1 before any), ``motor_segment``
+([primitives completed, first frame, last frame, motor class] of the latest
+one: what the pathways associate with), ``class_count`` and
 ``desired_state`` ([q; v], 40, ROBOTIS order: when a class is recalled, its
 primitive generated along the most likely state path (``TGARHMM.generate``)
 over the class's mean duration, from the pose held when it was recalled;
 otherwise that pose, still).
+
+With ``learning=False`` (the phases after babbling) F5 classifies each
+primitive (``MotorClasses.classify``, -1 when no class resonates) and learns
+nothing.
 
 Joint angles that are NaN or beyond any joint's limits are skipped and
 counted (``F5State.rejected_frames``), never learned.
@@ -61,11 +69,15 @@ class F5State:
     last_recalled: int = -1
     playback_start: int = -1
     playback: np.ndarray | None = None
+    recalls_seen: int = 0
+    # Each primitive played: (recalls seen, first frame, frames, class).
+    played: list = dataclasses.field(default_factory=list)
 
     def __deepcopy__(self, memo):
         return dataclasses.replace(self, recent=self.recent.copy(),
                                    recent_frames=self.recent_frames.copy(),
                                    learned=list(self.learned),
+                                   played=list(self.played),
                                    hold=self.hold.copy())
 
     def learn(self, O) -> int:
@@ -89,19 +101,31 @@ _Q_MAX = 3.2
 class F5(LeafSystem):
     """F5 (see the module docstring)."""
 
-    def __init__(self, config, *, period: float, memory_s: float = 10.0):
+    def __init__(self, config, *, period: float, memory_s: float = 10.0,
+                 learning: bool = True,
+                 repertoire: MotorClasses | None = None,
+                 hold: np.ndarray | None = None):
+        """``repertoire``: learned motor classes to start from (a later
+        phase's); default none. ``hold``: the pose to hold until a
+        recall (ROBOTIS order; default: the sensed pose, frame by frame)."""
         super().__init__()
         self._config = copy.deepcopy(config)
+        self.learning = learning
+        # Without a pose to hold, hold the sensed one until a recall.
+        self._track_pose = hold is None
         self._period = period
         self._memory = int(round(memory_s / period))
         self.DeclareVectorInputPort("q_sensed", NUM_JOINTS)
         self.DeclareVectorInputPort("segment", 3)
         # Optional (the recall phase): the motor class to imitate, -1 none.
-        self.DeclareVectorInputPort("recalled_class", 1)
+        self.DeclareVectorInputPort("recalled_class", 4)
         self._state_index = self.DeclareAbstractState(Value(F5State(
-            make_repertoire(self._config),
+            repertoire if repertoire is not None
+            else make_repertoire(self._config),
             np.zeros((self._memory, len(ARM_INDICES))),
-            np.full(self._memory, -1))))
+            np.full(self._memory, -1),
+            hold=np.zeros(NUM_JOINTS) if hold is None
+            else np.array(hold, float))))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
         ticket = {self.abstract_state_ticket(self._state_index)}
         for name, value in (
@@ -113,12 +137,23 @@ class F5(LeafSystem):
                 name, 1, lambda c, o, value=value: o.SetAtIndex(
                     0, value(self.state(c))), prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort(
+            "motor_segment", 4, lambda c, o: o.SetFromVector(
+                self._motor_segment(self.state(c))),
+            prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort(
             "desired_state", 2 * NUM_JOINTS, self._calc_desired_state,
             prerequisites_of_calc=ticket | {self.time_ticket()})
 
     def state(self, context) -> F5State:
         """The learned state in ``context`` (read only)."""
         return context.get_abstract_state(self._state_index).get_value()
+
+    @staticmethod
+    def _motor_segment(s: F5State):
+        if not s.learned:
+            return [0, -1, -1, -1]
+        first, last, c = s.learned[-1]
+        return [len(s.learned), first, last, c]
 
     def _update(self, context, state):
         s = state.get_mutable_abstract_state(self._state_index) \
@@ -134,53 +169,60 @@ class F5(LeafSystem):
             s.rejected_frames += 1
             s.recent_frames[frame % self._memory] = -1
             q = None
-        completed, first, last = self.get_input_port(1).Eval(context)
+        segment = self.get_input_port(1)
+        completed, first, last = segment.Eval(context) \
+            if segment.HasValue(context) else (0, -1, -1)
         if int(completed) > s.segments_seen:
             s.segments_seen = int(completed)
             rows = np.flatnonzero((s.recent_frames >= first)
                                   & (s.recent_frames <= last))
             rows = rows[np.argsort(s.recent_frames[rows])]
             if len(rows) >= 2:
-                s.last_class = s.learn(s.recent[rows])
+                O = s.recent[rows]
+                s.last_class = s.learn(O) if self.learning else \
+                    s.repertoire.classify(O)[0]
                 s.learned.append((int(first), int(last), s.last_class))
         if q is not None:
             s.active_node = self._active_node(s.repertoire, q)
-        if s.playback is None and q is not None:
+        if self._track_pose and s.playback is None and q is not None:
             s.hold = np.array(q_all)
         recalled = self.get_input_port(2)
         if recalled.HasValue(context):
-            self._start_playback(s, int(recalled.Eval(context)[0]), frame,
-                                 q_all)
+            count, c = recalled.Eval(context)[:2]
+            if int(count) > s.recalls_seen:
+                s.recalls_seen = int(count)
+                self._start_playback(s, int(c), frame)
 
-    @staticmethod
-    def _start_playback(s, c, frame, q_all):
+    def _start_playback(self, s, c, frame):
         """A newly recalled class starts its generated primitive at the
-        next frame, over the class's mean training duration."""
-        if c == s.last_recalled:
-            return
+        next frame, over the class's mean training duration; the arms
+        are held where the previous command left them."""
         s.last_recalled = c
         if not 0 <= c < len(s.repertoire.classes_):
             return
+        s.hold[ARM_INDICES] = self._commanded(s, frame)[0][ARM_INDICES]
         model = s.repertoire.classes_[c]
         n = max(2, int(round(model.n_samples_seen_ / model.n_sequences_)))
         s.playback = model.generate(n)
         s.playback_start = frame + 1
-        if np.all(np.isfinite(q_all)):
-            s.hold = np.array(q_all)
+        s.played.append((s.recalls_seen, frame + 1, n, c))
 
     def _calc_desired_state(self, context, output):
-        s = self.state(context)
+        q, v = self._commanded(self.state(context),
+                               int(round(context.get_time() / self._period)))
+        output.SetFromVector(np.concatenate([q, v]))
+
+    def _commanded(self, s, frame):
         q, v = s.hold.copy(), np.zeros(NUM_JOINTS)
         if s.playback is not None:
-            k = int(round(context.get_time() / self._period)) - \
-                s.playback_start
+            k = frame - s.playback_start
             if k >= 0:
                 T = len(s.playback)
                 q[ARM_INDICES] = s.playback[min(k, T - 1)]
                 if k < T - 1:
                     v[ARM_INDICES] = (s.playback[k + 1] - s.playback[k]) / \
                         self._period
-        output.SetFromVector(np.concatenate([q, v]))
+        return q, v
 
     @staticmethod
     def _active_node(repertoire, q) -> int:

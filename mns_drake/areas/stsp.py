@@ -87,7 +87,9 @@ class STSp(LeafSystem):
     """One view's STSp channel (see the module docstring)."""
 
     def __init__(self, config, *, width: int, height: int, period: float,
-                 view: str = "v0"):
+                 view: str = "v0", channel: SlowFeatureSegmenter | None = None):
+        """``channel``: a learned channel to start from (a later phase's:
+        see ``SlowFeatureSegmenter.frozen_copy``); default a new one."""
         super().__init__()
         self._config = copy.deepcopy(config)
         self.view = view
@@ -95,7 +97,8 @@ class STSp(LeafSystem):
         self.DeclareAbstractInputPort("rgba_image",
                                       Value(ImageRgba8U(width, height)))
         self._state_index = self.DeclareAbstractState(
-            Value(make_channel(self._config)))
+            Value(channel if channel is not None
+                  else make_channel(self._config)))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
         ticket = {self.abstract_state_ticket(self._state_index)}
         n = config.n_components

@@ -48,6 +48,8 @@ class EpisodicSegmenter:
     sum_delta_: float = 0.0
     state_: int = IDLE
     segments_: list = dataclasses.field(default_factory=list)
+    # Frames are numbered from the stream's start (``restart``).
+    origin_: int = 0
     _run: int = 0
     _start: int = -1
     _last_above: int = -1
@@ -64,7 +66,7 @@ class EpisodicSegmenter:
         if not np.isfinite(delta) or delta < 0:
             raise ValueError(f"delta must be finite and >= 0, not {delta}")
         zeta = self.significance(delta)
-        t = self.n_frames_
+        t = self.n_frames_ - self.origin_
         self.n_frames_ += 1
         self.sum_delta_ += delta
         above = zeta > self.tau
@@ -89,6 +91,15 @@ class EpisodicSegmenter:
         decision state and the running mean stay as they were."""
         self.n_frames_ += 1
         self.sum_delta_ += self.sum_delta_ / max(self.n_frames_ - 1, 1)
+
+    def restart(self) -> None:
+        """Starts a new stream (a new phase): frames are numbered from 0
+        again and no primitive is open; the mean change learned so far is
+        kept, so zeta keeps its scale."""
+        self.origin_ = self.n_frames_
+        self.segments_ = []
+        self.state_, self._run = IDLE, 0
+        self._start = self._last_above = -1
 
     @property
     def segment_index(self) -> int:
@@ -164,6 +175,19 @@ class SlowFeatureSegmenter:
         # Off: the features are frozen (later phases recall with what
         # babbling learned); segmentation goes on.
         self.learning = True
+
+    def frozen_copy(self) -> "SlowFeatureSegmenter":
+        """A copy for a later phase: features frozen (nothing learned),
+        a new stream whose frames count from 0, the mean change kept."""
+        other = copy.deepcopy(self)
+        other.learning = False
+        other.pending_ = []
+        for segmenter in (other.segmenter_, other.baseline_):
+            segmenter.restart()
+        other.last_frame_ = other._last_z = other.features_ = None
+        other.zeta_ = 0.0
+        other.rejected_frames_ = 0
+        return other
 
     def reject(self) -> None:
         """Skips a frame that failed its checks: nothing is learned, the

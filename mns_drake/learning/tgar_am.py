@@ -75,13 +75,19 @@ class TGARAM:
         responses = self.associations_.setdefault(key, {})
         responses[response] = responses.get(response, 0) + 1
 
-    def recall_auto(self, V):
+    def recall_auto(self, V, *, labels=None, partial: bool = False):
         """(label, resonance) of the sub-network that recalls sequence V,
-        or (FAILED, best resonance) when none reaches ``recall_match``."""
+        or (FAILED, best resonance) when none reaches ``recall_match``.
+
+        ``labels`` restricts recall to those sub-networks (e.g. the visual
+        classes of one view); ``partial``: V is the beginning of a sequence
+        still under way (early recognition)."""
         V = np.atleast_2d(np.asarray(V, float))
-        if not self.memory_ or not np.all(np.isfinite(V)) or len(V) < 2:
+        memory = self.memory_ if labels is None else {
+            k: self.memory_[k] for k in labels if k in self.memory_}
+        if not memory or not np.all(np.isfinite(V)) or len(V) < 2:
             return FAILED, 0.0
-        label, score = best_resonance(self.memory_, V)
+        label, score = best_resonance(memory, V, partial=partial)
         if score < self.recall_match:
             return FAILED, score
         return label, score

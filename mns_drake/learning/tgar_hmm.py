@@ -150,26 +150,29 @@ class TGARHMM:
         return forward_backward(log_b, self.startprob_,
                                 self.transmat_).log_likelihood
 
-    def decode(self, O):
+    def decode(self, O, *, partial: bool = False):
         """Viterbi path and its log prob, constrained to start in a state
-        where the model's training sequences started and to end in one
-        where they ended (the prior pi weighs the starts)."""
+        where the model's training sequences started and (unless
+        ``partial``: O is the beginning of a primitive still under way) to
+        end in one where they ended (the prior pi weighs the starts)."""
         log_b = self.log_emissions(np.atleast_2d(O))
-        log_b[-1] += np.where(self.end_counts_ > 0, _log(self.endprob_),
-                              _LOG0)
+        if not partial:
+            log_b[-1] += np.where(self.end_counts_ > 0,
+                                  _log(self.endprob_), _LOG0)
         log_pi = np.where(self.start_counts_ > 0,
                           _log(np.maximum(self.startprob_, 1e-12)), _LOG0)
         return viterbi(log_b, log_pi, _log(self.transmat_))
 
-    def resonance(self, O) -> float:
+    def resonance(self, O, *, partial: bool = False) -> float:
         """The match (Eq 15) of the frames with their Viterbi states, as the
         geometric mean over frames, exp(-1/2 mean d_M^2): one frame far from
         its state weighs more than in an arithmetic mean. 0 if no path
         exists, or if the first or last frame fails the vigilance test
         against its state under Y (a raise to 90 deg is not the first half
-        of a raise to 180)."""
+        of a raise to 180). With ``partial``, O is a primitive's beginning:
+        its path may end anywhere and its last frame is not tested."""
         O = np.atleast_2d(np.asarray(O, float))
-        path, logp = self.decode(O)
+        path, logp = self.decode(O, partial=partial)
         if logp <= _LOG0 / 2:
             return 0.0
         means, chol = self.map_.means_[path], self.map_.cholesky_[path]
@@ -177,7 +180,9 @@ class TGARHMM:
         # initial covariance Y (a node's own covariance may be far tighter
         # than a few frames' error in where a segment was cut).
         Y_inv = np.linalg.inv(self.map_.Y_)
-        for o, m in ((O[0], means[0]), (O[-1], means[-1])):
+        ends = ((O[0], means[0]),) if partial else \
+            ((O[0], means[0]), (O[-1], means[-1]))
+        for o, m in ends:
             if np.exp(-0.5 * (o - m) @ Y_inv @ (o - m)) < self.vigilance:
                 return 0.0
         y = np.linalg.solve(chol, (O - means)[..., None])[..., 0]
@@ -235,10 +240,12 @@ class TGARHMM:
                                 for k in range(means.shape[1])])
 
 
-def best_resonance(models: dict, O) -> tuple[object, float]:
+def best_resonance(models: dict, O, *, partial: bool = False
+                   ) -> tuple[object, float]:
     """(key, resonance) of the model under which sequence O resonates best
     (``TGARHMM.resonance``); (None, 0.0) with no models."""
-    scores = {key: m.resonance(O) for key, m in models.items()}
+    scores = {key: m.resonance(O, partial=partial)
+              for key, m in models.items()}
     if not scores:
         return None, 0.0
     key = max(scores, key=scores.get)

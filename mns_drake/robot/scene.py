@@ -174,6 +174,40 @@ class ImageRotation(LeafSystem):
         output.get_mutable_value().mutable_data[:] = rotated
 
 
+class SaltPepperNoise(LeafSystem):
+    """Salt-and-pepper noise on a camera's images (the paper's Fig 15).
+
+    Each pixel is, with probability ``density``, set to black or white
+    (half each, all channels; alpha kept). The noise of a frame is drawn
+    from ``seed`` and the frame number, so a run is reproducible and two
+    evaluations of one frame agree.
+
+    Input ``rgba_image``, output ``noisy_rgba_image``.
+    """
+
+    def __init__(self, *, width: int, height: int, density: float,
+                 period: float, seed):
+        super().__init__()
+        if not 0 <= density < 1:
+            raise ValueError(f"density must be in [0, 1), not {density}")
+        self._density, self._period, self._seed = density, period, seed
+        self.DeclareAbstractInputPort("rgba_image",
+                                      Value(ImageRgba8U(width, height)))
+        self.DeclareAbstractOutputPort(
+            "noisy_rgba_image", lambda: Value(ImageRgba8U(width, height)),
+            self._calc)
+
+    def _calc(self, context, output):
+        image = self.get_input_port().Eval(context).data
+        frame = int(round(context.get_time() / self._period))
+        rng = np.random.default_rng([*np.atleast_1d(self._seed), frame])
+        u = rng.random(image.shape[:2])
+        noisy = image.copy()
+        noisy[u < self._density / 2, :3] = 0
+        noisy[(u >= self._density / 2) & (u < self._density), :3] = 255
+        output.get_mutable_value().mutable_data[:] = noisy
+
+
 def perspective_pose(*, target, azimuth_deg: float, elevation_deg: float,
                      distance_m: float, roll_deg: float = 0.0
                      ) -> RigidTransform:

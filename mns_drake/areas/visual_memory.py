@@ -1,0 +1,250 @@
+"""The LeafSystem that PF and STSa share: a TGAR-AM over visual streams.
+
+Both areas hold a TGAR-AM (``learning/tgar_am.py``) whose memory layer
+stores slow-feature sequences of STSp and whose association layer links
+each stored visual class to a response: PF's response is F5's motor class,
+STSa's a view-invariant unit. The block watches one or more streams, each
+a view's STSp output (its ``slow_features`` and ``last_segment``); a
+stream carries the features of one trained view (``feature_view``), and
+recall searches only that view's visual classes (the others live in other
+feature spaces).
+
+Learning (the association phase, after babbling). A visual class is
+founded per view and motor class: the observer's own motor command is what
+labels what it sees (the point of babbling before a mirror). When a
+stream's segment overlaps F5's latest ``motor_segment`` by at least half
+the shorter of the two, its frames are memorized under the visual class
+``"<view>:<motor class>"`` and the edge visual class -> response is
+strengthened. A segment that finds no motor segment within
+``pair_timeout_s`` is dropped and counted (``unpaired``).
+
+Recall. When a stream completes a segment, its frames are recalled
+(``TGARAM.recall_auto``, Algorithm 2, a sequence against each sub-network's
+temporal path) and the visual class's response is the recalled class
+(``recall_hetero``); below the recall match the outcome is an explicit
+failure (-1).
+
+Ports
+-----
+per stream ``s``: inputs ``slow_features_<s>``, ``segment_<s>`` ([segments
+completed, first frame, last frame]); output ``recall_<s>`` ([recalls so
+far, response (-1: failed or none yet), confidence (the resonance), 1 if
+the last recall failed else 0]). Input ``motor_segment`` (F5's, learning
+only); output ``learned_pair`` ([pairs learned, response, motor class] of
+the latest).
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+
+import numpy as np
+from pydrake.common.value import Value
+from pydrake.systems.framework import LeafSystem
+
+from mns_drake.learning.tgar_am import FAILED, TGARAM
+
+
+@dataclasses.dataclass(frozen=True)
+class Stream:
+    """A stream a visual memory watches: its name (a view, or a noisy copy
+    of one) and the trained view whose STSp features it carries."""
+    name: str
+    feature_view: str
+
+
+@dataclasses.dataclass
+class RecallRecord:
+    """One recalled primitive: its frames, the visual class recalled (None:
+    failed), the response, the resonance and the sequence itself."""
+    first: int
+    last: int
+    label: str | None
+    response: int
+    score: float
+    V: np.ndarray
+
+
+@dataclasses.dataclass
+class VisualMemoryState:
+    """The learned memory and what the streams are in the middle of.
+    Copies share the TGAR-AM until one learns (copy on write)."""
+    memory: TGARAM
+    # Motor class -> response (PF: the class itself; STSa: its unit).
+    responses: dict
+    rings: dict            # stream -> frames x features
+    ring_frames: dict      # stream -> frame number of each row (-1 none)
+    segments_seen: dict    # stream -> int
+    pending: dict          # stream -> [(first, last)] awaiting a pairing
+    motor: list = dataclasses.field(default_factory=list)
+    motor_seen: int = 0
+    # Each pairing learned: (stream, first, last, visual class, motor
+    # class, response).
+    learned: list = dataclasses.field(default_factory=list)
+    unpaired: int = 0
+    recalls: dict = dataclasses.field(default_factory=dict)
+
+    def __deepcopy__(self, memo):
+        return dataclasses.replace(
+            self, responses=dict(self.responses),
+            rings={k: v.copy() for k, v in self.rings.items()},
+            ring_frames={k: v.copy() for k, v in self.ring_frames.items()},
+            segments_seen=dict(self.segments_seen),
+            pending={k: list(v) for k, v in self.pending.items()},
+            motor=list(self.motor), learned=list(self.learned),
+            recalls={k: list(v) for k, v in self.recalls.items()})
+
+
+def make_memory(config) -> TGARAM:
+    """A TGAR-AM from a ``PF`` or ``STSa`` scenario record."""
+    return TGARAM(vigilance=config.vigilance,
+                  initial_covariance=config.initial_covariance,
+                  covariance_floor=config.covariance_floor,
+                  recall_match=config.recall_match)
+
+
+def _overlap(a, b) -> float:
+    """Frames shared by [a0, a1] and [b0, b1] over the shorter's length."""
+    shared = min(a[1], b[1]) - max(a[0], b[0]) + 1
+    return shared / max(1, min(a[1] - a[0], b[1] - b[0]) + 1)
+
+
+class VisualMemory(LeafSystem):
+    """See the module docstring. Subclasses name the response
+    (``_response``)."""
+
+    def __init__(self, config, *, streams, n_features: int, period: float,
+                 learning: bool, memory: TGARAM | None = None,
+                 responses: dict | None = None, memory_s: float = 10.0,
+                 pair_timeout_s: float = 3.0):
+        super().__init__()
+        self._config = copy.deepcopy(config)
+        self.streams = list(streams)
+        self.learning = learning
+        self._period = period
+        self._timeout = int(round(pair_timeout_s / period))
+        rows = int(round(memory_s / period))
+        names = [s.name for s in self.streams]
+        self._state_index = self.DeclareAbstractState(Value(
+            VisualMemoryState(
+                memory=memory if memory is not None else make_memory(config),
+                responses=dict(responses or {}),
+                rings={s: np.zeros((rows, n_features)) for s in names},
+                ring_frames={s: np.full(rows, -1) for s in names},
+                segments_seen={s: 0 for s in names},
+                pending={s: [] for s in names},
+                recalls={s: [] for s in names})))
+        self._inputs = {}
+        for s in names:
+            self._inputs[s] = (
+                self.DeclareVectorInputPort(f"slow_features_{s}", n_features),
+                self.DeclareVectorInputPort(f"segment_{s}", 3))
+        self._motor = self.DeclareVectorInputPort("motor_segment", 4)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
+        ticket = {self.abstract_state_ticket(self._state_index)}
+        for s in names:
+            self.DeclareVectorOutputPort(
+                f"recall_{s}", 4, lambda c, o, s=s: o.SetFromVector(
+                    self._recall_output(self.state(c), s)),
+                prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort(
+            "learned_pair", 3, lambda c, o: o.SetFromVector(
+                self._learned_output(self.state(c))),
+            prerequisites_of_calc=ticket)
+
+    def state(self, context) -> VisualMemoryState:
+        """The learned state in ``context`` (read only)."""
+        return context.get_abstract_state(self._state_index).get_value()
+
+    def _response(self, state: VisualMemoryState, motor_class: int) -> int:
+        raise NotImplementedError
+
+    @staticmethod
+    def _recall_output(state, s):
+        records = state.recalls[s]
+        if not records:
+            return [0, -1, 0.0, 0]
+        r = records[-1]
+        return [len(records), r.response, r.score, int(r.label is FAILED)]
+
+    @staticmethod
+    def _learned_output(state):
+        if not state.learned:
+            return [0, -1, -1]
+        *_, c, response = state.learned[-1]
+        return [len(state.learned), response, c]
+
+    def _update(self, context, state):
+        st = state.get_mutable_abstract_state(self._state_index) \
+            .get_mutable_value()
+        frame = int(round(context.get_time() / self._period))
+        if self.learning:
+            count, first, last, c = self._motor.Eval(context)
+            if int(count) > st.motor_seen:
+                st.motor_seen = int(count)
+                st.motor = (st.motor + [(int(first), int(last), int(c))])[-8:]
+        for stream in self.streams:
+            s = stream.name
+            features_port, segment_port = self._inputs[s]
+            ring = st.rings[s]
+            row = frame % len(ring)
+            ring[row] = features_port.Eval(context)
+            st.ring_frames[s][row] = frame
+            count, first, last = segment_port.Eval(context)
+            if int(count) > st.segments_seen[s]:
+                st.segments_seen[s] = int(count)
+                segment = (int(first), int(last))
+                if self.learning:
+                    st.pending[s].append(segment)
+                else:
+                    self._recall(st, stream, segment)
+            if self.learning:
+                self._pair(st, stream, frame)
+
+    def _frames(self, st, s, first, last) -> np.ndarray:
+        rows = np.flatnonzero((st.ring_frames[s] >= first)
+                              & (st.ring_frames[s] <= last))
+        return st.rings[s][rows[np.argsort(st.ring_frames[s][rows])]]
+
+    def _pair(self, st, stream, frame):
+        s, still_pending = stream.name, []
+        for segment in st.pending[s]:
+            matches = [m for m in st.motor if m[2] >= 0
+                       and _overlap(segment, m) >= 0.5]
+            if matches:
+                m = max(matches, key=lambda m: _overlap(segment, m))
+                self._learn(st, stream, segment, m[2])
+            elif frame - segment[1] > self._timeout:
+                st.unpaired += 1
+            else:
+                still_pending.append(segment)
+        st.pending[s] = still_pending
+
+    def _learn(self, st, stream, segment, c):
+        V = self._frames(st, stream.name, *segment)
+        if len(V) < 2:
+            st.unpaired += 1
+            return
+        label = f"{stream.feature_view}:{c}"
+        st.memory = copy.deepcopy(st.memory)
+        st.memory.memorize(V, label)
+        response = self._response(st, c)
+        st.memory.associate(label, response)
+        st.learned.append((stream.name, *segment, label, c, response))
+
+    def labels_of(self, memory: TGARAM, feature_view: str) -> list:
+        """The visual classes of one view."""
+        return [k for k in memory.memory_
+                if k.split(":", 1)[0] == feature_view]
+
+    def _recall(self, st, stream, segment):
+        V = self._frames(st, stream.name, *segment)
+        label, score = st.memory.recall_auto(
+            V, labels=self.labels_of(st.memory, stream.feature_view))
+        response = -1
+        if label is not FAILED:
+            r = st.memory.recall_hetero(label)
+            response = -1 if r is FAILED else int(r)
+        st.recalls[stream.name].append(
+            RecallRecord(*segment, label, response, float(score), V))

@@ -10,10 +10,11 @@ into subsystems for signals.
 from __future__ import annotations
 
 import dataclasses
+import fnmatch
 
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
-from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.framework import Diagram, DiagramBuilder, PortDataType
 from pydrake.systems.primitives import LogVectorOutput
 
 from mns_drake.areas.aip import AIP
@@ -29,6 +30,7 @@ from mns_drake.robot.darwin_op import rest_pose
 from mns_drake.robot.scene import (
     AddMirrorScene, ForegroundShare, MotorBabbling, SaltPepperNoise, Scene)
 from mns_drake.scenario import Perspective, Scenario
+from mns_drake.visualization import AreaMarkers
 
 PHASES = ("babbling", "association", "recall")
 
@@ -74,20 +76,6 @@ def feature_views(scenario: Scenario) -> dict:
             result[p.name] = max(
                 cameras, key=lambda q: direction(q) @ direction(p)).name
     return result
-
-
-def noise_streams(scenario: Scenario) -> dict:
-    """Name -> (density, median filter size) of each noisy copy of the
-    self view recalled in the recall phase (the clean one is v0)."""
-    r = scenario.recall
-    streams = {}
-    for d in r.salt_pepper:
-        for median in (0, r.denoise_median):
-            if d > 0 or median:
-                streams[f"v0_sp{round(100 * d):02d}"
-                        + (f"_median{median}" if median else "")] = (d,
-                                                                      median)
-    return streams
 
 
 @dataclasses.dataclass
@@ -192,7 +180,7 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
             for view, port in scene.cameras.items()}
     if phase == "recall":
         for k, (name, (density, median)) in enumerate(
-                noise_streams(scenario).items()):
+                scenario.noise_streams().items()):
             image = scene.cameras["v0"]
             if density > 0:
                 noise = builder.AddNamedSystem(f"noise_{name}",
@@ -233,7 +221,7 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
 
         # Noisy copies are delimited by the clean self view's segments.
         pf_streams = [Stream("v0", "v0")] + (
-            [Stream(name, "v0") for name in noise_streams(scenario)]
+            [Stream(name, "v0") for name in scenario.noise_streams()]
             if phase == "recall" else [])
         pf = builder.AddNamedSystem("pf", PF(
             scenario.pf, streams=pf_streams, n_features=n, period=period,
@@ -275,19 +263,19 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         "motor_babbling.desired_state": babbling.get_output_port(),
         "cameras.foreground_share": share.get_output_port(),
     }
-    for view, area in stsp.items():
-        for port in ("significance_ratio", "segment_state", "slow_features"):
-            signals[f"stsp_{view}.{port}"] = area.GetOutputPort(port)
-    for port in ("active_node", "node_count", "motor_class"):
-        signals[f"f5.{port}"] = f5.GetOutputPort(port)
-    for area in (pf, stsa, aip):
-        if area is not None:
-            for s in area.streams:
-                name = getattr(s, "name", s)
-                signals[f"{area.get_name()}.recall_{name}"] = \
-                    area.GetOutputPort(f"recall_{name}")
-    if phase == "recall":
-        signals["f5.desired_state"] = f5.GetOutputPort("desired_state")
+    # The areas' outputs the scenario asks for (the figures need STSp's
+    # significance ratio).
+    for area in [*stsp.values(), f5, pf, stsa, aip]:
+        if area is None:
+            continue
+        for i in range(area.num_output_ports()):
+            port = area.get_output_port(i)
+            name = f"{area.get_name()}.{port.get_name()}"
+            if port.get_data_type() == PortDataType.kVectorValued and (
+                    any(fnmatch.fnmatchcase(name, pattern)
+                        for pattern in scenario.log_signals)
+                    or port.get_name() == "significance_ratio"):
+                signals[name] = port
     loggers = {}
     for name, port in signals.items():
         logger = LogVectorOutput(port, builder, publish_period=period)
@@ -309,6 +297,17 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                 scenario.visualization.delete_on_initialization_event))
         visualizer = MeshcatVisualizer.AddToBuilder(
             builder, scene.scene_graph, meshcat, params)
+        # Over the demonstrator's head (it stands at twice the mirror
+        # distance): STSp's segment state and PF's recalled class.
+        markers = builder.AddNamedSystem("area_markers", AreaMarkers(
+            meshcat, position=[2 * robot.mirror_distance_m, 0, 0.62],
+            n_classes=len(learned.f5.classes_) if learned else 0,
+            period=period))
+        builder.Connect(stsp["v0"].GetOutputPort("segment_state"),
+                        markers.GetInputPort("segment_state"))
+        if pf is not None:
+            builder.Connect(pf.GetOutputPort("recall_v0"),
+                            markers.GetInputPort("recall"))
 
     diagram = builder.Build()
     diagram.set_name(f"mns_{phase}")

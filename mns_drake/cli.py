@@ -49,11 +49,54 @@ def _parser() -> argparse.ArgumentParser:
         command.add_argument("--meshcat-port", type=int, default=None)
         command.add_argument("--quiet", action="store_true",
                              help="no progress bar")
+    compare = commands.add_parser(
+        "compare", help="the headline numbers of runs side by side")
+    compare.add_argument("runs", nargs="+", metavar="RUN_DIR")
+    diagrams = commands.add_parser(
+        "diagrams", help="write the block diagram of every scenario in "
+                         "diagrams/ beside it")
+    diagrams.add_argument("--check", action="store_true",
+                          help="only list those out of date (exit 1 if "
+                               "any)")
+    plot = commands.add_parser(
+        "plot", help="draw a run's logged signals against time")
+    plot.add_argument("run", metavar="RUN_DIR")
+    plot.add_argument("signals", nargs="+", metavar="AREA.PORT",
+                      help="e.g. stsp_v0.significance_ratio f5.node_count")
+    plot.add_argument("--phase", choices=("babbling", "association",
+                                          "recall"),
+                      help="default: each signal's first phase")
+    plot.add_argument("--out", metavar="FILE.png",
+                      help="default: RUN_DIR/figures/plot_PHASE.png")
     return parser
 
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    if args.command == "diagrams":
+        from mns_drake.diagrams import render_diagrams
+        changed = render_diagrams(check=args.check)
+        for path in changed:
+            print(f"{'out of date' if args.check else 'wrote'}: {path}")
+        return 1 if args.check and changed else 0
+    if args.command == "plot":
+        from mns_drake.signals import plot_signals
+        try:
+            print(plot_signals(args.run, args.signals, phase=args.phase,
+                               out=args.out))
+        except (FileNotFoundError, KeyError, ValueError) as e:
+            message = e.args[0] if isinstance(e, KeyError) else e
+            print(f"mns-drake: error: {message}", file=sys.stderr)
+            return 2
+        return 0
+    if args.command == "compare":
+        from mns_drake.compare import compare_runs
+        try:
+            print(compare_runs(args.runs), end="")
+        except (FileNotFoundError, ValueError) as e:
+            print(f"mns-drake: error: {e}", file=sys.stderr)
+            return 2
+        return 0
     try:
         base = None
         if args.command == "recall":
@@ -66,6 +109,12 @@ def main(argv=None) -> int:
         return 2
     # Imported late: loading the scenario is enough to reject bad input.
     from mns_drake import experiment
+    if args.command == "recall":
+        try:
+            experiment.load_learned(args.model)
+        except ModelFileError as e:
+            print(f"mns-drake: error: {e}", file=sys.stderr)
+            return 2
     meshcat = experiment.make_meshcat(args.meshcat_host, args.meshcat_port)
     if args.meshcat:
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
@@ -75,11 +124,7 @@ def main(argv=None) -> int:
     if args.command == "run":
         report = experiment.run(**options)
     else:
-        try:
-            report = experiment.recall_only(model_path=args.model, **options)
-        except ModelFileError as e:
-            print(f"mns-drake: error: {e}", file=sys.stderr)
-            return 2
+        report = experiment.recall_only(model_path=args.model, **options)
     print(json.dumps({"out": args.out, "timing": report["timing"]}))
     return 0
 

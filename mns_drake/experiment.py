@@ -24,8 +24,7 @@ from pydrake.common.yaml import yaml_dump_typed
 from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 
-from mns_drake.build import (
-    BuildMnsDiagram, Learned, MnsDiagram, noise_streams)
+from mns_drake.build import BuildMnsDiagram, Learned, MnsDiagram
 from mns_drake.areas.f5 import make_repertoire
 from mns_drake.figures import (
     early_figure, noise_figure, significance_figure, trajectory_figure,
@@ -37,6 +36,7 @@ from mns_drake.robot.actions import Schedule, joint_segments, make_schedule
 from mns_drake.robot.darwin_op import (
     ARM_INDICES, ARM_JOINTS, mirror_matrix, rest_pose)
 from mns_drake.scenario import Scenario
+from mns_drake.signals import save_signals
 
 REPORT_SCHEMA = 1
 
@@ -85,7 +85,9 @@ def simulate(mns: MnsDiagram, *, snapshot_times=(), record: bool = True,
     scene.SetPositions(context, other, mirror_matrix() @ q0
                        if other == "twin" else rest_pose(schedule.head_tilt))
     if record and mns.visualizer is not None:
-        mns.visualizer.StartRecording(False)
+        # Live (real time) runs also update the browser while recording.
+        mns.visualizer.StartRecording(
+            set_transforms_while_recording=realtime_rate > 0)
     simulator.Initialize()
     bar = tqdm.tqdm(total=round(schedule.end_time, 2), unit="sim s",
                     desc=mns.phase, disable=not progress, leave=False,
@@ -284,6 +286,48 @@ def report_markdown(report: dict) -> str:
                          f"{row['motor_classes']} | "
                          f"{row['compression_ratio']:.2f} | "
                          f"{row['generalization_error']:.4f} |")
+    association = report.get("association")
+    if association:
+        lines += ["", "## Association (PF, STSa)", "",
+                  f"{association['primitives']} primitives babbled with "
+                  "STSp and F5 frozen; PF memorized "
+                  f"{association['pf']['pairs_learned']} self-view "
+                  f"sequences ({association['pf']['visual_classes']} visual "
+                  "classes)" + (
+                      f", STSa {association['stsa']['pairs_learned']} over "
+                      f"{len(association['stsa']['per_stream'])} views "
+                      f"({association['stsa']['visual_classes']} visual "
+                      f"classes, {association['stsa']['units']} units)"
+                      if "stsa" in association else "") + "."]
+    recall = report.get("recall")
+    if recall:
+        lines += ["", "## Recall (Table 2)", "",
+                  "Per view: the partner's primitives whose recalled motor "
+                  "class is the true action (self view: PF; others: STSa -> "
+                  "AIP).", "",
+                  "| view | trained | trials | correct | failed | recall % |",
+                  "|---|---|---|---|---|---|"]
+        for view, v in recall["per_view"].items():
+            lines.append(f"| {view} | {'yes' if v['trained'] else 'no'} | "
+                         f"{v['trials']} | {v['correct']} | {v['failed']} | "
+                         f"{v['recall_rate_pct']:.1f} |")
+        lines += ["", f"Overall (trained views): {recall['overall_pct']:.1f}"
+                  " %.", "", "Noise (self view, Fig 15):", "",
+                  "| salt and pepper | median filter | recall % |",
+                  "|---|---|---|"]
+        for row in report["noise"]:
+            lines.append(f"| {row['salt_pepper']} | "
+                         f"{'yes' if row['denoise'] else 'no'} | "
+                         f"{row['recall_rate_pct']:.1f} |")
+        imitation = report["imitation"]
+        lines += ["", f"Early recognition: on average "
+                  f"{100 * report['early_recognition_fraction']:.0f} % of a "
+                  "primitive is seen before its class is right and stays "
+                  "right.", "",
+                  f"Imitation: {len(imitation['primitives'])} primitives "
+                  "played; joint RMS after DTW mean "
+                  f"{imitation['joint_rmse_rad']:.4f} rad, max "
+                  f"{imitation['max_rmse_rad']:.4f} rad."]
     return "\n".join(lines) + "\n"
 
 
@@ -405,7 +449,7 @@ def score_recall(mns: MnsDiagram, context, scenario, learned, names,
     # Fig 15: the self view's noisy copies, delimited by its clean segments.
     noise = [{"salt_pepper": 0.0, "denoise": False,
               "recall_rate_pct": per_view["v0"]["recall_rate_pct"]}]
-    for name, (density, median) in noise_streams(scenario).items():
+    for name, (density, median) in scenario.noise_streams().items():
         table, _, _ = _recall_table(pf_state.recalls[name], truth, pf_class,
                                     names, trained=True)
         noise.append({"salt_pepper": density, "denoise": bool(median),
@@ -458,6 +502,12 @@ def score_recall(mns: MnsDiagram, context, scenario, learned, names,
     }
 
 
+def _phase_signals(mns: MnsDiagram, context, truth) -> tuple:
+    """(every logged signal -> (t, x), the true primitives' frames)."""
+    return ({name: mns.log(context, name) for name in mns.loggers},
+            [(g.start, g.end) for g in truth])
+
+
 def _write_diagram(mns: MnsDiagram, out_dir, name: str) -> None:
     dot = mns.diagram.GetGraphvizString(max_depth=1)
     write_atomically(out_dir / f"{name}.dot", dot.encode())
@@ -469,9 +519,11 @@ def _write_diagram(mns: MnsDiagram, out_dir, name: str) -> None:
 
 def run_recall(*, scenario: Scenario, learned: Learned, class_names: dict,
                out_dir, meshcat: Meshcat | None = None,
-               realtime_rate: float = 0.0, progress: bool = False) -> dict:
+               realtime_rate: float = 0.0, progress: bool = False,
+               signals: dict | None = None) -> dict:
     """The recall phase on what was learned: returns the report's recall
-    parts and writes its figures, recording and diagram into ``out_dir``."""
+    parts and writes its figures, recording and diagram into ``out_dir``;
+    its logged signals go into ``signals`` (phase -> ...)."""
     out_dir = pathlib.Path(out_dir)
     (out_dir / "figures").mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -483,6 +535,10 @@ def run_recall(*, scenario: Scenario, learned: Learned, class_names: dict,
     context, _ = simulate(mns, realtime_rate=realtime_rate,
                           progress=progress)
     result = score_recall(mns, context, scenario, learned, class_names)
+    if signals is not None:
+        signals["recall"] = _phase_signals(
+            mns, context, _true_primitives(mns, context, scenario,
+                                           "partner")[2])
     result["recall_wall_s"] = time.perf_counter() - t0
     result["recall_sim_s"] = mns.schedule.end_time
     noise_figure(out_dir / "figures" / "recall_noise.png", result["noise"])
@@ -509,7 +565,8 @@ def _save(out_dir, scenario, learned: Learned, class_names, f5_segments):
 def load_learned(path) -> tuple[Learned, dict, str]:
     """(learned, motor class names, scenario YAML) of a model file."""
     data, scenario_yaml = load_model(path)
-    missing = {"stsp", "f5", "pf", "f5_class_names"} - set(data)
+    missing = {"stsp", "f5", "pf", "f5_class_names"} - {
+        k for k, v in data.items() if v is not None}
     if missing:
         raise ModelFileError(f"model file '{path}' lacks "
                              f"{', '.join(sorted(missing))}: it was not "
@@ -531,12 +588,17 @@ def recall_only(*, model_path, scenario: Scenario, out_dir,
     scenario = dataclasses.replace(scenario, perspectives=[
         dataclasses.replace(p, trained=p.trained and p.name in learned.stsp)
         for p in scenario.perspectives])
-    if scenario.stsa.enabled and learned.stsa is None:
-        raise ModelFileError(f"model file '{model_path}' has no STSa: "
-                             "set stsa.enabled: false")
+    if learned.stsa is None:
+        # Learned without STSa (an ablation): recall without it too.
+        scenario = dataclasses.replace(scenario, stsa=dataclasses.replace(
+            scenario.stsa, enabled=False))
+    signals = {}
     result = run_recall(scenario=scenario, learned=learned,
                         class_names=names, out_dir=out_dir, meshcat=meshcat,
-                        realtime_rate=realtime_rate, progress=progress)
+                        realtime_rate=realtime_rate, progress=progress,
+                        signals=signals)
+    save_signals(pathlib.Path(out_dir) / "signals.npz", signals,
+                 scenario.camera.fps)
     report = {
         "schema": REPORT_SCHEMA,
         "scenario": yaml_dump_typed(scenario),
@@ -655,6 +717,10 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
     association_report = score_association(association, a_context,
                                             scenario)
     association_wall_s = time.perf_counter() - t_association
+    signals = {"babbling": _phase_signals(mns, context, truth),
+               "association": _phase_signals(
+                   association, a_context, _true_primitives(
+                       association, a_context, scenario, "observer")[2])}
     learning_wall_s = time.perf_counter() - t_start
     names = {int(c): n for c, n in f5_report["class_names"].items()
              if n is not None}
@@ -662,7 +728,9 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
 
     recall = run_recall(scenario=scenario, learned=learned,
                         class_names=names, out_dir=out_dir, meshcat=meshcat,
-                        realtime_rate=realtime_rate, progress=progress)
+                        realtime_rate=realtime_rate, progress=progress,
+                        signals=signals)
+    save_signals(out_dir / "signals.npz", signals, scenario.camera.fps)
 
     views = scenario.view_names(trained_only=True)
     wall_s = time.perf_counter() - t_start

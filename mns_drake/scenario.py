@@ -16,6 +16,7 @@ the dataclass field types, which must stay types, not strings.)
 
 
 import dataclasses
+import fnmatch
 import difflib
 import math
 import pathlib
@@ -280,6 +281,11 @@ class Scenario:
     stsa: STSa = dataclasses.field(default_factory=STSa)
     recall: Recall = dataclasses.field(default_factory=Recall)
     ground_truth: GroundTruth = dataclasses.field(default_factory=GroundTruth)
+    # The areas' output ports to log in every phase and save in
+    # signals.npz, as SYSTEM.PORT patterns (shell-style wildcards): systems
+    # stsp_<view>, f5, pf, stsa, aip (`mns-drake plot` draws them).
+    log_signals: list[str] = dataclasses.field(default_factory=lambda: [
+        "stsp_*.*", "f5.*", "pf.*", "stsa.*", "aip.*"])
     # Meshcat: its publish_period sets the replay's frame rate; the LCM
     # fields are unused (Meshcat is driven directly).
     visualization: VisualizationConfig = dataclasses.field(
@@ -288,6 +294,19 @@ class Scenario:
     def view_names(self, *, trained_only: bool = False) -> list[str]:
         return ["v0"] + [p.name for p in self.perspectives
                          if p.trained or not trained_only]
+
+    def noise_streams(self) -> dict:
+        """Name -> (density, median filter size) of each noisy copy of the
+        self view recalled in the recall phase (the clean one is v0)."""
+        r = self.recall
+        streams = {}
+        for d in r.salt_pepper:
+            for median in (0, r.denoise_median):
+                if d > 0 or median:
+                    name = f"v0_sp{round(100 * d):02d}"
+                    streams[name + (f"_median{median}" if median else "")] = \
+                        (d, median)
+        return streams
 
     def actions_of(self, schedule: Babbling) -> list[str]:
         """A later phase's actions (empty: the babbling's)."""
@@ -587,6 +606,13 @@ def validate(s: Scenario) -> None:
         "recall.salt_pepper", r.salt_pepper, "densities in [0, 1)")
     _require(r.denoise_median in (3, 5, 7), "recall.denoise_median",
              r.denoise_median, "3, 5 or 7")
+    areas = ["f5", "pf", "stsa", "aip"] + [
+        f"stsp_{v}" for v in s.view_names() + list(s.noise_streams())]
+    for i, pattern in enumerate(s.log_signals):
+        _require(isinstance(pattern, str) and pattern.count(".") == 1
+                 and any(fnmatch.fnmatchcase(area, pattern.split(".")[0])
+                         for area in areas), f"log_signals[{i}]", pattern,
+                 "SYSTEM.PORT, SYSTEM matching one of " + ", ".join(areas))
     _require(_finite(s.visualization.publish_period)
              and 1e-3 <= s.visualization.publish_period <= 1.0,
              "visualization.publish_period", s.visualization.publish_period,

@@ -98,6 +98,33 @@ class TestF5(unittest.TestCase):
             self.assertTrue(np.all(np.isfinite(model.map_.means_)))
             self.assertLess(np.abs(model.map_.means_).max(), 3.2)
 
+    def test_frozen_f5_classifies_and_learns_nothing(self):
+        simulator = Simulator(self.diagram)
+        simulator.AdvanceTo(170 / FPS)
+        learned = self.f5.state(self.f5.GetMyContextFromRoot(
+            simulator.get_context()))
+        builder = DiagramBuilder()
+        source = builder.AddSystem(Demonstrator())
+        frozen = builder.AddSystem(F5(F5Config(covariance_floor=1e-3),
+                                      period=1 / FPS, learning=False,
+                                      repertoire=learned.repertoire))
+        builder.Connect(source.GetOutputPort("q"),
+                        frozen.GetInputPort("q_sensed"))
+        builder.Connect(source.GetOutputPort("segment"),
+                        frozen.GetInputPort("segment"))
+        simulator = Simulator(builder.Build())
+        simulator.AdvanceTo(170 / FPS)
+        context = frozen.GetMyContextFromRoot(simulator.get_context())
+        state = frozen.state(context)
+        self.assertEqual(state.learned, learned.learned)
+        self.assertIs(state.repertoire, learned.repertoire)
+        self.assertEqual(state.repertoire.n_nodes_,
+                         learned.repertoire.n_nodes_)
+        _, first, last = PLAN[-1]
+        np.testing.assert_array_equal(
+            frozen.GetOutputPort("motor_segment").Eval(context),
+            [3, first, last, learned.learned[-1][2]])
+
     def test_learned_state_lives_in_the_context(self):
         simulator = Simulator(self.diagram)
         simulator.AdvanceTo(120 / FPS)

@@ -118,3 +118,30 @@ class TestPersistence(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class TestRecallCommandInput(unittest.TestCase):
+    def run_recall(self, model, out):
+        return subprocess.run(
+            [sys.executable, "-m", "mns_drake.cli", "recall", "--model",
+             str(model), "--out", str(out)], cwd=ROOT, capture_output=True,
+            text=True, timeout=120)
+
+    def test_a_bad_model_file_is_one_line_exit_2_and_nothing_written(self):
+        folder = pathlib.Path(tempfile.mkdtemp())
+        out = folder / "out"
+        result = self.run_recall(folder / "missing.npz", out)
+        self.assertEqual(result.returncode, 2)
+        self.assertEqual(result.stderr.strip().count("\n"), 0, result.stderr)
+        self.assertIn("missing.npz' does not exist", result.stderr)
+        # A model file without the pathways (not from a full run).
+        partial = folder / "partial.npz"
+        save_model(partial, scenario_yaml="random_seed: 1\n",
+                   learned=learned_things())
+        before = partial.read_bytes()
+        result = self.run_recall(partial, out)
+        self.assertEqual(result.returncode, 2, result.stderr)
+        self.assertEqual(result.stderr.strip().count("\n"), 0, result.stderr)
+        self.assertIn("partial.npz' lacks", result.stderr)
+        self.assertEqual(partial.read_bytes(), before)
+        self.assertFalse((out / "report.json").exists())

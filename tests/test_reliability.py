@@ -82,3 +82,47 @@ class TestProgress(unittest.TestCase):
             self.assertEqual(result.returncode, 0, result.stderr)
             shown = "babbling:" in result.stderr and "sim s" in result.stderr
             self.assertEqual(shown, not quiet)
+
+
+class TestNoForgetting(unittest.TestCase):
+    """Learning new primitives after the first ones leaves recall of the
+    first ones as it was: F5's motor classes and a pathway's TGAR-AM."""
+
+    def test_recall_of_the_first_primitives_is_unchanged(self):
+        import numpy as np
+
+        from mns_drake.learning.tgar_am import TGARAM
+        from mns_drake.learning.tgar_hmm import MotorClasses
+
+        rng = np.random.default_rng(0)
+
+        def primitive(start, end, n):
+            s = np.linspace(0, 1, n)[:, None]
+            return start + s * (end - start) + rng.normal(0, 0.01, (n, 3))
+
+        first = {"up": ([0.0, 0, 0], [1.5, 1.5, 0]),
+                 "down": ([1.5, 1.5, 0], [0.0, 0, 0])}
+        later = {"side": ([0.0, 0, 0], [0, -1.5, 1.5]),
+                 "back": ([0.0, -1.5, 1.5], [0, 0, 0]),
+                 "far": ([2.0, 2, 2], [3, 0, 2])}
+        probes = {k: primitive(*map(np.array, v), 45)
+                  for k, v in first.items()}
+        memory, motor = TGARAM(covariance_floor=1e-3), \
+            MotorClasses(covariance_floor=1e-3)
+        for _ in range(2):
+            for label, (a, b) in first.items():
+                V = primitive(np.array(a), np.array(b), 40)
+                memory.memorize(V, label)
+                motor.learn_segment(V)
+        before = {k: (memory.recall_auto(V), motor.classify(V))
+                  for k, V in probes.items()}
+        for _ in range(2):
+            for label, (a, b) in later.items():
+                V = primitive(np.array(a), np.array(b), 40)
+                memory.memorize(V, label)
+                motor.learn_segment(V)
+        self.assertEqual(len(motor.classes_), 5)
+        after = {k: (memory.recall_auto(V), motor.classify(V))
+                 for k, V in probes.items()}
+        self.assertEqual(after, before)
+        self.assertEqual([after[k][0][0] for k in probes], ["up", "down"])

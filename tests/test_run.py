@@ -23,8 +23,9 @@ OUT = ROOT / "tests" / "artifacts" / "quick_run"
 RECALL_OUT = ROOT / "tests" / "artifacts" / "quick_recall"
 
 
-def animation_tracks(html: str) -> dict:
-    """Meshcat path -> positions (frames x 3) of the replay's animation."""
+def animation_tracks(html: str, track: str = ".position") -> dict:
+    """Meshcat path -> values of one track (e.g. positions, frames x 3, or
+    ".visible") of the replay's animation."""
     for blob in re.findall(r"data:application/octet-binary;base64,"
                            r"([A-Za-z0-9+/=]+)", html):
         command = msgpack.unpackb(base64.b64decode(blob),
@@ -32,10 +33,10 @@ def animation_tracks(html: str) -> dict:
         if command.get("type") == "set_animation":
             tracks = {}
             for animation in command["animations"]:
-                for track in animation["clip"]["tracks"]:
-                    if track["name"] == ".position":
+                for t in animation["clip"]["tracks"]:
+                    if t["name"] == track:
                         tracks[animation["path"]] = np.array(
-                            [k["value"] for k in track["keys"]])
+                            [k["value"] for k in t["keys"]])
             return tracks
     return {}
 
@@ -204,6 +205,45 @@ class TestQuickRun(unittest.TestCase):
             self.assertTrue((OUT / "figures" / name).is_file())
         self.assertTrue((OUT / "recording_recall.html").is_file())
 
+    def test_replays_mark_segment_state_and_recalled_class(self):
+        babbling = animation_tracks((OUT / "recording.html").read_text(),
+                                    ".visible")
+        active = babbling["/mns_markers/segment/active"]
+        self.assertEqual(set(active.tolist()), {True, False})
+        # One rising edge per primitive the self view found.
+        self.assertEqual(int(np.sum(np.diff(active.astype(int)) == 1)), 12)
+        recall = animation_tracks(
+            (OUT / "recording_recall.html").read_text(), ".visible")
+        shown = [path for path, values in recall.items()
+                 if "/recalled/class_" in path and values.any()]
+        self.assertEqual(len(shown), 6)
+
+    def test_signals_and_plot(self):
+        from mns_drake.signals import load_signals
+        signals, truth, fps = load_signals(OUT / "signals.npz")
+        self.assertEqual(set(signals), {"babbling", "association",
+                                        "recall"})
+        t, zeta = signals["babbling"]["stsp_v0.significance_ratio"]
+        self.assertEqual(len(t), len(zeta))
+        self.assertEqual(len(truth["babbling"]), 12)
+        t, nodes = signals["babbling"]["f5.node_count"]
+        self.assertEqual(nodes[-1, 0], json.loads(
+            (OUT / "report.json").read_text())["f5"]["nodes"])
+        self.assertIn("stsa.recall_v3", signals["recall"])
+        png = OUT / "figures" / "plot_test.png"
+        result = subprocess.run(
+            [sys.executable, "-m", "mns_drake.cli", "plot", str(OUT),
+             "stsp_v0.significance_ratio", "f5.node_count", "--out",
+             str(png)], cwd=ROOT, capture_output=True, text=True)
+        self.assertEqual(result.returncode, 0, result.stderr)
+        self.assertGreater(png.stat().st_size, 10000)
+        result = subprocess.run(
+            [sys.executable, "-m", "mns_drake.cli", "plot", str(OUT),
+             "f5.nothing"], cwd=ROOT, capture_output=True, text=True)
+        self.assertEqual(result.returncode, 2)
+        self.assertIn("no signal 'f5.nothing'", result.stderr)
+        self.assertEqual(result.stderr.strip().count("\n"), 0)
+
     def test_recall_command_reproduces_the_run(self):
         """``mns-drake recall`` on the saved model gives the run's recall
         table (so saving and loading lose nothing)."""
@@ -218,6 +258,11 @@ class TestQuickRun(unittest.TestCase):
         for key in ("recall", "noise", "early_recognition_fraction",
                     "imitation"):
             self.assertEqual(again[key], run[key], key)
+        table = subprocess.run(
+            [sys.executable, "-m", "mns_drake.cli", "compare", str(OUT),
+             str(RECALL_OUT)], cwd=ROOT, capture_output=True, text=True)
+        self.assertEqual(table.returncode, 0, table.stderr)
+        self.assertIn("| recall %, v0 | 100.0 | 100.0 |", table.stdout)
 
 
 if __name__ == "__main__":

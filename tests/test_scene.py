@@ -13,7 +13,7 @@ from mns_drake.robot.actions import (
     RAISE_LABELS, joint_segments, make_action, make_schedule)
 from mns_drake.robot.darwin_op import ARM_INDICES, NUM_JOINTS, mirror_matrix
 from mns_drake.robot.scene import (
-    AddMirrorScene, ImageRotation, foreground_share)
+    AddMirrorScene, ImageRotation, SaltPepperNoise, foreground_share)
 from mns_drake.scenario import Perspective, Scenario, load_scenario
 
 ARTIFACTS = pathlib.Path(__file__).resolve().parent / "artifacts"
@@ -128,6 +128,32 @@ class TestImageRotation(unittest.TestCase):
         rotation.get_input_port().FixValue(context, image)
         out = rotation.get_output_port().Eval(context).data
         np.testing.assert_array_equal(out, image.data[::-1, ::-1])
+
+
+class TestSaltPepperNoise(unittest.TestCase):
+    def test_density_black_and_white_and_reproducible(self):
+        from pydrake.systems.sensors import ImageRgba8U
+        noise = SaltPepperNoise(width=320, height=240, density=0.2,
+                                period=1 / 30, seed=[0, 3])
+        context = noise.CreateDefaultContext()
+        image = ImageRgba8U(320, 240)
+        image.mutable_data[:] = 128
+        noise.get_input_port().FixValue(context, image)
+        out = noise.get_output_port().Eval(context).data.copy()
+        changed = np.any(out[..., :3] != 128, axis=-1)
+        self.assertAlmostEqual(changed.mean(), 0.2, delta=0.01)
+        self.assertTrue(set(np.unique(out[changed][:, :3])) <= {0, 255})
+        self.assertTrue(np.all(out[..., 3] == 128))
+        again = noise.CreateDefaultContext()
+        noise.get_input_port().FixValue(again, image)
+        np.testing.assert_array_equal(
+            noise.get_output_port().Eval(again).data, out)
+        context.SetTime(1 / 30)
+        self.assertFalse(np.array_equal(
+            noise.get_output_port().Eval(context).data, out))
+        with self.assertRaisesRegex(ValueError, "density"):
+            SaltPepperNoise(width=8, height=6, density=1.0, period=1,
+                            seed=0)
 
 
 class TestPdTracking(unittest.TestCase):

@@ -207,17 +207,19 @@ class TestFrozenChannel(unittest.TestCase):
             frames.append(preprocess(image, config))
         for x in frames:
             channel.step(x)
-        frozen = copy.deepcopy(channel)
-        frozen.learning = False
+        frozen = channel.frozen_copy()
+        self.assertFalse(frozen.learning)
+        self.assertTrue(channel.learning)
         W_, dictionary = frozen.model.W_.copy(), \
             frozen.model.dictionary_.copy()
         for x in frames:
             frozen.step(x)
         np.testing.assert_array_equal(frozen.model.W_, W_)
         np.testing.assert_array_equal(frozen.model.dictionary_, dictionary)
-        self.assertEqual(len(frozen.pending_), len(channel.pending_))
-        # It still segments the second pass of the same video.
-        found = [(s - 130, e - 130) for s, e in frozen.segmenter_.segments_
-                 if s >= 130]
+        self.assertEqual(frozen.pending_, [])
+        # It still segments a second pass of the same video, as a new
+        # stream whose frames count from 0, and leaves the original's be.
+        found = frozen.segmenter_.segments_
         self.assertEqual(segmentation_scores(MOVES, found)["boundary_f1"],
                          1.0, found)
+        self.assertEqual(len(channel.segmenter_.segments_), 2)

@@ -43,6 +43,16 @@ class TestTGARAM(unittest.TestCase):
         self.assertLess(score, self.am.recall_match)
         self.assertIs(TGARAM().recall_auto(np.zeros((5, 3)))[0], FAILED)
 
+    def test_recall_among_some_labels_and_of_a_beginning(self):
+        # Restricted to the others, a raise is not recalled as itself.
+        self.assertNotEqual(self.am.recall_auto(
+            sequence(*self.up, 50), labels=["down", "side"])[0], "up")
+        # The first third of a raise: no end state is reached, so only the
+        # partial reading recalls it.
+        head = sequence(*self.up, 60)[:20]
+        self.assertEqual(self.am.recall_auto(head, partial=True)[0], "up")
+        self.assertIsNot(self.am.recall_auto(head)[0], "up")
+
     def test_hetero_recall(self):
         self.assertEqual(self.am.recall_hetero("up"), "RAISE")
         self.assertEqual(self.am.recall_hetero("down"), "LOWER")

@@ -1,0 +1,183 @@
+"""PF, STSa and AIP as LeafSystems: association learning, then recall.
+
+A synthetic source plays what STSp and F5 would report: per view, slow
+features along each primitive's path (each view sees them through its own
+linear map: STSp is view-dependent) and segments found a few frames after
+they end (each view cuts them a little differently), and F5's motor
+segments.
+"""
+
+import unittest
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+
+from mns_drake.areas.aip import AIP
+from mns_drake.areas.pf import PF
+from mns_drake.areas.stsa import STSa
+from mns_drake.areas.visual_memory import Stream
+from mns_drake.scenario import PF as PFConfig, STSa as STSaConfig
+
+FPS = 30.0
+N = 4
+POSES = {"a": np.zeros(N), "b": np.array([2.0, 2, 0, 0]),
+         "c": np.array([0.0, -2, 2, 1])}
+# Motor class -> (from pose, to pose): a raise, its lower, and another.
+CLASSES = {0: ("a", "b"), 1: ("b", "a"), 2: ("a", "c")}
+VIEW_MAPS = {"v0": np.eye(N),
+             "v1": np.random.default_rng(5).normal(size=(N, N)) + 2 * np.eye(N)}
+
+
+def make_plan(order, durations, pause=12):
+    plan, t = [], 10
+    for c, n in zip(order, durations):
+        plan.append((c, t, t + n - 1))
+        t += n + pause
+    return plan
+
+
+class Source(LeafSystem):
+    """Features and segments of ``plan`` for each view; ``shift`` moves a
+    view's cut (frames)."""
+
+    def __init__(self, plan, views, shift):
+        super().__init__()
+        self._plan, self._shift = plan, shift
+        for v, map_to in views.items():
+            self.DeclareVectorOutputPort(
+                f"features_{v}", N, lambda c, o, M=VIEW_MAPS[map_to]:
+                o.SetFromVector(M @ self.pose(self.frame(c))))
+            self.DeclareVectorOutputPort(
+                f"segment_{v}", 3, lambda c, o, v=v: o.SetFromVector(
+                    self.segment(self.frame(c), shift.get(v, 0))))
+        self.DeclareVectorOutputPort(
+            "motor_segment", 4, lambda c, o: o.SetFromVector(
+                self.motor(self.frame(c))))
+
+    @staticmethod
+    def frame(context):
+        return int(round(context.get_time() * FPS))
+
+    def pose(self, frame):
+        q = POSES[CLASSES[self._plan[0][0]][0]]
+        for c, first, last in self._plan:
+            start, end = (POSES[p] for p in CLASSES[c])
+            if frame >= first:
+                s = min(1.0, (frame - first) / (last - first))
+                q = start + (3 * s**2 - 2 * s**3) * (end - start)
+        return q
+
+    def segment(self, frame, shift):
+        done = [(f + shift, l + shift) for _, f, l in self._plan
+                if l + shift + 3 <= frame]
+        return [len(done), *(done[-1] if done else (-1, -1))]
+
+    def motor(self, frame):
+        done = [(f, l, c) for c, f, l in self._plan if l + 2 <= frame]
+        return [len(done), *(done[-1] if done else (-1, -1, -1))]
+
+
+def build(plan, *, learning, views, shift, learned=None):
+    builder = DiagramBuilder()
+    source = builder.AddSystem(Source(plan, views, shift))
+    streams = [Stream(v, v if v in VIEW_MAPS else "v1") for v in views]
+    learned = learned or {}
+    pf = builder.AddSystem(PF(PFConfig(initial_covariance=3.0),
+                              n_features=N, period=1 / FPS,
+                              learning=learning, memory=learned.get("pf")))
+    stsa = builder.AddSystem(STSa(
+        STSaConfig(initial_covariance=3.0), streams=streams, n_features=N,
+        period=1 / FPS, learning=learning, memory=learned.get("stsa"),
+        responses=learned.get("units")))
+    aip = builder.AddSystem(AIP(streams=list(views), period=1 / FPS,
+                                learning=learning,
+                                memory=learned.get("aip")))
+    for area, names in ((pf, ["v0"]), (stsa, list(views))):
+        for v in names:
+            builder.Connect(source.GetOutputPort(f"features_{v}"),
+                            area.GetInputPort(f"slow_features_{v}"))
+            builder.Connect(source.GetOutputPort(f"segment_{v}"),
+                            area.GetInputPort(f"segment_{v}"))
+        builder.Connect(source.GetOutputPort("motor_segment"),
+                        area.GetInputPort("motor_segment"))
+    for v in views:
+        builder.Connect(stsa.GetOutputPort(f"recall_{v}"),
+                        aip.GetInputPort(f"unit_{v}"))
+    builder.Connect(stsa.GetOutputPort("learned_pair"),
+                    aip.GetInputPort("learned_pair"))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo((plan[-1][2] + 20) / FPS)
+    context = simulator.get_context()
+    return pf, stsa, aip, (lambda system: system.GetMyContextFromRoot(
+        context))
+
+
+class TestPathways(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        babble = make_plan([0, 1, 2, 0, 1, 2], [40, 35, 45, 30, 50, 38])
+        pf, stsa, aip, mine = build(babble, learning=True,
+                                    views={"v0": "v0", "v1": "v1"},
+                                    shift={"v1": 2})
+        cls.pf_state = pf.state(mine(pf))
+        cls.stsa_state = stsa.state(mine(stsa))
+        cls.learned = {"pf": cls.pf_state.memory,
+                       "stsa": cls.stsa_state.memory,
+                       "units": cls.stsa_state.responses,
+                       "aip": aip.memory(mine(aip))}
+
+    def test_association_learns_each_view_under_the_motor_class(self):
+        self.assertEqual(len(self.pf_state.learned), 6)
+        self.assertEqual(self.pf_state.unpaired, 0)
+        self.assertEqual(sorted(self.pf_state.memory.memory_),
+                         ["v0:0", "v0:1", "v0:2"])
+        self.assertEqual(self.pf_state.memory.recall_hetero("v0:1"), 1)
+        # STSa: a visual class per view and class, one unit per class
+        # shared by the views, and AIP links each unit to its class.
+        self.assertEqual(len(self.stsa_state.memory.memory_), 6)
+        units = self.stsa_state.responses
+        self.assertEqual(sorted(units), [0, 1, 2])
+        for c, u in units.items():
+            self.assertEqual(self.stsa_state.memory.recall_hetero(f"v0:{c}"),
+                             u)
+            self.assertEqual(self.stsa_state.memory.recall_hetero(f"v1:{c}"),
+                             u)
+            self.assertEqual(self.learned["aip"].recall_hetero(u), c)
+
+    def test_recall_of_new_speeds_and_order_from_every_view(self):
+        plan = make_plan([2, 0, 1, 0, 1], [30, 55, 28, 44, 36])
+        views = {"v0": "v0", "v1": "v1", "v9": "v1"}   # v9: seen as v1
+        pf, stsa, aip, mine = build(plan, learning=False, views=views,
+                                    shift={"v1": -1, "v9": 1},
+                                    learned=self.learned)
+        truth = [c for c, _, _ in plan]
+        records = pf.state(mine(pf)).recalls["v0"]
+        self.assertEqual([r.response for r in records], truth)
+        self.assertEqual(list(pf.GetOutputPort("recall_v0").Eval(
+            mine(pf))[:2]), [len(plan), truth[-1]])
+        for v in views:
+            count, c, confidence, failed = aip.GetOutputPort(
+                f"recall_{v}").Eval(mine(aip))
+            self.assertEqual((count, c, failed), (len(plan), truth[-1], 0), v)
+            self.assertGreater(confidence, 0.0)
+        # Nothing is learned in recall.
+        self.assertEqual(len(pf.state(mine(pf)).memory.memory_), 3)
+
+    def test_an_unknown_primitive_fails_explicitly(self):
+        CLASSES[3] = ("c", "b")
+        try:
+            pf, stsa, aip, mine = build(make_plan([3], [40]), learning=False,
+                                        views={"v0": "v0"}, shift={},
+                                        learned=self.learned)
+        finally:
+            del CLASSES[3]
+        count, c, _, failed = pf.GetOutputPort("recall_v0").Eval(mine(pf))
+        self.assertEqual((count, c, failed), (1, -1, 1))
+        count, c, _, failed = aip.GetOutputPort("recall_v0").Eval(mine(aip))
+        self.assertEqual((count, c, failed), (1, -1, 1))
+
+
+if __name__ == "__main__":
+    unittest.main()

@@ -51,7 +51,8 @@ stsp:
   off_frames: 1
   min_frames: 6
 f5:
-  model: tgar_hmm
+  model: tgar_hmm       # tgar_hmm | fixed_hmm
+  fixed_states: 10
   vigilance: 0.85
   initial_covariance: 0.3
   covariance_floor: 0.01

@@ -28,6 +28,7 @@ from mns_drake.learning.inc_ksfa import (
     IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA)
 from mns_drake.learning.segmentation import (
     EpisodicSegmenter, SlowFeatureSegmenter)
+from mns_drake.learning.fixed_hmm import FixedHMM
 from mns_drake.learning.tgar_am import TGARAM
 from mns_drake.learning.tgar_hmm import MotorClasses, TGARHMM
 from mns_drake.learning.tgarm import TGARM
@@ -36,7 +37,7 @@ MODEL_SCHEMA = 1
 _CLASSES = {cls.__name__: cls for cls in (
     IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA,
     EpisodicSegmenter, SlowFeatureSegmenter, TGARM, TGARHMM, MotorClasses,
-    TGARAM)}
+    TGARAM, FixedHMM)}
 
 
 class ModelFileError(ValueError):

@@ -167,8 +167,11 @@ class STSp:
 @dataclasses.dataclass
 class F5:
     """F5: motor classes by TGAR-HMM on the sensed arm joint angles."""
-    # "tgar_hmm" (the paper).
+    # "tgar_hmm" (the paper) or "fixed_hmm" (the ablation: a left-to-right
+    # HMM of ``fixed_states`` Gaussian states per class, re-trained by
+    # batch Baum-Welch on every segment of its class).
     model: str = "tgar_hmm"
+    fixed_states: int = 10
     # TGARM: vigilance rho (Eq 15), initial covariance Y (rad^2, times the
     # identity; the paper: diag(0.3)) and the covariance floor (rad^2).
     vigilance: float = 0.85
@@ -579,7 +582,10 @@ def validate(s: Scenario) -> None:
         _require(isinstance(value, int) and 1 <= value <= 60,
                  f"stsp.{name}", value, "1..60")
     f = s.f5
-    _require(f.model in ("tgar_hmm",), "f5.model", f.model, "tgar_hmm")
+    _require(f.model in ("tgar_hmm", "fixed_hmm"), "f5.model", f.model,
+             "tgar_hmm | fixed_hmm")
+    _require(isinstance(f.fixed_states, int) and 2 <= f.fixed_states <= 100,
+             "f5.fixed_states", f.fixed_states, "2..100")
     _require(_finite(f.vigilance) and 0 < f.vigilance < 1, "f5.vigilance",
              f.vigilance, "(0, 1)")
     _require(_finite(f.initial_covariance) and f.initial_covariance > 0,

@@ -207,6 +207,33 @@ class TestMotorClasses(unittest.TestCase):
         self.assertGreater(repertoire.generalization_error(), 0)
 
 
+class TestFixedHMMAblation(unittest.TestCase):
+    def test_fixed_size_classes_separate_repeat_and_regenerate(self):
+        rng = np.random.default_rng(2)
+        repertoire = MotorClasses(covariance_floor=1e-3, model="fixed_hmm",
+                                  n_states=8)
+        labels = ["RAR180", "RAL180", "RBAF", "LBAF", "RAR90"]
+        demos = []
+        for _ in range(2):
+            for label in labels:
+                O = demonstration(label, int(rng.integers(30, 61)), rng,
+                                  0.003)
+                demos.append(O)
+                repertoire.learn_segment(O)
+        classes = repertoire.segment_classes_
+        self.assertEqual(classes[:5], classes[5:])
+        self.assertEqual(len(set(classes)), 5)
+        for model in repertoire.classes_:
+            self.assertEqual(model.n_states_, 8)
+            np.testing.assert_allclose(model.transmat_.sum(axis=1), 1.0)
+            self.assertTrue(np.all(np.tril(model.transmat_, -1) == 0))
+        for O, c in zip(demos, classes):
+            generated = repertoire.classes_[c].generate(len(O))
+            self.assertLess(aligned_rms(generated, O), 0.05)
+        with self.assertRaisesRegex(ValueError, "model must be"):
+            MotorClasses(model="lstm")
+
+
 class TestProperties(unittest.TestCase):
     @settings(max_examples=40, deadline=None)
     @given(arrays(np.float64, st.tuples(st.integers(2, 25), st.just(3)),

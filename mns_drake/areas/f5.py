@@ -91,7 +91,8 @@ def make_repertoire(config) -> MotorClasses:
                         initial_covariance=config.initial_covariance,
                         covariance_floor=config.covariance_floor,
                         pi0=config.pi0, a0=config.a0,
-                        class_match=config.class_match)
+                        class_match=config.class_match, model=config.model,
+                        n_states=config.fixed_states)
 
 
 # No DARwIn-OP joint reaches beyond this (rad): a larger angle is a fault.

@@ -258,6 +258,8 @@ class MotorClasses:
     Parameters
     ----------
     class_match : the resonance a segment needs to join a class.
+    model : "tgar_hmm" (the paper) or "fixed_hmm" (the ablation,
+        ``learning/fixed_hmm.py``, with ``n_states`` states).
     The rest are those of ``TGARHMM``.
 
     Attributes
@@ -267,7 +269,13 @@ class MotorClasses:
     """
 
     def __init__(self, *, vigilance=0.85, initial_covariance=0.3,
-                 covariance_floor=1e-4, pi0=0.1, a0=0.1, class_match=0.3):
+                 covariance_floor=1e-4, pi0=0.1, a0=0.1, class_match=0.3,
+                 model="tgar_hmm", n_states=10):
+        if model not in ("tgar_hmm", "fixed_hmm"):
+            raise ValueError(f"model must be 'tgar_hmm' or 'fixed_hmm', "
+                             f"not {model!r}")
+        self.model = model
+        self.n_states = n_states
         self.vigilance = vigilance
         self.initial_covariance = initial_covariance
         self.covariance_floor = covariance_floor
@@ -278,10 +286,15 @@ class MotorClasses:
         self.segment_classes_ = []
 
     def _new_model(self) -> TGARHMM:
-        return TGARHMM(vigilance=self.vigilance,
-                       initial_covariance=self.initial_covariance,
-                       covariance_floor=self.covariance_floor, pi0=self.pi0,
-                       a0=self.a0)
+        params = dict(vigilance=self.vigilance,
+                      initial_covariance=self.initial_covariance,
+                      covariance_floor=self.covariance_floor, pi0=self.pi0,
+                      a0=self.a0)
+        if getattr(self, "model", "tgar_hmm") == "fixed_hmm":
+            # Imported here: fixed_hmm builds on this module.
+            from mns_drake.learning.fixed_hmm import FixedHMM
+            return FixedHMM(n_states=self.n_states, **params)
+        return TGARHMM(**params)
 
     def classify(self, O) -> tuple[int, float]:
         """(class, resonance) of a segment; class -1 if none resonates."""

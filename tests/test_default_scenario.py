@@ -1,8 +1,10 @@
-"""The default scenario end to end (slow: about 9 minutes on 2 cores).
+"""The default scenario end to end (slow: about 14 minutes on 2 cores).
 
 Run with ``.venv/bin/python -m pytest -m slow``. It guards what the default
 scenario measured when it was written (see the README's "Measured"): F5's
-done-when bars, and floors under the segmentation figures.
+done-when bars, floors under the segmentation figures, and Table 2 where
+it was met (the side views v2 and v5, with a limb hidden, are floored at
+what they reach).
 """
 
 import json
@@ -41,3 +43,19 @@ class TestDefaultScenario(unittest.TestCase):
         self.assertGreaterEqual(per_view["v0"]["boundary_f1"], 0.93)
         for view, scores in per_view.items():
             self.assertGreaterEqual(scores["boundary_f1"], 0.7, view)
+
+    def test_recall(self):
+        per_view = self.report["recall"]["per_view"]
+        for view in ("v0", "v1", "v3", "v4", "v6"):
+            self.assertGreaterEqual(per_view[view]["recall_rate_pct"], 99.0,
+                                    view)
+        for view in ("v2", "v5"):
+            self.assertGreaterEqual(per_view[view]["recall_rate_pct"], 65.0,
+                                    view)
+        for view in ("v7", "v8"):
+            self.assertFalse(per_view[view]["trained"])
+            self.assertEqual(per_view[view]["trials"], 24)
+        noise = {(r["salt_pepper"], r["denoise"]): r["recall_rate_pct"]
+                 for r in self.report["noise"]}
+        self.assertGreaterEqual(noise[(0.2, True)], 95.0)
+        self.assertLess(self.report["imitation"]["joint_rmse_rad"], 0.1)

@@ -210,8 +210,11 @@ class TestQuickRun(unittest.TestCase):
                                     ".visible")
         active = babbling["/mns_markers/segment/active"]
         self.assertEqual(set(active.tolist()), {True, False})
-        # One rising edge per primitive the self view found.
-        self.assertEqual(int(np.sum(np.diff(active.astype(int)) == 1)), 12)
+        # A rising edge per primitive the self view found (and per run too
+        # short to keep).
+        rises = int(np.sum(np.diff(active.astype(int)) == 1))
+        self.assertGreaterEqual(rises, 12)
+        self.assertLessEqual(rises, 16)
         recall = animation_tracks(
             (OUT / "recording_recall.html").read_text(), ".visible")
         shown = [path for path, values in recall.items()

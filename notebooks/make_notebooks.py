@@ -1,0 +1,159 @@
+"""Writes the notebooks of this folder (run it after editing a cell here).
+
+The notebooks are kept as code here so that a change to them is a reviewable
+diff; the .ipynb files are what a researcher opens (and what the test suite
+executes, tests/test_notebooks.py).
+"""
+
+import pathlib
+
+import nbformat
+from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
+
+HERE = pathlib.Path(__file__).resolve().parent
+
+SMALL = ('"{babbling: {actions: [RAR90, BAR180], repetitions: 1}, '
+         'recall: {salt_pepper: [0.0, 0.2]}}"')
+
+NOTEBOOKS = {
+    "01_whole_experiment.ipynb": [
+        new_markdown_cell(
+            "# The whole experiment, step by step\n\n"
+            "Babbling before the mirror (STSp and F5 learn), the association "
+            "pass (PF and STSa memorise what each view sees with F5's motor "
+            "class), then recall: a partner performs the primitives and the "
+            "observer recognises and imitates them. This runs "
+            "`diagrams/quick.yaml` cut down to two raise-lower pairs, as "
+            "`mns-drake run` would."),
+        new_code_cell(
+            "import json, pathlib, tempfile\n"
+            "from IPython.display import Image, Markdown, display\n"
+            "from mns_drake import experiment\n"
+            "from mns_drake.scenario import load_scenario\n\n"
+            "scenario = load_scenario(['diagrams/quick.yaml'], overrides="
+            f"{SMALL})\n"
+            "out = pathlib.Path(tempfile.mkdtemp()) / 'run'\n"
+            "report = experiment.run(scenario=scenario, out_dir=out)\n"
+            "report['timing']"),
+        new_markdown_cell("## Segmentation (Table 1) and F5"),
+        new_code_cell(
+            "seg = report['segmentation']['per_view']\n"
+            "assert seg['v0']['boundary_f1'] > 0.9\n"
+            "display(Markdown((out / 'report.md').read_text()"
+            ".split('## F5')[0]))\n"
+            "display(Image(str(out / 'figures' / 'significance_v0.png')))"),
+        new_code_cell(
+            "f5 = report['f5']\n"
+            "print(f5['motor_classes'], 'motor classes,', f5['nodes'], "
+            "'nodes, purity', f5['class_purity'])\n"
+            "display(Image(str(out / 'figures' / 'f5_vigilance.png')))\n"
+            "display(Image(str(out / 'figures' / 'f5_generated.png')))"),
+        new_markdown_cell("## Recall (Table 2), noise, early recognition, "
+                          "imitation"),
+        new_code_cell(
+            "for view, row in report['recall']['per_view'].items():\n"
+            "    print(view, row)\n"
+            "assert report['recall']['per_view']['v0']['recall_rate_pct'] "
+            "== 100.0\n"
+            "print('imitation RMS', report['imitation']['joint_rmse_rad'])\n"
+            "display(Image(str(out / 'figures' / 'recall_noise.png')))\n"
+            "display(Image(str(out / 'figures' / 'early_recognition.png')))"),
+        new_markdown_cell(
+            "The replays `recording.html` and `recording_recall.html` open "
+            "in a browser; the grey/green sphere over the demonstrator is "
+            "STSp's segment state, the cube the recalled class."),
+    ],
+    "02_inspect_an_area.ipynb": [
+        new_markdown_cell(
+            "# Inspecting one area: STSp and F5 during babbling\n\n"
+            "Build the babbling diagram yourself, simulate it, then read "
+            "the areas' logged ports and their learned state from the "
+            "context."),
+        new_code_cell(
+            "import matplotlib.pyplot as plt\n"
+            "import numpy as np\n"
+            "from mns_drake.build import BuildMnsDiagram\n"
+            "from mns_drake.experiment import phase_schedule, simulate\n"
+            "from mns_drake.scenario import load_scenario\n\n"
+            "scenario = load_scenario(['diagrams/quick.yaml'], overrides="
+            "\"{babbling: {actions: [RAR90], repetitions: 2}, "
+            "perspectives: []}\")\n"
+            "mns = BuildMnsDiagram(scenario=scenario, schedule=phase_schedule("
+            "scenario, 'babbling'))\n"
+            "context, _ = simulate(mns)\n"
+            "sorted(mns.loggers)"),
+        new_code_cell(
+            "t, zeta = mns.log(context, 'stsp_v0.significance_ratio')\n"
+            "_, state = mns.log(context, 'stsp_v0.segment_state')\n"
+            "_, nodes = mns.log(context, 'f5.node_count')\n"
+            "fig, axes = plt.subplots(3, 1, figsize=(10, 6), sharex=True)\n"
+            "axes[0].semilogy(t, np.maximum(zeta[:, 0], 1e-6)); "
+            "axes[0].set_ylabel('zeta')\n"
+            "axes[1].plot(t, state); axes[1].set_ylabel('segment state')\n"
+            "axes[2].plot(t, nodes); axes[2].set_ylabel('F5 nodes')\n"
+            "axes[2].set_xlabel('time (s)');"),
+        new_code_cell(
+            "stsp = mns.stsp['v0']\n"
+            "channel = stsp.channel(stsp.GetMyContextFromRoot(context))\n"
+            "print('primitives found:', channel.segmenter_.segments_)\n"
+            "print('kernel dictionary:', len(channel.model.dictionary_), "
+            "'frames')\n"
+            "f5 = mns.f5.state(mns.f5.GetMyContextFromRoot(context))\n"
+            "print('F5 learned (first, last, class):', f5.learned)\n"
+            "assert len(channel.segmenter_.segments_) == 4\n"
+            "assert len(f5.repertoire.classes_) == 2"),
+        new_markdown_cell(
+            "After any `mns-drake run`, the same signals are in "
+            "`RUN_DIR/signals.npz`: `mns-drake plot RUN_DIR "
+            "stsp_v0.significance_ratio f5.node_count` draws them with the "
+            "true primitives shaded."),
+    ],
+    "03_ablation.ipynb": [
+        new_markdown_cell(
+            "# Writing and running an ablation\n\n"
+            "An ablation is a scenario file that swaps one block: here "
+            "STSp's Inc-KSFA is replaced by incremental PCA. No code "
+            "changes: `build.py` reads the block's name from the scenario."),
+        new_code_cell(
+            "import pathlib, tempfile\n"
+            "from IPython.display import Markdown\n"
+            "from mns_drake import experiment\n"
+            "from mns_drake.compare import compare_runs\n"
+            "from mns_drake.scenario import load_scenario\n\n"
+            "folder = pathlib.Path(tempfile.mkdtemp())\n"
+            "ablation = folder / 'my_ablation.yaml'\n"
+            "ablation.write_text('stsp:\\n  features: pca\\n')\n"
+            f"small = {SMALL}\n"
+            "runs = {}\n"
+            "for name, files in (('full', ['diagrams/quick.yaml']),\n"
+            "                    ('pca', ['diagrams/quick.yaml', ablation])):\n"
+            "    scenario = load_scenario(files, overrides=small)\n"
+            "    runs[name] = folder / name\n"
+            "    experiment.run(scenario=scenario, out_dir=runs[name])\n"
+            "Markdown(compare_runs(runs.values()))"),
+        new_markdown_cell(
+            "The same from a shell: `mns-drake run diagrams/quick.yaml "
+            "diagrams/ablation_pca.yaml --out pca`, then `mns-drake compare "
+            "full pca`."),
+    ],
+}
+
+
+
+def notebook_texts() -> dict:
+    """File name -> the notebook's JSON text (cell ids numbered, so the
+    text is the same every time)."""
+    texts = {}
+    for name, cells in NOTEBOOKS.items():
+        for i, cell in enumerate(cells):
+            cell["id"] = f"cell-{i}"
+        notebook = new_notebook(cells=cells, metadata={"kernelspec": {
+            "name": "python3", "display_name": "Python 3",
+            "language": "python"}})
+        texts[name] = nbformat.writes(notebook) + "\n"
+    return texts
+
+
+if __name__ == "__main__":
+    for name, text in notebook_texts().items():
+        (HERE / name).write_text(text)

@@ -1,0 +1,40 @@
+"""The notebooks run from top to bottom (a failing cell fails the suite),
+and are what notebooks/make_notebooks.py writes."""
+
+import importlib.util
+import pathlib
+import unittest
+
+import nbformat
+from nbclient import NotebookClient
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
+
+
+class TestNotebooks(unittest.TestCase):
+    def test_there_are_three(self):
+        self.assertEqual(len(NOTEBOOKS), 3)
+
+    def test_checked_in_notebooks_match_their_source(self):
+        spec = importlib.util.spec_from_file_location(
+            "make_notebooks", ROOT / "notebooks" / "make_notebooks.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        texts = module.notebook_texts()
+        self.assertEqual(sorted(texts), [p.name for p in NOTEBOOKS])
+        for path in NOTEBOOKS:
+            self.assertEqual(path.read_text(), texts[path.name],
+                             f"{path.name}: run notebooks/make_notebooks.py")
+
+    def test_every_cell_runs(self):
+        for path in NOTEBOOKS:
+            with self.subTest(notebook=path.name):
+                notebook = nbformat.read(path, as_version=4)
+                NotebookClient(notebook, timeout=900, kernel_name="python3",
+                               resources={"metadata": {"path": str(ROOT)}}
+                               ).execute()
+
+
+if __name__ == "__main__":
+    unittest.main()

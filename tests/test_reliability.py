@@ -1,10 +1,12 @@
 """Determinism and where Meshcat listens."""
 
 import json
+import os
 import pathlib
 import shutil
 import subprocess
 import sys
+import time
 import unittest
 
 from mns_drake.experiment import make_meshcat
@@ -68,20 +70,54 @@ if __name__ == "__main__":
     unittest.main()
 
 
+def listening_sockets_of(pid) -> set:
+    """(hex address, port) of the sockets process ``pid`` listens on."""
+    inodes = set()
+    for fd in pathlib.Path(f"/proc/{pid}/fd").glob("*"):
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    found = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        for line in pathlib.Path(table).read_text().splitlines()[1:]:
+            fields = line.split()
+            if fields[3] == "0A" and fields[9] in inodes:      # LISTEN
+                address, port = fields[1].rsplit(":", 1)
+                found.add((address, int(port, 16)))
+    return found
+
+
 class TestProgress(unittest.TestCase):
-    def test_progress_bar_and_quiet(self):
+    def test_progress_bar_quiet_and_only_meshcat_listens(self):
         tiny = ("{babbling: {actions: [RAR90], repetitions: 1}, "
                 "perspectives: [], recall: {salt_pepper: [0.0]}}")
+        loopback = {"0100007F", "00000000000000000000000001000000"}
         for quiet in (False, True):
             out = OUT / f"progress_{quiet}"
             shutil.rmtree(out, ignore_errors=True)
-            result = subprocess.run(
+            process = subprocess.Popen(
                 [sys.executable, "-m", "mns_drake.cli", "run", "--set", tiny,
                  "--out", str(out)] + (["--quiet"] if quiet else []),
-                cwd=ROOT, capture_output=True, text=True, timeout=600)
-            self.assertEqual(result.returncode, 0, result.stderr)
-            shown = "babbling:" in result.stderr and "sim s" in result.stderr
+                cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                text=True)
+            listening = set()
+            while process.poll() is None:
+                try:
+                    listening |= listening_sockets_of(process.pid)
+                except OSError:
+                    pass
+                time.sleep(0.5)
+            stderr = process.stderr.read()
+            self.assertEqual(process.returncode, 0, stderr)
+            shown = "babbling:" in stderr and "sim s" in stderr
             self.assertEqual(shown, not quiet)
+            # One port (Meshcat's), on loopback only.
+            self.assertEqual(len({port for _, port in listening}), 1,
+                             listening)
+            self.assertTrue({a for a, _ in listening} <= loopback, listening)
 
 
 class TestNoForgetting(unittest.TestCase):

@@ -57,6 +57,20 @@ class TestScenario(unittest.TestCase):
             "stsp: {features: sift}": "stsp.features",
             "stsp: {tau: -1.0}": "stsp.tau",
             "stsp: {image_width: 1000}": "stsp.image_width",
+            "f5: {model: lstm}": "f5.model",
+            "f5: {fixed_states: 1}": "f5.fixed_states",
+            "association: {repetitions: 0}": "association.repetitions",
+            "association: {actions: [XYZ]}": r"association.actions\[0\]",
+            "recall: {schedule: {pause_range_s: [1.0]}}":
+                "recall.schedule.pause_range_s",
+            "recall: {salt_pepper: [1.5]}": "recall.salt_pepper",
+            "recall: {salt_pepper: []}": "recall.salt_pepper",
+            "recall: {denoise_median: 4}": "recall.denoise_median",
+            "pf: {vigilance: 1.0}": "pf.vigilance",
+            "pf: {covariance_floor: 100.0}": "pf.covariance_floor",
+            "stsa: {recall_match: -0.1}": "stsa.recall_match",
+            "log_signals: [f5]": r"log_signals\[0\]",
+            "log_signals: [brain.x]": r"log_signals\[0\]",
         }
         for text, field in cases.items():
             with self.assertRaisesRegex(ScenarioError,

@@ -62,13 +62,16 @@ class FixedHMM(TGARHMM):
                           initial_covariance=self.initial_covariance,
                           covariance_floor=self.covariance_floor)
         self.map_._init(dim)
-        # Equal parts of every sequence start the states.
+        # Equal parts of every sequence start the states (a part no
+        # sequence is long enough to fill starts from all the frames).
         parts = [np.array_split(O, K) for O in seqs]
-        means = np.array([np.mean(np.vstack([p[k] for p in parts]), axis=0)
-                          for k in range(K)])
-        covariances = np.array([np.cov(np.vstack([p[k] for p in parts]).T,
-                                       bias=True).reshape(dim, dim)
-                                for k in range(K)])
+        means, covariances = np.zeros((K, dim)), np.zeros((K, dim, dim))
+        for k in range(K):
+            X = np.vstack([p[k] for p in parts])
+            if len(X) == 0:
+                X = np.vstack(seqs)
+            means[k] = X.mean(axis=0)
+            covariances[k] = (X - means[k]).T @ (X - means[k]) / len(X)
         self._set_emissions(means, covariances)
         frames_per_state = np.mean([len(O) for O in seqs]) / K
         stay = 1.0 - 1.0 / max(frames_per_state, 1.0 + 1e-6)

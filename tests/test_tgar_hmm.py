@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from mns_drake.learning.fixed_hmm import FixedHMM
 from mns_drake.learning.hmm import baum_welch_step, forward_backward, viterbi
 from mns_drake.learning.tgar_hmm import MotorClasses, TGARHMM
 from mns_drake.learning.tgarm import TGARM
@@ -235,12 +236,7 @@ class TestFixedHMMAblation(unittest.TestCase):
 
 
 class TestProperties(unittest.TestCase):
-    @settings(max_examples=40, deadline=None)
-    @given(arrays(np.float64, st.tuples(st.integers(2, 25), st.just(3)),
-                  elements=st.floats(-5, 5)),
-           st.floats(0.05, 0.99))
-    def test_random_finite_input_keeps_the_model_valid(self, O, vigilance):
-        model = TGARHMM(vigilance=vigilance)
+    def assert_valid(self, model, O):
         model.partial_fit(O)
         model.partial_fit(O[::-1])
         for C in model.map_.covariances_:
@@ -252,22 +248,20 @@ class TestProperties(unittest.TestCase):
         np.testing.assert_allclose(model.startprob_.sum(), 1.0, atol=1e-9)
         self.assertTrue(np.all(np.isfinite(model.generate(10))))
 
+    @settings(max_examples=40, deadline=None)
+    @given(arrays(np.float64, st.tuples(st.integers(2, 25), st.just(3)),
+                  elements=st.floats(-5, 5)),
+           st.floats(0.05, 0.99))
+    def test_random_finite_input_keeps_the_model_valid(self, O, vigilance):
+        self.assert_valid(TGARHMM(vigilance=vigilance), O)
+
     @settings(max_examples=25, deadline=None)
-    @given(arrays(np.float64, st.tuples(st.integers(4, 25), st.just(3)),
+    @given(arrays(np.float64, st.tuples(st.integers(2, 25), st.just(3)),
                   elements=st.floats(-5, 5)),
            st.integers(2, 6))
     def test_random_finite_input_keeps_a_fixed_hmm_valid(self, O, n_states):
-        from mns_drake.learning.fixed_hmm import FixedHMM
-        model = FixedHMM(n_states=n_states, n_iter=5, covariance_floor=1e-3)
-        model.partial_fit(O)
-        model.partial_fit(O[::-1])
-        for C in model.map_.covariances_:
-            self.assertTrue(np.all(np.isfinite(C)))
-            self.assertGreater(np.linalg.eigvalsh(C).min(), 0)
-        self.assertTrue(np.all(np.isfinite(model.transmat_)))
-        np.testing.assert_allclose(model.transmat_.sum(axis=1), 1.0,
-                                   atol=1e-9)
-        self.assertTrue(np.all(np.isfinite(model.generate(10))))
+        self.assert_valid(FixedHMM(n_states=n_states, n_iter=5,
+                                   covariance_floor=1e-3), O)
 
 
 if __name__ == "__main__":

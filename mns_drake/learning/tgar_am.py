@@ -16,12 +16,17 @@ Auto-associative recall (Algorithm 2). As printed, step 7 compares
 rho of Eq 23, a number in (0, 1): different units, and the sentence
 before Eq 23 says the opposite of step 7. The sound reading used here
 (paper_notes.md): a frame is recalled by a node when it passes that node's
-vigilance test, exp(-1/2 d_M^2) >= rho (Mahalanobis under the node's
-covariance), and a *sequence* is recalled by the sub-network under which
-its frames, aligned to the sub-network's temporal path, resonate best
-(``TGARHMM.resonance``); below ``recall_match`` the outcome is an explicit
-failure. Aligning the whole sequence is what tells a raise from its lower:
-the same poses in the opposite order have no path.
+vigilance test, exp(-1/2 d_M^2) >= rho, i.e. d_M^2 <= -2 ln rho (the
+threshold of Eq 23 derived from vigilance; Mahalanobis under Y). A
+*sequence* is recalled by the sub-network under which its frames, aligned
+to the sub-network's temporal path (Viterbi, from a state where its
+sequences start to one where they end), resonate best
+(``TGARHMM.resonance``, the geometric mean of Eq 15 over the frames); its
+first and last frames must pass that vigilance test against their states,
+else the resonance is 0. Below ``recall_match`` (or with no memory) the
+outcome is an explicit failure, ``FAILED``. Aligning the whole sequence is
+what tells a raise from its lower: the same poses in the opposite order
+have no path.
 """
 
 from __future__ import annotations

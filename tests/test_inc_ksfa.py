@@ -8,11 +8,11 @@ slowness is well separated from the next.
 import unittest
 
 import numpy as np
-import scipy.linalg
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from mns_drake.learning.batch_sfa import batch_kernel_sfa, batch_linear_sfa
 from mns_drake.learning.inc_ksfa import (
     IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA)
 
@@ -24,33 +24,6 @@ def wiskott_signal(n=240):
     x1 = np.sin(t) + np.cos(11 * t) ** 2
     x2 = np.cos(11 * t)
     return np.column_stack([x1, x2]), np.sin(t)
-
-
-def batch_linear_sfa(X, n_components):
-    """Batch linear SFA: the generalised problem Cdot w = lambda C w."""
-    C = np.cov(X.T, bias=True)
-    dX = np.diff(X, axis=0)
-    Cdot = np.cov(dX.T, bias=True)
-    _, W = scipy.linalg.eigh(Cdot, C)
-    W = W[:, :n_components]
-    return (X - X.mean(0)) @ W
-
-
-def batch_kernel_sfa(X, gamma, n_components, whiten_tol):
-    """Batch kernel SFA (Eq 8): kernel PCA whitening of the centred kernel
-    matrix, then the eigenvectors of the whitened derivative covariance."""
-    n = len(X)
-    d2 = ((X[:, None] - X[None]) ** 2).sum(-1)
-    K = np.exp(-gamma * d2)
-    H = np.eye(n) - 1.0 / n
-    lam, P = scipy.linalg.eigh(H @ K @ H)
-    lam, P = lam[::-1], P[:, ::-1]
-    keep = lam > whiten_tol ** 2 * lam[0]
-    Y = np.sqrt(n) * P[:, keep]                 # whitened kPCA projections
-    dY = np.diff(Y, axis=0)
-    Cdot = np.cov(dY.T, bias=True)
-    _, R = scipy.linalg.eigh(Cdot)
-    return Y @ R[:, :n_components]
 
 
 def assert_same_up_to_sign(test, A, B, atol):

@@ -1,0 +1,205 @@
+"""The performance figures of issue #8 in one table.
+
+    python bench/run_benchmarks.py [--scenario quick|default] [--frames N]
+                                   [--full-run]
+
+Targets are ratios measured side by side in one process (these machines
+are noisy):
+
+- brain overhead: the babbling phase with every area, over the same
+  diagram with the areas replaced by sinks that only grab each camera's
+  frame (plant + cameras). Target <= 1.5.
+- real time: simulated over wall seconds of that babbling phase with all
+  its cameras (target >= 1.0); with --full-run also the whole `mns-drake
+  run` (default scenario: target under 10 minutes).
+- Inc-KSFA: per-frame cost at frame N (default 50,000) over that at frame
+  1,000 (target <= 1.2, state bounded), and a batch kernel SFA refit on
+  5,000 frames over one incremental update at frame 5,000 (target >=
+  100).
+- TGAR-HMM: a full Baum-Welch refit with hmmlearn (same number of states,
+  all sequences) over one incremental update (reported).
+"""
+
+from __future__ import annotations
+
+import argparse
+import pathlib
+import sys
+import tempfile
+import time
+
+import numpy as np
+from pydrake.common.value import Value
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.sensors import ImageRgba8U
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+
+from bench_inc_ksfa import frames  # noqa: E402
+
+from mns_drake import experiment  # noqa: E402
+from mns_drake.areas.stsp import make_channel  # noqa: E402
+from mns_drake.build import BuildMnsDiagram  # noqa: E402
+from mns_drake.learning.batch_sfa import batch_kernel_sfa  # noqa: E402
+from mns_drake.learning.tgar_hmm import TGARHMM  # noqa: E402
+from mns_drake.robot.darwin_op import mirror_matrix  # noqa: E402
+from mns_drake.robot.scene import AddMirrorScene, MotorBabbling  # noqa: E402
+from mns_drake.scenario import STSp, load_scenario  # noqa: E402
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+
+class CameraSink(LeafSystem):
+    """Grabs each camera's frame at the camera rate, and nothing else."""
+
+    def __init__(self, n, width, height, period):
+        super().__init__()
+        for i in range(n):
+            self.DeclareAbstractInputPort(f"image_{i}",
+                                          Value(ImageRgba8U(width, height)))
+        self.DeclarePeriodicPublishEvent(period, 0.0, self._grab)
+
+    def _grab(self, context):
+        for i in range(self.num_input_ports()):
+            self.get_input_port(i).Eval(context)
+
+
+def babbling_wall_times(scenario):
+    """(wall s with every area, wall s with sinks, simulated s)."""
+    schedule = experiment.phase_schedule(scenario, "babbling")
+    mns = BuildMnsDiagram(scenario=scenario, schedule=schedule)
+    t0 = time.perf_counter()
+    experiment.simulate(mns, record=False)
+    full = time.perf_counter() - t0
+
+    builder = DiagramBuilder()
+    r = scenario.robot
+    scene = AddMirrorScene(
+        builder, plant_config=scenario.plant, motion=r.motion, kp=r.kp,
+        kd=r.kd, mirror_distance_m=r.mirror_distance_m, demonstrator="twin",
+        camera=scenario.camera,
+        perspectives=[p for p in scenario.perspectives if p.trained])
+    babbling = builder.AddSystem(MotorBabbling(schedule))
+    builder.Connect(babbling.get_output_port(), scene.desired_state[
+        "observer"])
+    c = scenario.camera
+    sink = builder.AddSystem(CameraSink(len(scene.cameras), c.width,
+                                        c.height, 1.0 / c.fps))
+    for i, port in enumerate(scene.cameras.values()):
+        builder.Connect(port, sink.get_input_port(i))
+    simulator = Simulator(builder.Build())
+    q0, _ = schedule.desired_state(0.0)
+    context = simulator.get_mutable_context()
+    scene.SetPositions(context, "observer", q0)
+    scene.SetPositions(context, "twin", mirror_matrix() @ q0)
+    t0 = time.perf_counter()
+    simulator.AdvanceTo(schedule.end_time)
+    sinks = time.perf_counter() - t0
+    return full, sinks, schedule.end_time
+
+
+def inc_ksfa_scaling(n_frames):
+    """(ms a frame at 1,000, at n_frames, at 5,000; state MB at 1,000 and
+    at n_frames; batch refit s on 5,000 frames)."""
+    channel = make_channel(STSp())
+    rng = np.random.default_rng(0)
+    times, sizes, kept = np.zeros(n_frames), {}, []
+    for i, x in enumerate(frames(n_frames, rng)):
+        if i < 5_000:
+            kept.append(x)
+        t0 = time.perf_counter()
+        channel.step(x)
+        times[i] = time.perf_counter() - t0
+        if i + 1 in (1_000, n_frames):
+            sizes[i + 1] = channel.model.state_nbytes() / 1e6
+
+    def around(k):
+        return 1e3 * times[max(0, k - 250):k + 250].mean()
+
+    config = STSp()
+    t0 = time.perf_counter()
+    batch_kernel_sfa(np.array(kept), config.gamma, config.n_components,
+                     config.whiten_tol)
+    batch = time.perf_counter() - t0
+    return (around(1_000), 1e3 * times[-500:].mean(), around(5_000),
+            sizes[1_000], sizes[n_frames], batch)
+
+
+def tgar_hmm_against_hmmlearn(n_sequences=20):
+    """(ms of TGAR-HMM's update on the last sequence, ms of an hmmlearn
+    refit on all of them with the same number of states, states)."""
+    from hmmlearn.hmm import GaussianHMM
+    rng = np.random.default_rng(0)
+    sequences = []
+    for _ in range(n_sequences):
+        n = int(rng.integers(30, 61))
+        s = np.linspace(0, 1, n)[:, None]
+        s = s * s * (3 - 2 * s)
+        sequences.append(s * np.array([1.5, 0.3, -0.8, 0.0, 0.6, 1.2])
+                         + rng.normal(0, 0.01, (n, 6)))
+    model = TGARHMM(covariance_floor=1e-3)
+    for O in sequences[:-1]:
+        model.partial_fit(O)
+    t0 = time.perf_counter()
+    model.partial_fit(sequences[-1])
+    incremental = time.perf_counter() - t0
+    hmm = GaussianHMM(n_components=model.n_states_, covariance_type="full",
+                      n_iter=20, random_state=0)
+    t0 = time.perf_counter()
+    hmm.fit(np.vstack(sequences), [len(O) for O in sequences])
+    refit = time.perf_counter() - t0
+    return 1e3 * incremental, 1e3 * refit, model.n_states_
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", choices=("quick", "default"),
+                        default="default")
+    parser.add_argument("--frames", type=int, default=50_000)
+    parser.add_argument("--full-run", action="store_true")
+    args = parser.parse_args(argv)
+    files = [ROOT / "diagrams" / "quick.yaml"] if args.scenario == "quick" \
+        else []
+    scenario = load_scenario(files)
+    rows = []
+
+    full, sinks, sim_s = babbling_wall_times(scenario)
+    rows.append(("brain overhead (babbling, all areas / sinks)",
+                 f"{full / sinks:.2f} ({full:.0f} s / {sinks:.0f} s)",
+                 "<= 1.5", full / sinks <= 1.5))
+    rows.append(("real time (babbling, sim s / wall s)",
+                 f"{sim_s / full:.2f} ({sim_s:.0f} s in {full:.0f} s)",
+                 ">= 1.0", sim_s / full >= 1.0))
+    if args.full_run:
+        t0 = time.perf_counter()
+        with tempfile.TemporaryDirectory() as out:
+            experiment.run(scenario=scenario, out_dir=out)
+        wall = time.perf_counter() - t0
+        rows.append((f"whole run ({args.scenario})", f"{wall:.0f} s",
+                     "< 600 s", wall < 600))
+
+    early, late, at5k, mb1k, mbn, batch = inc_ksfa_scaling(args.frames)
+    rows.append((f"Inc-KSFA ms/frame at {args.frames:,} / at 1,000",
+                 f"{late / early:.2f} ({late:.3f} / {early:.3f} ms)",
+                 "<= 1.2", late / early <= 1.2))
+    rows.append(("Inc-KSFA state MB at 1,000 and at the end",
+                 f"{mb1k:.2f}, {mbn:.2f}", "bounded", mbn <= 1.05 * mb1k))
+    rows.append(("batch kernel SFA refit (5,000 frames) / one update",
+                 f"{1e3 * batch / at5k:.0f}x ({batch:.1f} s / "
+                 f"{at5k:.3f} ms)", ">= 100", 1e3 * batch / at5k >= 100))
+
+    inc, refit, states = tgar_hmm_against_hmmlearn()
+    rows.append((f"hmmlearn refit / TGAR-HMM update ({states} states)",
+                 f"{refit / inc:.0f}x ({refit:.0f} ms / {inc:.1f} ms)",
+                 "(reported)", True))
+
+    print(f"| benchmark ({args.scenario} scenario) | measured | target | "
+          "met |")
+    print("|---|---|---|---|")
+    for name, value, target, met in rows:
+        print(f"| {name} | {value} | {target} | {'yes' if met else 'NO'} |")
+
+
+if __name__ == "__main__":
+    main()

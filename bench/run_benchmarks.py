@@ -136,7 +136,7 @@ def tgar_hmm_against_hmmlearn(n_sequences=20):
         n = int(rng.integers(30, 61))
         s = np.linspace(0, 1, n)[:, None]
         s = s * s * (3 - 2 * s)
-        sequences.append(s * np.array([1.5, 0.3, -0.8, 0.0, 0.6, 1.2])
+        sequences.append(s * np.array([1.5, 0.3, -0.8, 0.4, 0.6, 1.2])
                          + rng.normal(0, 0.01, (n, 6)))
     model = TGARHMM(covariance_floor=1e-3)
     for O in sequences[:-1]:
@@ -144,8 +144,8 @@ def tgar_hmm_against_hmmlearn(n_sequences=20):
     t0 = time.perf_counter()
     model.partial_fit(sequences[-1])
     incremental = time.perf_counter() - t0
-    hmm = GaussianHMM(n_components=model.n_states_, covariance_type="full",
-                      n_iter=20, random_state=0)
+    hmm = GaussianHMM(n_components=model.n_states_, covariance_type="diag",
+                      min_covar=1e-4, n_iter=20, random_state=0)
     t0 = time.perf_counter()
     hmm.fit(np.vstack(sequences), [len(O) for O in sequences])
     refit = time.perf_counter() - t0
@@ -158,47 +158,51 @@ def main(argv=None):
                         default="default")
     parser.add_argument("--frames", type=int, default=50_000)
     parser.add_argument("--full-run", action="store_true")
+    parser.add_argument("--only", choices=("scenario", "inc_ksfa",
+                                           "tgar_hmm"),
+                        help="one group of rows")
     args = parser.parse_args(argv)
     files = [ROOT / "diagrams" / "quick.yaml"] if args.scenario == "quick" \
         else []
     scenario = load_scenario(files)
-    rows = []
-
-    full, sinks, sim_s = babbling_wall_times(scenario)
-    rows.append(("brain overhead (babbling, all areas / sinks)",
-                 f"{full / sinks:.2f} ({full:.0f} s / {sinks:.0f} s)",
-                 "<= 1.5", full / sinks <= 1.5))
-    rows.append(("real time (babbling, sim s / wall s)",
-                 f"{sim_s / full:.2f} ({sim_s:.0f} s in {full:.0f} s)",
-                 ">= 1.0", sim_s / full >= 1.0))
-    if args.full_run:
-        t0 = time.perf_counter()
-        with tempfile.TemporaryDirectory() as out:
-            experiment.run(scenario=scenario, out_dir=out)
-        wall = time.perf_counter() - t0
-        rows.append((f"whole run ({args.scenario})", f"{wall:.0f} s",
-                     "< 600 s", wall < 600))
-
-    early, late, at5k, mb1k, mbn, batch = inc_ksfa_scaling(args.frames)
-    rows.append((f"Inc-KSFA ms/frame at {args.frames:,} / at 1,000",
-                 f"{late / early:.2f} ({late:.3f} / {early:.3f} ms)",
-                 "<= 1.2", late / early <= 1.2))
-    rows.append(("Inc-KSFA state MB at 1,000 and at the end",
-                 f"{mb1k:.2f}, {mbn:.2f}", "bounded", mbn <= 1.05 * mb1k))
-    rows.append(("batch kernel SFA refit (5,000 frames) / one update",
-                 f"{1e3 * batch / at5k:.0f}x ({batch:.1f} s / "
-                 f"{at5k:.3f} ms)", ">= 100", 1e3 * batch / at5k >= 100))
-
-    inc, refit, states = tgar_hmm_against_hmmlearn()
-    rows.append((f"hmmlearn refit / TGAR-HMM update ({states} states)",
-                 f"{refit / inc:.0f}x ({refit:.0f} ms / {inc:.1f} ms)",
-                 "(reported)", True))
-
     print(f"| benchmark ({args.scenario} scenario) | measured | target | "
           "met |")
-    print("|---|---|---|---|")
-    for name, value, target, met in rows:
-        print(f"| {name} | {value} | {target} | {'yes' if met else 'NO'} |")
+    print("|---|---|---|---|", flush=True)
+
+    def row(name, value, target, met):
+        print(f"| {name} | {value} | {target} | {'yes' if met else 'NO'} |",
+              flush=True)
+
+    if args.only in (None, "scenario"):
+        full, sinks, sim_s = babbling_wall_times(scenario)
+        row("brain overhead (babbling, all areas / sinks)",
+            f"{full / sinks:.2f} ({full:.0f} s / {sinks:.0f} s)", "<= 1.5",
+            full / sinks <= 1.5)
+        row("real time (babbling, sim s / wall s)",
+            f"{sim_s / full:.2f} ({sim_s:.0f} s in {full:.0f} s)", ">= 1.0",
+            sim_s / full >= 1.0)
+        if args.full_run:
+            t0 = time.perf_counter()
+            with tempfile.TemporaryDirectory() as out:
+                experiment.run(scenario=scenario, out_dir=out)
+            wall = time.perf_counter() - t0
+            row(f"whole run ({args.scenario})", f"{wall:.0f} s", "< 600 s",
+                wall < 600)
+    if args.only in (None, "inc_ksfa"):
+        early, late, at5k, mb1k, mbn, batch = inc_ksfa_scaling(args.frames)
+        row(f"Inc-KSFA ms/frame at {args.frames:,} / at 1,000",
+            f"{late / early:.2f} ({late:.3f} / {early:.3f} ms)", "<= 1.2",
+            late / early <= 1.2)
+        row("Inc-KSFA state MB at 1,000 and at the end",
+            f"{mb1k:.2f}, {mbn:.2f}", "bounded", mbn <= 1.05 * mb1k)
+        row("batch kernel SFA refit (5,000 frames) / one update",
+            f"{1e3 * batch / at5k:.0f}x ({batch:.1f} s / {at5k:.3f} ms)",
+            ">= 100", 1e3 * batch / at5k >= 100)
+    if args.only in (None, "tgar_hmm"):
+        inc, refit, states = tgar_hmm_against_hmmlearn()
+        row(f"hmmlearn refit / TGAR-HMM update ({states} states)",
+            f"{refit / inc:.0f}x ({refit:.0f} ms / {inc:.1f} ms)",
+            "(reported)", True)
 
 
 if __name__ == "__main__":

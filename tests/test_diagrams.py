@@ -1,6 +1,5 @@
 """The block diagrams checked in beside the scenarios are up to date."""
 
-import pathlib
 import unittest
 
 from mns_drake.build import PHASES

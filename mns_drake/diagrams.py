@@ -14,6 +14,8 @@ import re
 import shutil
 import subprocess
 
+import numpy as np
+
 from mns_drake.areas.f5 import make_repertoire
 from mns_drake.areas.stsp import make_channel
 from mns_drake.build import PHASES, BuildMnsDiagram, Learned
@@ -47,7 +49,6 @@ def scenario_dot(path, phase: str) -> str:
     """The canonical DOT of scenario file ``path`` in ``phase`` (built
     with untrained areas: the structure does not depend on what is
     learned)."""
-    import numpy as np
     scenario = load_scenario([path])
     schedule = make_schedule(labels=["RAR90"], repetitions=1,
                              duration_range_s=[1, 1], pause_range_s=[0, 0],

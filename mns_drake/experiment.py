@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib.metadata
+from collections import Counter
 import json
 import pathlib
 import shutil
@@ -360,7 +361,7 @@ def _recall_table(records, truth, class_of, names, *, trained: bool):
     """One stream's recall: per true primitive, the overlapping recall's
     motor class named by its true action (failed: none or FAILED)."""
     correct = failed = 0
-    confusion = {}
+    confusion = {}      # true label -> Counter of recalled labels
     outcomes = []
     for g in truth:
         r = _best_record(records, g)
@@ -368,13 +369,16 @@ def _recall_table(records, truth, class_of, names, *, trained: bool):
         recalled = names.get(c) if c >= 0 else None
         failed += recalled is None
         correct += recalled == g.label
-        confusion.setdefault(g.label, {})
-        key = recalled or "FAILED"
-        confusion[g.label][key] = confusion[g.label].get(key, 0) + 1
+        confusion.setdefault(g.label, Counter())[recalled or "FAILED"] += 1
         outcomes.append((g, r, recalled))
     return {"trained": trained, "trials": len(truth), "correct": correct,
             "recall_rate_pct": 100.0 * correct / max(len(truth), 1),
             "failed": failed, "recalls": len(records)}, confusion, outcomes
+
+
+def _merge_confusion(total: dict, confusion: dict) -> None:
+    for label, row in confusion.items():
+        total.setdefault(label, Counter()).update(row)
 
 
 def early_recognition(memory, labels, V, true_label, class_of_label, names,
@@ -425,10 +429,7 @@ def score_recall(mns: MnsDiagram, context, scenario, learned, names,
             if view != "v0":
                 per_view[view] = aip_per_view[view]
                 if view in trained:
-                    for k, row in conf.items():
-                        for r, n in row.items():
-                            confusion.setdefault(k, {})
-                            confusion[k][r] = confusion[k].get(r, 0) + n
+                    _merge_confusion(confusion, conf)
     else:
         for view in views[1:]:
             per_view[view] = {"trained": view in trained,
@@ -437,10 +438,7 @@ def score_recall(mns: MnsDiagram, context, scenario, learned, names,
                               "recalls": 0}
     per_view["v0"], conf, outcomes_v0 = _recall_table(
         pf_state.recalls["v0"], truth, pf_class, names, trained=True)
-    for k, row in conf.items():
-        for r, n in row.items():
-            confusion.setdefault(k, {})
-            confusion[k][r] = confusion[k].get(r, 0) + n
+    _merge_confusion(confusion, conf)
     per_view = {v: per_view[v] for v in views}
     trained_rows = [v for v in per_view.values() if v["trained"]]
     overall = 100.0 * sum(v["correct"] for v in trained_rows) / max(
@@ -599,17 +597,24 @@ def recall_only(*, model_path, scenario: Scenario, out_dir,
                         signals=signals)
     save_signals(pathlib.Path(out_dir) / "signals.npz", signals,
                  scenario.camera.fps)
-    report = {
-        "schema": REPORT_SCHEMA,
-        "scenario": yaml_dump_typed(scenario),
-        "seed": scenario.random_seed,
-        "drake_version": importlib.metadata.version("drake"),
+    return _write_report(out_dir, scenario, {
         "model": str(model_path),
         "timing": {"wall_s": time.perf_counter() - t0,
                    "sim_s": result.pop("recall_sim_s"),
                    "learning_wall_s": 0.0,
                    "recall_wall_s": result.pop("recall_wall_s")},
-        **result}
+        **result})
+
+
+def _write_report(out_dir, scenario: Scenario, body: dict) -> dict:
+    """The report (the contract's head, then ``body``) into report.json
+    and report.md; returns it."""
+    report = {
+        "schema": REPORT_SCHEMA,
+        "scenario": yaml_dump_typed(scenario),
+        "seed": scenario.random_seed,
+        "drake_version": importlib.metadata.version("drake"),
+        **body}
     out_dir = pathlib.Path(out_dir)
     write_atomically(out_dir / "report.md", report_markdown(report).encode())
     write_atomically(out_dir / "report.json",
@@ -643,13 +648,11 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
                                   progress=progress)
     babbling_wall_s = time.perf_counter() - t_start
 
-    times, q_sensed = mns.log(context, "observer.q_sensed")
+    times, q_sensed, truth = _true_primitives(mns, context, scenario,
+                                              "observer")
     _, desired = mns.log(context, "motor_babbling.desired_state")
     _, share = mns.log(context, "cameras.foreground_share")
     g = scenario.ground_truth
-    truth = joint_segments(times, q_sensed, schedule,
-                           speed_threshold=g.speed_threshold_rad_s,
-                           min_frames=g.min_frames)
     commanded = joint_segments(times, desired[:, :q_sensed.shape[1]],
                                schedule,
                                speed_threshold=g.speed_threshold_rad_s,
@@ -734,11 +737,7 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
 
     views = scenario.view_names(trained_only=True)
     wall_s = time.perf_counter() - t_start
-    report = {
-        "schema": REPORT_SCHEMA,
-        "scenario": yaml_dump_typed(scenario),
-        "seed": scenario.random_seed,
-        "drake_version": importlib.metadata.version("drake"),
+    return _write_report(out_dir, scenario, {
         "timing": {"wall_s": wall_s,
                    "sim_s": schedule.end_time + association.schedule.end_time
                    + recall.pop("recall_sim_s"),
@@ -768,11 +767,7 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
                 view: area.channel(area.GetMyContextFromRoot(context))
                 .rejected_frames_ for view, area in mns.stsp.items()},
             "joint_frames": f5_state.rejected_frames},
-    }
-    write_atomically(out_dir / "report.md", report_markdown(report).encode())
-    write_atomically(out_dir / "report.json",
-                     json.dumps(report, indent=1).encode())
-    return report
+    })
 
 
 def score_association(mns: MnsDiagram, context, scenario) -> dict:

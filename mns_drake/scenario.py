@@ -480,15 +480,21 @@ def _check_schedule(s: Scenario, name: str) -> None:
              f"{name}.fluid_probability", b.fluid_probability, "[0, 1]")
 
 
-def _check_memory(m, name: str) -> None:
+def _check_tgarm(m, name: str, unit: str = "") -> None:
+    """A TGARM's vigilance, initial covariance Y and covariance floor."""
     _require(_finite(m.vigilance) and 0 < m.vigilance < 1,
              f"{name}.vigilance", m.vigilance, "(0, 1)")
     _require(_finite(m.initial_covariance) and m.initial_covariance > 0,
-             f"{name}.initial_covariance", m.initial_covariance, "> 0")
+             f"{name}.initial_covariance", m.initial_covariance,
+             f"> 0{unit}")
     _require(_finite(m.covariance_floor)
              and 0 < m.covariance_floor <= m.initial_covariance,
              f"{name}.covariance_floor", m.covariance_floor,
              f"(0, {name}.initial_covariance]")
+
+
+def _check_memory(m, name: str) -> None:
+    _check_tgarm(m, name)
     _require(_finite(m.recall_match) and 0 <= m.recall_match < 1,
              f"{name}.recall_match", m.recall_match, "[0, 1)")
 
@@ -586,14 +592,7 @@ def validate(s: Scenario) -> None:
              "tgar_hmm | fixed_hmm")
     _require(isinstance(f.fixed_states, int) and 2 <= f.fixed_states <= 100,
              "f5.fixed_states", f.fixed_states, "2..100")
-    _require(_finite(f.vigilance) and 0 < f.vigilance < 1, "f5.vigilance",
-             f.vigilance, "(0, 1)")
-    _require(_finite(f.initial_covariance) and f.initial_covariance > 0,
-             "f5.initial_covariance", f.initial_covariance, "> 0 rad^2")
-    _require(_finite(f.covariance_floor)
-             and 0 < f.covariance_floor <= f.initial_covariance,
-             "f5.covariance_floor", f.covariance_floor,
-             "(0, f5.initial_covariance]")
+    _check_tgarm(f, "f5", " rad^2")
     for name in ("pi0", "a0", "class_match"):
         value = getattr(f, name)
         _require(_finite(value) and 0 < value < 1, f"f5.{name}", value,

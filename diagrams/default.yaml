@@ -15,6 +15,7 @@ camera:
   height: 240
   focal: !FovDegrees {y: 46.0}
   fps: 30.0
+  renderer_class: RenderEngineGl   # | RenderEngineVtk
   background: {rgba: [0.55, 0.60, 0.65, 1.0]}
 perspectives:
   - {name: v1, azimuth_deg: 45.0}
@@ -46,9 +47,9 @@ stsp:
   whiten_tol: 0.001
   warm_up_frames: 150
   block_frames: 10
-  tau: 0.0003
-  on_frames: 1
-  off_frames: 1
+  tau: 0.002
+  tau_end: 0.006
+  look_ahead: 2
   min_frames: 6
 f5:
   model: tgar_hmm       # tgar_hmm | fixed_hmm

@@ -264,7 +264,7 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         "cameras.foreground_share": share.get_output_port(),
     }
     # The areas' outputs the scenario asks for (the figures need STSp's
-    # significance ratio).
+    # significance ratios).
     for area in [*stsp.values(), f5, pf, stsa, aip]:
         if area is None:
             continue
@@ -274,7 +274,8 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
             if port.get_data_type() == PortDataType.kVectorValued and (
                     any(fnmatch.fnmatchcase(name, pattern)
                         for pattern in scenario.log_signals)
-                    or port.get_name() == "significance_ratio"):
+                    or port.get_name() in ("significance_ratio",
+                                           "smoothed_significance_ratio")):
                 signals[name] = port
     loggers = {}
     for name, port in signals.items():

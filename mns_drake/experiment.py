@@ -31,6 +31,7 @@ from mns_drake.figures import (
     early_figure, noise_figure, significance_figure, trajectory_figure,
     vigilance_figure)
 from mns_drake.metrics import aligned_rms, segmentation_scores
+from mns_drake.visibility import hidden_actions, visible_motion
 from mns_drake.persistence import (
     ModelFileError, load_model, save_model, write_atomically)
 from mns_drake.robot.actions import Schedule, joint_segments, make_schedule
@@ -133,12 +134,19 @@ def _mean(values):
     return float(np.mean(values)) if len(values) else 0.0
 
 
-def score_segmentation(mns: MnsDiagram, context, truth) -> dict:
+def score_segmentation(mns: MnsDiagram, context, truth,
+                       hidden=None) -> dict:
     """Table 1: each view's found primitives against the joint-based truth,
-    per view and per action, for STSp and for the raw-difference baseline."""
+    per view and per action, for STSp and for the raw-difference baseline.
+    ``hidden``: {view: [labels]} its camera cannot see (``visibility``);
+    each view's accuracies are also given over the other actions."""
+    hidden = hidden or {}
     true_frames = [(g.start, g.end) for g in truth]
     labels = [g.label for g in truth]
     result = {"per_view": {}, "per_action": {}, "per_view_action": {},
+              "hidden_actions": {view: sorted(set(hidden.get(view, ()))
+                                              & set(labels))
+                                 for view in mns.stsp},
               "baseline_raw_difference": {"per_view": {}}}
     per_action = {}
     for view, area in mns.stsp.items():
@@ -155,6 +163,10 @@ def score_segmentation(mns: MnsDiagram, context, truth) -> dict:
                 "recall": scores["recall"],
                 "mean_abs_error_frames": scores["mean_abs_error_frames"],
                 "found": len(found), "true": len(true_frames)}
+            seen = [label not in hidden.get(view, ()) for label in labels]
+            for key in ("start_accuracy_pct", "end_accuracy_pct"):
+                table["per_view"][view][f"visible_{key}"] = _mean(
+                    [a for a, ok in zip(scores[key], seen) if ok])
             if table is result:
                 by_label = {}
                 for label, s_acc, e_acc in zip(
@@ -246,24 +258,37 @@ def report_markdown(report: dict) -> str:
                   "Per view: STSp's primitives against the joint-based "
                   "truth; F1 within +/-3 frames.", "",
                   "| view | start acc % | end acc % | F1 | mean abs error "
-                  "(frames) | raw-difference F1 |", "|---|---|---|---|---|---|"]
+                  "(frames) | raw-difference F1 | hidden actions | "
+                  "start / end acc % of the others |",
+                  "|---|---|---|---|---|---|---|---|"]
         for view, v in seg["per_view"].items():
             b = seg["baseline_raw_difference"]["per_view"][view]
+            hidden = seg.get("hidden_actions", {}).get(view, [])
             lines.append(f"| {view} | {v['start_accuracy_pct']:.1f} | "
                          f"{v['end_accuracy_pct']:.1f} | "
                          f"{v['boundary_f1']:.3f} | "
                          f"{v['mean_abs_error_frames']:.2f} | "
-                         f"{b['boundary_f1']:.3f} |")
+                         f"{b['boundary_f1']:.3f} | "
+                         f"{', '.join(hidden) or '-'} | "
+                         f"{v['visible_start_accuracy_pct']:.1f} / "
+                         f"{v['visible_end_accuracy_pct']:.1f} |")
+        lines += ["", "Hidden: the view sees under 5 % of its median "
+                  "action's image change along the action (robot posed "
+                  "along the path and rendered; `mns_drake/visibility.py`)."]
         views = list(seg["per_view_action"])
-        lines += ["", "Per action and view: start / end accuracy (%).", "",
+        lines += ["", "Per action and view: start / end accuracy (%); "
+                  "* hidden from that view.", "",
                   "| action | " + " | ".join(views) + " |",
                   "|---|" + "---|" * len(views)]
         for label in seg["per_action"]:
             cells = []
             for view in views:
                 a = seg["per_view_action"][view].get(label)
+                star = "*" if label in seg.get("hidden_actions", {}).get(
+                    view, []) else ""
                 cells.append(f"{a['start_accuracy_pct']:.1f} / "
-                             f"{a['end_accuracy_pct']:.1f}" if a else "-")
+                             f"{a['end_accuracy_pct']:.1f}{star}" if a
+                             else "-")
             lines.append(f"| {label} | " + " | ".join(cells) + " |")
     f5 = report.get("f5")
     if f5:
@@ -658,15 +683,20 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
                                speed_threshold=g.speed_threshold_rad_s,
                                min_frames=g.min_frames)
 
-    segmentation = score_segmentation(mns, context, truth)
+    segmentation = score_segmentation(
+        mns, context, truth, hidden_actions(visible_motion(scenario)))
     f5_report = score_f5(mns, context, truth, q_sensed, scenario)
     (out_dir / "figures").mkdir(exist_ok=True)
     true_frames = [(g.start, g.end) for g in truth]
     for view, area in mns.stsp.items():
         _, zeta = mns.log(context, f"stsp_{view}.significance_ratio")
+        _, smoothed = mns.log(context,
+                              f"stsp_{view}.smoothed_significance_ratio")
         significance_figure(
             out_dir / "figures" / f"significance_{view}.png", view=view,
-            times=times, zeta=zeta[:, 0], tau=scenario.stsp.tau,
+            times=times, zeta=zeta[:, 0], smoothed=smoothed[:, 0],
+            tau=scenario.stsp.tau, tau_end=scenario.stsp.tau_end,
+            look_ahead=scenario.stsp.look_ahead,
             true_segments=true_frames,
             found_segments=area.channel(
                 area.GetMyContextFromRoot(context)).segmenter_.segments_,

@@ -9,18 +9,25 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
-def significance_figure(path, *, view, times, zeta, tau, true_segments,
-                        found_segments, fps):
-    """The significance ratio of one view with the true primitives shaded
-    and the found boundaries marked (the paper's Figs 10-11)."""
+def significance_figure(path, *, view, times, zeta, smoothed, tau, tau_end,
+                        look_ahead, true_segments, found_segments, fps):
+    """The significance ratio of one view, raw and smoothed (as
+    segmentation sees it), with the true primitives shaded and the found
+    boundaries marked (the paper's Figs 10-11)."""
     fig, ax = plt.subplots(figsize=(12, 3.2))
     for s, e in true_segments:
         ax.axvspan(s / fps, e / fps, color="tab:green", alpha=0.18, lw=0)
     for s, e in found_segments:
         ax.axvline(s / fps, color="tab:blue", lw=0.8)
         ax.axvline(e / fps, color="tab:red", lw=0.8, ls="--")
-    ax.semilogy(times, np.maximum(zeta, 1e-6), color="black", lw=0.7)
+    ax.semilogy(times, np.maximum(zeta, 1e-6), color="0.6", lw=0.6,
+                label="zeta (Eq 13)")
+    ax.semilogy(np.asarray(times) - look_ahead / fps,
+                np.maximum(smoothed, 1e-6), color="black", lw=0.8,
+                label="smoothed")
     ax.axhline(tau, color="tab:orange", lw=1, label=f"tau = {tau}")
+    ax.axhline(tau_end, color="tab:purple", lw=1, ls=":",
+               label=f"tau_end = {tau_end}")
     ax.set_ylim(1e-5, max(10.0, float(np.nanmax(np.minimum(zeta, 1e6)))))
     ax.set_xlabel("time (s)")
     ax.set_ylabel("significance ratio")

@@ -33,6 +33,7 @@ from pydrake.visualization import VisualizationConfig
 
 from mns_drake.robot.actions import LABELS
 from mns_drake.robot.darwin_op import HEAD_TILT_DEFAULT, JOINT_NAMES
+from mns_drake.robot.rendering import RENDERERS
 
 
 # STSp's feature blocks, by scenario name.
@@ -134,8 +135,10 @@ class STSp:
     """
     # The feature block: "inc_ksfa" (the paper), "linear_sfa" or "pca".
     features: str = "inc_ksfa"
-    # Preprocessing: grey, then (optionally) a median filter of this odd
-    # size (0 = none), then area-downsampled to this size, scaled to [0, 1].
+    # Preprocessing: grey, then (optionally) a switching median filter of
+    # this odd size (0 = none: pure black or white pixels take their
+    # neighbourhood's median), then area-downsampled to this size, scaled
+    # to [0, 1].
     image_width: int = 40
     image_height: int = 30
     median_filter: int = 0
@@ -153,14 +156,18 @@ class STSp:
     # Learning schedule: frame by frame at first, then in blocks.
     warm_up_frames: int = 150
     block_frames: int = 10
-    # Segmentation (Eq 13) and its debouncing. The paper's tau = 0.0125
-    # starts primitives late: a smooth onset changes the image by a sliver
-    # (zeta ~ 1e-4..1e-3 for the first frames). 0.0003 with one frame on
-    # and off scored best over the quick scenario's and a default schedule's
-    # views (the issue note has the sweep).
-    tau: float = 0.0003
-    on_frames: int = 1
-    off_frames: int = 1
+    # Segmentation (Eq 13; the rule is in learning/segmentation.py): a
+    # primitive starts where zeta, smoothed over 2 look_ahead + 1 frames,
+    # rises above tau, and ends where it falls below tau_end. The paper's
+    # single tau = 0.0125 starts primitives late (a smooth onset changes
+    # the image by a sliver: zeta ~ 1e-4..1e-3 for the first frames) and
+    # merges a raise with a lower that follows it without a pause.
+    # 0.002 / 0.006 with two frames of look-ahead scored best over the
+    # default and quick scenarios' logged zeta (the sweep is in the issue
+    # note); anywhere in 1e-3..2e-3 / 5e-3..8e-3 is within 0.5 % of it.
+    tau: float = 0.002
+    tau_end: float = 0.006
+    look_ahead: int = 2
     min_frames: int = 6
 
 
@@ -245,14 +252,18 @@ def _default_camera() -> CameraConfig:
     # 320 x 240 is the DARwIn-OP camera's own resolution. At the Webots
     # default 160 x 120 a limb's first movement stays sub-pixel for longer:
     # from a side view boundary F1 fell from 0.96 to 0.79 (quick scenario).
-    return CameraConfig(width=320, height=240,
+    # RenderEngineGl: 2.5-3x faster here than VTK (robot/rendering.py).
+    return CameraConfig(width=320, height=240, renderer_class="RenderEngineGl",
                         focal=CameraConfig.FovDegrees(y=46.0), fps=30.0,
                         background=Rgba(0.55, 0.60, 0.65, 1.0),
                         clipping_near=0.01, z_near=0.05, z_far=5.0)
 
 
 def _default_plant() -> MultibodyPlantConfig:
-    return MultibodyPlantConfig(time_step=0.001,
+    # SAP treats the PD gains implicitly: 2 ms tracks as 1 ms did (quick
+    # scenario: the same classes, imitation RMS 0.0113 -> 0.0114 rad) at
+    # half the cost.
+    return MultibodyPlantConfig(time_step=0.002,
                                 discrete_contact_approximation="sap")
 
 
@@ -528,6 +539,8 @@ def validate(s: Scenario) -> None:
              "camera.height", c.height, "12..960 pixels")
     _require(_finite(c.fps) and 1 <= c.fps <= 120, "camera.fps", c.fps,
              "[1, 120] Hz")
+    _require(c.renderer_class in RENDERERS, "camera.renderer_class",
+             c.renderer_class, " | ".join(RENDERERS))
     names = set()
     for i, p in enumerate(s.perspectives):
         f = f"perspectives[{i}]"
@@ -583,10 +596,12 @@ def validate(s: Scenario) -> None:
     _require(isinstance(a.block_frames, int) and 1 <= a.block_frames <= 100,
              "stsp.block_frames", a.block_frames, "1..100")
     _require(_finite(a.tau) and a.tau > 0, "stsp.tau", a.tau, "> 0")
-    for name in ("on_frames", "off_frames", "min_frames"):
-        value = getattr(a, name)
-        _require(isinstance(value, int) and 1 <= value <= 60,
-                 f"stsp.{name}", value, "1..60")
+    _require(_finite(a.tau_end) and a.tau_end >= a.tau, "stsp.tau_end",
+             a.tau_end, ">= stsp.tau")
+    _require(isinstance(a.look_ahead, int) and 0 <= a.look_ahead <= 10,
+             "stsp.look_ahead", a.look_ahead, "0..10")
+    _require(isinstance(a.min_frames, int) and 1 <= a.min_frames <= 60,
+             "stsp.min_frames", a.min_frames, "1..60")
     f = s.f5
     _require(f.model in ("tgar_hmm", "fixed_hmm"), "f5.model", f.model,
              "tgar_hmm | fixed_hmm")

@@ -56,6 +56,10 @@ class TestScenario(unittest.TestCase):
             "robot: {motion: teleport}": "robot.motion",
             "stsp: {features: sift}": "stsp.features",
             "stsp: {tau: -1.0}": "stsp.tau",
+            "stsp: {tau: 0.01, tau_end: 0.001}": "stsp.tau_end",
+            "stsp: {look_ahead: -1}": "stsp.look_ahead",
+            "camera: {renderer_class: RenderEngineOptix}":
+                "camera.renderer_class",
             "stsp: {image_width: 1000}": "stsp.image_width",
             "f5: {model: lstm}": "f5.model",
             "f5: {fixed_states: 1}": "f5.fixed_states",

@@ -203,3 +203,52 @@ class TestPdTracking(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class TestRenderEngines(unittest.TestCase):
+    """Drake's GL engine (the default, on a virtual display when there is
+    none) and its VTK engine draw the same robot in the same place."""
+
+    def render(self, renderer_class, q):
+        scenario = load_scenario([])
+        scenario.camera.renderer_class = renderer_class
+        builder = DiagramBuilder()
+        scene = AddMirrorScene(
+            builder, plant_config=scenario.plant, motion="kinematic", kp=1,
+            kd=0, mirror_distance_m=scenario.robot.mirror_distance_m,
+            demonstrator="twin", camera=scenario.camera,
+            perspectives=scenario.perspectives[:1])
+        builder.ExportInput(scene.desired_state["observer"], "q")
+        diagram = builder.Build()
+        context = diagram.CreateDefaultContext()
+        diagram.get_input_port().FixValue(
+            context, np.concatenate([q, np.zeros(NUM_JOINTS)]))
+        background = np.round(255 * np.array(
+            scenario.camera.background.rgba[:3]))
+        masks = {}
+        for view, port in scene.cameras.items():
+            rgb = np.array(port.Eval(port.get_system().GetMyContextFromRoot(
+                context)).data[..., :3]).astype(int)
+            masks[view] = (np.abs(rgb - background) > 8).any(axis=-1)
+        return masks
+
+    def test_both_engines_draw_the_same_silhouettes(self):
+        q = make_action("BAR90").q_end
+        gl = self.render("RenderEngineGl", q)
+        vtk = self.render("RenderEngineVtk", q)
+        for view in gl:
+            self.assertGreater(gl[view].mean(), 0.03, view)
+            overlap = (gl[view] & vtk[view]).sum() / (gl[view] | vtk[view]).sum()
+            self.assertGreater(overlap, 0.9, view)
+
+    def test_no_display_and_no_xvfb_is_one_clear_error(self):
+        import os
+        from unittest import mock
+        from mns_drake.robot import rendering
+        with mock.patch.dict(os.environ, {"DISPLAY": ""}), \
+                mock.patch.object(rendering.shutil, "which", lambda _: None):
+            with self.assertRaisesRegex(rendering.DisplayError,
+                                        "camera.renderer_class.*Xvfb"):
+                rendering.make_render_engine("RenderEngineGl", (0, 0, 0))
+        with self.assertRaisesRegex(ValueError, "RenderEngineGl"):
+            rendering.make_render_engine("RenderEngineOptix", (0, 0, 0))

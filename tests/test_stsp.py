@@ -1,6 +1,7 @@
 """The STSp LeafSystem and its stream on synthetic video."""
 
 import copy
+import dataclasses
 import unittest
 
 import numpy as np
@@ -151,6 +152,22 @@ class TestSTSpArea(unittest.TestCase):
             scores = segmentation_scores(MOVES, channel.segmenter_.segments_)
             self.assertGreaterEqual(scores["boundary_f1"], 0.75, block)
 
+    def test_switching_median_removes_impulses_and_keeps_a_clean_frame(self):
+        rng = np.random.default_rng(0)
+        rgba = np.full((H, W, 4), 140, np.uint8)
+        rgba[H // 4:3 * H // 4, W // 3:2 * W // 3, :3] = 40     # a body
+        config = dataclasses.replace(self.config, median_filter=3)
+        clean = preprocess(rgba, self.config)
+        np.testing.assert_array_equal(preprocess(rgba, config), clean)
+        noisy = rgba.copy()
+        u = rng.random((H, W))
+        noisy[u < 0.1, :3] = 0
+        noisy[(u >= 0.1) & (u < 0.2), :3] = 255
+        raw = np.abs(preprocess(noisy, self.config) - clean).mean()
+        filtered = np.abs(preprocess(noisy, config) - clean).mean()
+        self.assertGreater(raw, 0.02)
+        self.assertLess(filtered, raw / 20)
+
     def test_preprocess(self):
         rgba = np.zeros((H, W, 4), np.uint8)
         rgba[:, W // 2:, :3] = 255
@@ -162,21 +179,68 @@ class TestSTSpArea(unittest.TestCase):
 
 class TestEpisodicSegmenter(unittest.TestCase):
     def test_eq13_significance_ratio(self):
-        seg = EpisodicSegmenter(tau=0.5)
+        seg = EpisodicSegmenter(tau=0.5, tau_end=0.5)
         seg.update(0.0)
         self.assertEqual(seg.update(2.0), np.inf)     # the first change
         self.assertAlmostEqual(seg.update(1.0), 2 * 1.0 / 2.0)
         self.assertAlmostEqual(seg.update(3.0), 3 * 3.0 / 3.0)
 
-    def test_debouncing_and_minimum_length(self):
+    def test_the_papers_rule_without_look_ahead(self):
+        """look_ahead 0, tau == tau_end: zeta itself against one threshold
+        (the paper's Eq 13 rule); a run shorter than min_frames is
+        dropped."""
         deltas = np.zeros(60)
         deltas[10:30] = 1.0
-        deltas[18] = 0.0               # a one-frame dip: not an end
-        deltas[40] = 1.0               # a one-frame blip: not a start
         deltas[45:48] = 1.0            # too short to keep
-        _, segments = segment_stream(deltas, tau=0.1, on_frames=2,
-                                     off_frames=3, min_frames=6)
+        _, segments = segment_stream(deltas, tau=0.1, tau_end=0.1,
+                                     look_ahead=0, min_frames=6)
         self.assertEqual(segments, [(10, 29)])
+
+    def test_smoothing_bridges_a_dip_and_ignores_a_blip(self):
+        """One frame without change inside a movement is no end, and one
+        frame of change in a still stretch is no start, once zeta is
+        smoothed over five frames; without the look-ahead both are."""
+        deltas = np.zeros(80)
+        deltas[10:40] = 1.0
+        deltas[25] = 0.05              # an edge that crossed no pixel
+        deltas[60] = 1.0               # a one-frame blip
+        _, plain = segment_stream(deltas, tau=0.1, tau_end=0.1,
+                                  look_ahead=0, min_frames=1)
+        self.assertEqual(plain, [(10, 24), (26, 39), (60, 60)])
+        _, smoothed = segment_stream(deltas, tau=0.1, tau_end=0.3,
+                                     look_ahead=2, min_frames=6)
+        self.assertEqual(len(smoothed), 1)
+        # An abrupt stop is found up to look_ahead frames early: the still
+        # frames after it weigh on the last ones (real arms slow down).
+        (start, end), = smoothed
+        self.assertEqual(start, 10)
+        self.assertIn(end, (37, 38, 39))
+
+    def test_a_raise_and_the_lower_right_after_it_are_two(self):
+        """A raise turning into its lower without a pause: the change falls
+        to a sliver of the movement's but never to zero. One low threshold
+        (what starts primitives early) merges them; the end threshold
+        splits them at the turn."""
+        t = np.arange(100)
+        speed = np.where(t < 50, np.sin(np.pi * (t - 10) / 40),
+                         np.sin(np.pi * (t - 50) / 40))
+        speed[(t < 10) | (t > 90)] = 0.0
+        deltas = speed ** 2 + 1e-3 * ((t >= 10) & (t <= 90))
+        _, one = segment_stream(deltas, tau=1e-3, tau_end=1e-3,
+                                look_ahead=0)
+        self.assertEqual(one, [(10, 90)])
+        _, two = segment_stream(deltas, tau=1e-3, tau_end=2e-2,
+                                look_ahead=2)
+        self.assertEqual(len(two), 2)
+        (s1, e1), (s2, e2) = two
+        for found, true in ((s1, 10), (e1, 49), (s2, 50), (e2, 90)):
+            self.assertLessEqual(abs(found - true), 2)
+
+    def test_bad_thresholds_are_refused(self):
+        with self.assertRaisesRegex(ValueError, "tau <= tau_end"):
+            EpisodicSegmenter(tau=0.01, tau_end=0.001)
+        with self.assertRaisesRegex(ValueError, "look_ahead"):
+            EpisodicSegmenter(look_ahead=-1)
 
     def test_raw_frame_changes(self):
         frames = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 2.0]])

@@ -2,7 +2,7 @@
 
 One STSp channel per camera view, each with its own model (STSp is
 view-dependent). At every camera frame it preprocesses the image (grey,
-optional median filter, area downsampling, scaling to [0, 1]), learns its
+optional switching median filter, area downsampling, scaling to [0, 1]), learns its
 slow features online (Inc-KSFA, Eqs 7-11, or an ablation's block) and
 segments the stream into primitives (Eqs 12-13). The learned model lives in
 the context (abstract state), never on ``self``.
@@ -10,8 +10,10 @@ the context (abstract state), never on ``self``.
 Ports
 -----
 input ``rgba_image``; outputs ``slow_features`` (n_components),
-``significance_ratio`` (zeta of Eq 13), ``segment_state`` (0 idle, 1
-active), ``segment_index`` (primitives completed) and ``last_segment``
+``significance_ratio`` (zeta of Eq 13), ``smoothed_significance_ratio``
+(what segmentation thresholds: zeta smoothed, of the frame ``look_ahead``
+frames back), ``segment_state`` (0 idle, 1 active, as of that frame),
+``segment_index`` (primitives completed) and ``last_segment``
 ([primitives completed, first frame, last frame] of the latest one, frames
 counted from 0 at t = 0; -1 before any).
 
@@ -55,7 +57,7 @@ def make_channel(config) -> SlowFeatureSegmenter:
     return SlowFeatureSegmenter(
         make_feature_model(config), warm_up_frames=config.warm_up_frames,
         block_frames=config.block_frames, tau=config.tau,
-        on_frames=config.on_frames, off_frames=config.off_frames,
+        tau_end=config.tau_end, look_ahead=config.look_ahead,
         min_frames=config.min_frames)
 
 
@@ -77,7 +79,13 @@ def preprocess(rgba: np.ndarray, config) -> np.ndarray:
     """Image -> STSp input vector: grey, median filter, downsample, [0, 1]."""
     grey = cv2.cvtColor(np.ascontiguousarray(rgba), cv2.COLOR_RGBA2GRAY)
     if config.median_filter:
-        grey = cv2.medianBlur(grey, config.median_filter)
+        # A switching median filter: only impulses (pure black or white
+        # pixels, what salt-and-pepper noise writes) take their
+        # neighbourhood's median, so a clean frame passes unchanged (a plain
+        # median also moves every edge, and the slow features notice).
+        median = cv2.medianBlur(grey, config.median_filter)
+        impulse = (grey == 0) | (grey == 255)
+        grey = np.where(impulse, median, grey)
     small = cv2.resize(grey, (config.image_width, config.image_height),
                        interpolation=cv2.INTER_AREA)
     return small.astype(float).ravel() / 255.0
@@ -108,6 +116,11 @@ class STSp(LeafSystem):
             "significance_ratio", 1,
             lambda c, o: o.SetAtIndex(0, min(self._channel(c).zeta_,
                                              _ZETA_CAP)),
+            prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort(
+            "smoothed_significance_ratio", 1,
+            lambda c, o: o.SetAtIndex(
+                0, self._channel(c).segmenter_.smoothed_),
             prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort(
             "segment_state", 1,

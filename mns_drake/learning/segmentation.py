@@ -6,13 +6,29 @@ ratio zeta_t = (t - 1) delta_t / sum_{i<t} delta_i (Eq 13). The running sum
 is kept exactly (one number); the paper's remark that the largest
 eigenvalues of H approximate it is not needed.
 
-On rendered frames a still robot gives delta = 0 exactly, so zeta > tau is
-a motion detector; a primitive starts on a rising and ends on a falling
-edge, debounced: it starts once ``on_frames`` consecutive frames pass tau
-(dated to the first of them) and ends once ``off_frames`` consecutive
-frames fail (dated to the last frame that passed). So starts are known
-``on_frames - 1`` frames and ends ``off_frames`` frames after the fact: that
-is the look-ahead. Runs shorter than ``min_frames`` are dropped.
+The paper thresholds zeta itself (start when it rises above tau, end when
+it falls below). On rendered frames zeta is jittery: the 40 x 30 grey
+image changes only when an edge crosses enough of a pixel, so a slow arm
+gives runs like 0.2, 0.02, 0.001, 0.1, and one threshold either cuts a
+movement in two or joins a raise to the lower that follows it without a
+pause. So the rule here, measured on the logged zeta of the default and
+quick scenarios (three phases, every view; the sweep is in the issue note):
+
+- zeta is smoothed over the ``2 look_ahead + 1`` frames centred on the
+  frame decided, by a weighted geometric mean (triangular weights
+  ``look_ahead + 1 - |k|``). Geometric, because zeta spans decades; a
+  frame with no change at all (zeta = 0, a still robot) is floored at
+  ``ZETA_FLOOR`` (a millionth of the mean change), so it pulls its
+  neighbours down without vetoing a movement that is only partly hidden. The decision on
+  frame t is made once frame t + look_ahead is in: that is the look-ahead.
+- a primitive starts at the first frame whose smoothed zeta exceeds
+  ``tau``, is confirmed once it exceeds ``tau_end`` (a start that falls
+  back below ``tau`` unconfirmed was noise), and ends at the last frame
+  above ``tau_end``. A higher end threshold because a PD-tracked arm
+  settles on a long slow tail that the joint-speed truth (0.1 rad/s)
+  already counts as still; a lower start threshold because the onset of a
+  smooth movement is faint in the image.
+- runs shorter than ``min_frames`` are dropped.
 """
 
 from __future__ import annotations
@@ -23,6 +39,9 @@ import dataclasses
 import numpy as np
 
 IDLE, ACTIVE = 0, 1
+# Still frames (zeta = 0) enter the geometric mean as this; infinite zeta
+# (the first change of a stream) as ZETA_CAP.
+ZETA_FLOOR, ZETA_CAP = 1e-6, 1e6
 
 
 @dataclasses.dataclass
@@ -31,28 +50,43 @@ class EpisodicSegmenter:
 
     Parameters
     ----------
-    tau : threshold on the significance ratio (the paper: 0.0125).
-    on_frames, off_frames : debouncing (see the module docstring).
+    tau : start threshold on the smoothed significance ratio (the paper's
+        single threshold: 0.0125).
+    tau_end : confirmation and end threshold (>= tau).
+    look_ahead : frames after a frame needed to decide it (the smoothing
+        half-width; 0 thresholds zeta itself, as the paper).
     min_frames : shortest primitive kept.
 
     Attributes
     ----------
     n_frames_ : frames seen. sum_delta_ : sum of their changes.
-    state_ : IDLE or ACTIVE. segments_ : (start, end) frames, inclusive.
+    state_ : IDLE or ACTIVE (as of the last frame decided).
+    smoothed_ : smoothed zeta of the last frame decided (0 before any).
+    segments_ : (start, end) frames, inclusive.
     """
-    tau: float = 0.0125
-    on_frames: int = 2
-    off_frames: int = 3
+    tau: float = 2e-3
+    tau_end: float = 6e-3
+    look_ahead: int = 2
     min_frames: int = 6
     n_frames_: int = 0
     sum_delta_: float = 0.0
     state_: int = IDLE
+    smoothed_: float = 0.0
     segments_: list = dataclasses.field(default_factory=list)
     # Frames are numbered from the stream's start (``restart``).
     origin_: int = 0
-    _run: int = 0
+    # log zeta of the last 2 look_ahead + 1 frames (None: a skipped frame).
+    _window: list = dataclasses.field(default_factory=list)
+    _confirmed: bool = False
     _start: int = -1
     _last_above: int = -1
+
+    def __post_init__(self):
+        if not 0 < self.tau <= self.tau_end:
+            raise ValueError(f"need 0 < tau <= tau_end, not tau={self.tau},"
+                             f" tau_end={self.tau_end}")
+        if self.look_ahead < 0 or self.min_frames < 1:
+            raise ValueError("look_ahead must be >= 0 and min_frames >= 1")
 
     def significance(self, delta: float) -> float:
         """zeta of Eq 13 for the next frame's change (inf if nothing has
@@ -66,31 +100,54 @@ class EpisodicSegmenter:
         if not np.isfinite(delta) or delta < 0:
             raise ValueError(f"delta must be finite and >= 0, not {delta}")
         zeta = self.significance(delta)
-        t = self.n_frames_ - self.origin_
         self.n_frames_ += 1
         self.sum_delta_ += delta
-        above = zeta > self.tau
-        if self.state_ == IDLE:
-            self._run = self._run + 1 if above else 0
-            if self._run >= self.on_frames:
-                self.state_, self._run = ACTIVE, 0
-                self._start, self._last_above = t - self.on_frames + 1, t
-        else:
-            if above:
-                self._run, self._last_above = 0, t
-            else:
-                self._run += 1
-                if self._run >= self.off_frames:
-                    if self._last_above - self._start + 1 >= self.min_frames:
-                        self.segments_.append((self._start, self._last_above))
-                    self.state_, self._run = IDLE, 0
+        self._push(float(np.log(np.clip(zeta, ZETA_FLOOR, ZETA_CAP))))
         return zeta
 
     def skip(self) -> None:
         """Counts a frame that could not be used: time moves on, the
-        decision state and the running mean stay as they were."""
+        running mean stays as it was and the frame drops out of the
+        smoothing."""
         self.n_frames_ += 1
         self.sum_delta_ += self.sum_delta_ / max(self.n_frames_ - 1, 1)
+        self._push(None)
+
+    def _push(self, log_zeta) -> None:
+        h = self.look_ahead
+        self._window = (self._window + [log_zeta])[-(2 * h + 1):]
+        t = self.n_frames_ - 1 - self.origin_ - h      # the frame decided
+        if t < 0:
+            return
+        # The window ends at frame t + h; at a stream's start it holds
+        # fewer than h frames before t.
+        weights = [h + 1 - abs(k) for k in range(-h, h + 1)][
+            -len(self._window):]
+        pairs = [(w, v) for w, v in zip(weights, self._window)
+                 if v is not None]
+        if not pairs or self._window[-h - 1] is None:
+            return                     # frame t itself was skipped
+        total = sum(w for w, _ in pairs)
+        self.smoothed_ = float(np.exp(sum(w * v for w, v in pairs) / total))
+        self._decide(t, self.smoothed_)
+
+    def _decide(self, t: int, s: float) -> None:
+        if self.state_ == IDLE:
+            if s > self.tau:
+                self.state_, self._start, self._last_above = ACTIVE, t, t
+                self._confirmed = s > self.tau_end
+        elif not self._confirmed:
+            if s > self.tau:
+                self._last_above = t
+                self._confirmed = s > self.tau_end
+            else:
+                self.state_ = IDLE
+        elif s > self.tau_end:
+            self._last_above = t
+        else:
+            if self._last_above - self._start + 1 >= self.min_frames:
+                self.segments_.append((self._start, self._last_above))
+            self.state_ = IDLE
 
     def restart(self) -> None:
         """Starts a new stream (a new phase): frames are numbered from 0
@@ -98,7 +155,8 @@ class EpisodicSegmenter:
         kept, so zeta keeps its scale."""
         self.origin_ = self.n_frames_
         self.segments_ = []
-        self.state_, self._run = IDLE, 0
+        self._window = []
+        self.state_, self._confirmed, self.smoothed_ = IDLE, False, 0.0
         self._start = self._last_above = -1
 
     @property

@@ -5,8 +5,8 @@ stands a demonstrator facing it: in the babbling phase the *twin*, which
 moves the mirrored joints and so shows the observer its mirror image
 (darwin_op_facts.md, "Mirror image by a twin robot"); in the recall phase a
 *partner* that performs actions of its own. The observer's head camera "v0"
-and every perspective camera are Drake RgbdSensors rendered by VTK
-headless.
+and every perspective camera are Drake RgbdSensors (render engines:
+``rendering.py``).
 
 Robots move either by PD-controlled actuators of a discrete plant tracking
 their commanded state (``motion="pd"``), or kinematically, their commanded
@@ -24,8 +24,7 @@ import xml.etree.ElementTree as ET
 import cv2
 import numpy as np
 from pydrake.common.value import Value
-from pydrake.geometry import (
-    MakeRenderEngineVtk, RenderEngineVtkParams, SceneGraph)
+from pydrake.geometry import SceneGraph
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (
@@ -38,6 +37,7 @@ from pydrake.systems.sensors import (
     CameraConfig, ImageRgba8U, RgbdSensor)
 
 from mns_drake.robot.actions import Schedule
+from mns_drake.robot.rendering import make_render_engine
 from mns_drake.robot.darwin_op import (
     JOINT_NAMES, NUM_JOINTS, URDF_PATH, mirror_matrix)
 
@@ -344,9 +344,9 @@ def AddMirrorScene(builder: DiagramBuilder, *, plant_config:
                 PdControllerGains(p=kp, d=kd))
     plant.Finalize()
     for renderer in (SELF_RENDERER, PERSPECTIVE_RENDERER):
-        scene_graph.AddRenderer(renderer, MakeRenderEngineVtk(
-            RenderEngineVtkParams(
-                default_clear_color=camera.background.rgba[:3])))
+        scene_graph.AddRenderer(renderer, make_render_engine(
+            camera.renderer_class or "RenderEngineGl",
+            camera.background.rgba[:3]))
     maps = {n: JointMap.Make(plant, instances[n]) for n in names}
 
     # Each robot's command [q; v] in ROBOTIS order. The demonstrator moves

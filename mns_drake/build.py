@@ -279,7 +279,11 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                 signals[name] = port
     loggers = {}
     for name, port in signals.items():
-        logger = LogVectorOutput(port, builder, publish_period=period)
+        # The foreground share is a check, not a signal: 5 Hz is plenty,
+        # and at 30 Hz it cost 3 % of a run.
+        logger = LogVectorOutput(
+            port, builder, publish_period=0.2 if name ==
+            "cameras.foreground_share" else period)
         logger.set_name(f"log[{name}]")
         loggers[name] = logger
 

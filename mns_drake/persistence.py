@@ -63,9 +63,11 @@ def _flatten(obj, key, arrays):
                              for i, (k, v) in enumerate(obj.items())]}
     name = type(obj).__name__
     if _CLASSES.get(name) is type(obj):
+        transient = getattr(obj, "_transient", ())
         return {"__object__": name,
                 "state": {k: _flatten(v, f"{key}/{k}", arrays)
-                          for k, v in vars(obj).items()}}
+                          for k, v in vars(obj).items()
+                          if k not in transient}}
     raise TypeError(f"cannot save {key}: a {type(obj).__name__}")
 
 

@@ -153,7 +153,11 @@ class STSp:
     max_rank: int = 60
     # Whitening floor, relative to the largest singular value.
     whiten_tol: float = 1e-3
-    # Learning schedule: frame by frame at first, then in blocks.
+    # Learning schedule: frame by frame at first, then in blocks (a novel
+    # frame is learned at once). Blocks of 30 frames cost a third as much
+    # (the SVD update dominates STSp) but views v3 and v6 lost 1.3 % of
+    # boundary accuracy and v3 recalled a hidden RLAF90 as its lower
+    # (default run, against blocks of 10).
     warm_up_frames: int = 150
     block_frames: int = 10
     # Segmentation (Eq 13; the rule is in learning/segmentation.py): a
@@ -262,7 +266,9 @@ def _default_camera() -> CameraConfig:
 def _default_plant() -> MultibodyPlantConfig:
     # SAP treats the PD gains implicitly: 2 ms tracks as 1 ms did (quick
     # scenario: the same classes, imitation RMS 0.0113 -> 0.0114 rad) at
-    # half the cost.
+    # half the cost. At 4 ms (another 10 % of a run) the arms settle more
+    # slowly and the self view's boundaries came a frame later (default
+    # run: 98.8 / 98.2 -> 97.7 / 97.0 % start / end accuracy).
     return MultibodyPlantConfig(time_step=0.002,
                                 discrete_contact_approximation="sap")
 

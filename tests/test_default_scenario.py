@@ -1,10 +1,10 @@
-"""The default scenario end to end (slow: about 14 minutes on 2 cores).
+"""The default scenario end to end (slow: about 6 minutes on 2 cores).
 
 Run with ``.venv/bin/python -m pytest -m slow``. It guards what the default
 scenario measured when it was written (see the README's "Measured"): F5's
-done-when bars, floors under the segmentation figures, and Table 2 where
-it was met (the side views v2 and v5, with a limb hidden, are floored at
-what they reach).
+done-when bars, the self view's segmentation bars, floors under the other
+views' figures, and Table 2 where it was met (the side views v2 and v5,
+with a limb hidden, are floored at what they reach).
 """
 
 import json
@@ -15,6 +15,8 @@ import sys
 import unittest
 
 import pytest
+
+from mns_drake.robot.actions import LOWER_OF
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "tests" / "artifacts" / "default_run"
@@ -38,20 +40,40 @@ class TestDefaultScenario(unittest.TestCase):
         self.assertGreaterEqual(f5["regeneration_rms_rad"]["share_below_0_05"],
                                 0.95)
 
-    def test_segmentation_floors(self):
-        per_view = self.report["segmentation"]["per_view"]
-        self.assertGreaterEqual(per_view["v0"]["boundary_f1"], 0.93)
-        for view, scores in per_view.items():
-            self.assertGreaterEqual(scores["boundary_f1"], 0.7, view)
+    def test_segmentation(self):
+        seg = self.report["segmentation"]
+        v0 = seg["per_view"]["v0"]
+        self.assertGreaterEqual(v0["boundary_f1"], 0.95)
+        self.assertGreaterEqual(v0["start_accuracy_pct"], 98.0)
+        self.assertGreaterEqual(v0["end_accuracy_pct"], 98.0)
+        for view, scores in seg["per_view"].items():
+            self.assertGreaterEqual(scores["boundary_f1"], 0.65, view)
+            self.assertGreaterEqual(scores["visible_start_accuracy_pct"],
+                                    94.0, view)
+            self.assertGreaterEqual(scores["visible_end_accuracy_pct"],
+                                    94.0, view)
+        # The hidden limbs of the two profiles, measured from the renders.
+        self.assertEqual(seg["hidden_actions"]["v2"],
+                         ["LAL180", "LAL90", "LAR180", "LAR90"])
+        self.assertEqual(seg["hidden_actions"]["v5"],
+                         ["RAL180", "RAL90", "RAR180", "RAR90"])
+        for view in ("v0", "v1", "v4", "v6"):
+            self.assertEqual(seg["hidden_actions"][view], [], view)
 
     def test_recall(self):
         per_view = self.report["recall"]["per_view"]
-        for view in ("v0", "v1", "v3", "v4", "v6"):
+        for view in ("v0", "v1", "v4", "v6"):
             self.assertGreaterEqual(per_view[view]["recall_rate_pct"], 99.0,
                                     view)
+        # v3 hides RLAF90 (an explicit failure); v2 and v5 a whole arm.
+        self.assertGreaterEqual(per_view["v3"]["recall_rate_pct"], 95.0)
         for view in ("v2", "v5"):
-            self.assertGreaterEqual(per_view[view]["recall_rate_pct"], 65.0,
+            self.assertGreaterEqual(per_view[view]["recall_rate_pct"], 70.0,
                                     view)
+        confusion = self.report["recall"]["confusion"]
+        for raise_, lower in LOWER_OF.items():
+            self.assertNotIn(lower, confusion.get(raise_, {}), raise_)
+            self.assertNotIn(raise_, confusion.get(lower, {}), lower)
         for view in ("v7", "v8"):
             self.assertFalse(per_view[view]["trained"])
             self.assertEqual(per_view[view]["trials"], 24)

@@ -78,8 +78,15 @@ class TestF5(unittest.TestCase):
                          2)
         self.assertEqual(self.f5.GetOutputPort("node_count").Eval(context)[0],
                          state.repertoire.n_nodes_)
-        self.assertGreaterEqual(
-            self.f5.GetOutputPort("active_node").Eval(context)[0], 0)
+        # The active node: the most likely node over every class (Eq 14),
+        # numbered class after class, for any pose.
+        q = np.array(state.recent[0])
+        lls = np.concatenate([m.map_.log_likelihood(q)
+                              for m in state.repertoire.classes_])
+        self.assertEqual(F5._active_node(state, q), int(np.argmax(lls)))
+        self.assertEqual(
+            self.f5.GetOutputPort("active_node").Eval(context)[0],
+            F5._active_node(state, state.recent[169 % len(state.recent)]))
 
     def test_nan_and_out_of_limit_angles_are_skipped_and_never_learned(self):
         clean = Simulator(self.diagram)

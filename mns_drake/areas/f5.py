@@ -72,6 +72,10 @@ class F5State:
     recalls_seen: int = 0
     # Each primitive played: (recalls seen, first frame, frames, class).
     played: list = dataclasses.field(default_factory=list)
+    # Every node of every class stacked (means, inverse Cholesky factors,
+    # 1/2 log-determinants), for the active node; derived from the
+    # repertoire, rebuilt after it learns, shared by copies as it is.
+    stacked: tuple | None = None
 
     def __deepcopy__(self, memo):
         return dataclasses.replace(self, recent=self.recent.copy(),
@@ -82,7 +86,17 @@ class F5State:
 
     def learn(self, O) -> int:
         self.repertoire = copy.deepcopy(self.repertoire)
+        self.stacked = None
         return self.repertoire.learn_segment(O)
+
+    def stacked_nodes(self) -> tuple:
+        if self.stacked is None:
+            maps = [m.map_ for m in self.repertoire.classes_]
+            self.stacked = (
+                np.concatenate([m.means_ for m in maps]),
+                np.concatenate([np.linalg.inv(m.cholesky_) for m in maps]),
+                np.concatenate([m._half_logdet() for m in maps]))
+        return self.stacked
 
 
 def make_repertoire(config) -> MotorClasses:
@@ -183,8 +197,8 @@ class F5(LeafSystem):
                 s.last_class = s.learn(O) if self.learning else \
                     s.repertoire.classify(O)[0]
                 s.learned.append((int(first), int(last), s.last_class))
-        if q is not None:
-            s.active_node = self._active_node(s.repertoire, q)
+        if q is not None and s.repertoire.classes_:
+            s.active_node = self._active_node(s, q)
         if self._track_pose and s.playback is None and q is not None:
             s.hold = np.array(q_all)
         recalled = self.get_input_port(2)
@@ -226,12 +240,9 @@ class F5(LeafSystem):
         return q, v
 
     @staticmethod
-    def _active_node(repertoire, q) -> int:
-        best, best_ll, offset = -1, -np.inf, 0
-        for model in repertoire.classes_:
-            ll = model.map_.log_likelihood(q)
-            j = int(np.argmax(ll))
-            if ll[j] > best_ll:
-                best, best_ll = offset + j, ll[j]
-            offset += model.n_states_
-        return best
+    def _active_node(s: F5State, q) -> int:
+        """The node of highest log-likelihood (Eq 14) over every class, as
+        numbered class after class."""
+        means, L_inv, half_logdet = s.stacked_nodes()
+        y = np.einsum("nij,nj->ni", L_inv, q[None] - means)
+        return int(np.argmax(-0.5 * np.sum(y * y, axis=1) - half_logdet))

@@ -35,6 +35,8 @@ from mns_drake.learning.inc_ksfa import (
     IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA)
 from mns_drake.learning.segmentation import SlowFeatureSegmenter
 
+# Neighbours of its own value an impulse may have (see preprocess).
+_IMPULSE_NEIGHBOURS = 2
 # Large enough for plots; zeta is infinite only at the very first change.
 _ZETA_CAP = 1e6
 
@@ -79,12 +81,19 @@ def preprocess(rgba: np.ndarray, config) -> np.ndarray:
     """Image -> STSp input vector: grey, median filter, downsample, [0, 1]."""
     grey = cv2.cvtColor(np.ascontiguousarray(rgba), cv2.COLOR_RGBA2GRAY)
     if config.median_filter:
-        # A switching median filter: only impulses (pure black or white
-        # pixels, what salt-and-pepper noise writes) take their
+        # A switching median filter: only impulses take their
         # neighbourhood's median, so a clean frame passes unchanged (a plain
-        # median also moves every edge, and the slow features notice).
+        # median also moves every edge, and the slow features notice). An
+        # impulse is what salt-and-pepper noise writes: a pure black or
+        # white pixel with at most two neighbours of its value (a black
+        # part of the robot is a block of them).
         median = cv2.medianBlur(grey, config.median_filter)
-        impulse = (grey == 0) | (grey == 255)
+        impulse = np.zeros(grey.shape, bool)
+        for value in (0, 255):
+            same = (grey == value).astype(np.uint8)
+            neighbours = cv2.boxFilter(same, -1, (3, 3), normalize=False,
+                                       borderType=cv2.BORDER_CONSTANT) - same
+            impulse |= (same == 1) & (neighbours <= _IMPULSE_NEIGHBOURS)
         grey = np.where(impulse, median, grey)
     small = cv2.resize(grey, (config.image_width, config.image_height),
                        interpolation=cv2.INTER_AREA)

@@ -22,6 +22,8 @@ mean correction). Chan, Golub & LeVeque (1979) (pairwise scatter update).
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import scipy.linalg
 
@@ -282,10 +284,47 @@ class IncrementalKernelSFA(_IncrementalWhitening):
         self.ald_threshold = ald_threshold
         self.dictionary = dictionary
 
+    # Not learned state (never saved, shared by copies): kernel rows of
+    # recent frames, and the dictionary's squared norms.
+    _transient = ("_row_cache", "_dictionary_sq")
+    _ROW_CACHE_SIZE = 64
+
+    def __deepcopy__(self, memo):
+        other = copy.copy(self)
+        for key, value in vars(self).items():
+            if key not in self._transient:
+                setattr(other, key, copy.deepcopy(value, memo))
+            elif isinstance(value, dict):
+                setattr(other, key, dict(value))
+        return other
+
     def _kernel(self, A, B):
         d2 = (np.sum(A * A, axis=1)[:, None] + np.sum(B * B, axis=1)[None]
               - 2 * A @ B.T)
         return np.exp(-self.gamma * np.maximum(d2, 0.0))
+
+    def _kernel_rows(self, X):
+        """kappa(x, D) for the frames X (rows). A frame is tested for
+        novelty, learned and expanded, each against the same dictionary:
+        its row is computed once and kept for a few frames (a pure memo:
+        a row is always that of the current dictionary, so results do not
+        depend on what was cached)."""
+        cache = self.__dict__.setdefault("_row_cache", {})
+        D = self.dictionary_
+        sq = self.__dict__.get("_dictionary_sq")
+        if sq is None or len(sq) != len(D):
+            sq = self._dictionary_sq = np.sum(D * D, axis=1)
+        rows = np.empty((len(X), len(D)))
+        for i, x in enumerate(X):
+            key = x.tobytes()
+            k = cache.pop(key, None)
+            if k is None or len(k) != len(D):
+                d2 = x @ x + sq - 2 * (D @ x)
+                k = np.exp(-self.gamma * np.maximum(d2, 0.0))
+            cache[key] = rows[i] = k
+        while len(cache) > self._ROW_CACHE_SIZE:
+            cache.pop(next(iter(cache)))
+        return rows
 
     def _grow(self, X):
         if not hasattr(self, "dictionary_"):
@@ -319,7 +358,7 @@ class IncrementalKernelSFA(_IncrementalWhitening):
 
     def _residual(self, x):
         """The ALD residual of frame x and its coordinates z(x)."""
-        z = self.chol_inv_ @ self._kernel(self.dictionary_, x[None])[:, 0]
+        z = self.chol_inv_ @ self._kernel_rows(x[None])[0]
         return 1.0 - z @ z, z
 
     def is_novel(self, x) -> bool:
@@ -331,4 +370,4 @@ class IncrementalKernelSFA(_IncrementalWhitening):
                 > self.ald_threshold)
 
     def _expand(self, X):
-        return self._kernel(X, self.dictionary_) @ self.chol_inv_.T
+        return self._kernel_rows(X) @ self.chol_inv_.T

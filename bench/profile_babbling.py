@@ -1,0 +1,54 @@
+"""cProfile of a stretch of the default scenario's babbling phase.
+
+    python bench/profile_babbling.py [SECONDS] [FROM] [--top N]
+
+Simulates the babbling diagram up to FROM simulated seconds (default 95:
+the kernel dictionaries are full by then, the steady state), then profiles
+the next SECONDS (default 15) and prints the top costs by own time and
+real time over the stretch.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import pstats
+import time
+
+from pydrake.systems.analysis import Simulator
+
+from mns_drake import experiment
+from mns_drake.build import BuildMnsDiagram
+from mns_drake.robot.darwin_op import mirror_matrix
+from mns_drake.scenario import load_scenario
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("seconds", nargs="?", type=float, default=15.0)
+    parser.add_argument("start", nargs="?", type=float, default=95.0)
+    parser.add_argument("--top", type=int, default=25)
+    args = parser.parse_args()
+    scenario = load_scenario([])
+    schedule = experiment.phase_schedule(scenario, "babbling")
+    mns = BuildMnsDiagram(scenario=scenario, schedule=schedule)
+    simulator = Simulator(mns.diagram)
+    context = simulator.get_mutable_context()
+    q0, _ = schedule.desired_state(0.0)
+    mns.scene.SetPositions(context, "observer", q0)
+    mns.scene.SetPositions(context, "twin", mirror_matrix() @ q0)
+    simulator.Initialize()
+    simulator.AdvanceTo(args.start)
+    profile = cProfile.Profile()
+    t0 = time.perf_counter()
+    profile.enable()
+    simulator.AdvanceTo(args.start + args.seconds)
+    profile.disable()
+    wall = time.perf_counter() - t0
+    print(f"{args.seconds} s simulated in {wall:.1f} s wall (profiled): "
+          f"real time {args.seconds / wall:.2f}")
+    pstats.Stats(profile).sort_stats("tottime").print_stats(args.top)
+
+
+if __name__ == "__main__":
+    main()

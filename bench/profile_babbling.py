@@ -15,11 +15,8 @@ import cProfile
 import pstats
 import time
 
-from pydrake.systems.analysis import Simulator
-
 from mns_drake import experiment
 from mns_drake.build import BuildMnsDiagram
-from mns_drake.robot.darwin_op import mirror_matrix
 from mns_drake.scenario import load_scenario
 
 
@@ -32,11 +29,7 @@ def main() -> None:
     scenario = load_scenario([])
     schedule = experiment.phase_schedule(scenario, "babbling")
     mns = BuildMnsDiagram(scenario=scenario, schedule=schedule)
-    simulator = Simulator(mns.diagram)
-    context = simulator.get_mutable_context()
-    q0, _ = schedule.desired_state(0.0)
-    mns.scene.SetPositions(context, "observer", q0)
-    mns.scene.SetPositions(context, "twin", mirror_matrix() @ q0)
+    simulator = experiment.make_simulator(mns)
     simulator.Initialize()
     simulator.AdvanceTo(args.start)
     profile = cProfile.Profile()

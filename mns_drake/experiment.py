@@ -31,7 +31,7 @@ from mns_drake.figures import (
     early_figure, noise_figure, significance_figure, trajectory_figure,
     vigilance_figure)
 from mns_drake.metrics import aligned_rms, segmentation_scores
-from mns_drake.visibility import hidden_actions, visible_motion
+from mns_drake.visibility import HIDDEN_SHARE, hidden_actions, visible_motion
 from mns_drake.persistence import (
     ModelFileError, load_model, save_model, write_atomically)
 from mns_drake.robot.actions import Schedule, joint_segments, make_schedule
@@ -67,16 +67,10 @@ def make_meshcat(host: str = "localhost", port: int | None = None) -> Meshcat:
     return Meshcat(MeshcatParams(host=host, port=port))
 
 
-def simulate(mns: MnsDiagram, *, snapshot_times=(), record: bool = True,
-             realtime_rate: float = 0.0, progress: bool = False):
-    """Simulates ``mns`` over its schedule.
-
-    Returns the root context and, per snapshot time, every camera's image
-    (view -> H x W x 3 uint8 RGB). With ``progress``, a progress bar on
-    stderr shows the phase, simulated time and the time left.
-    """
+def make_simulator(mns: MnsDiagram) -> Simulator:
+    """A simulator of ``mns`` with both robots posed where its schedule
+    starts (not yet initialised)."""
     simulator = Simulator(mns.diagram)
-    simulator.set_target_realtime_rate(realtime_rate)
     context = simulator.get_mutable_context()
     schedule, scene = mns.schedule, mns.scene
     q0, _ = schedule.desired_state(0.0)
@@ -86,6 +80,21 @@ def simulate(mns: MnsDiagram, *, snapshot_times=(), record: bool = True,
                        else mirror_matrix() @ q0)
     scene.SetPositions(context, other, mirror_matrix() @ q0
                        if other == "twin" else rest_pose(schedule.head_tilt))
+    return simulator
+
+
+def simulate(mns: MnsDiagram, *, snapshot_times=(), record: bool = True,
+             realtime_rate: float = 0.0, progress: bool = False):
+    """Simulates ``mns`` over its schedule.
+
+    Returns the root context and, per snapshot time, every camera's image
+    (view -> H x W x 3 uint8 RGB). With ``progress``, a progress bar on
+    stderr shows the phase, simulated time and the time left.
+    """
+    simulator = make_simulator(mns)
+    simulator.set_target_realtime_rate(realtime_rate)
+    context = simulator.get_mutable_context()
+    schedule, scene = mns.schedule, mns.scene
     if record and mns.visualizer is not None:
         # Live (real time) runs also update the browser while recording.
         mns.visualizer.StartRecording(
@@ -163,7 +172,8 @@ def score_segmentation(mns: MnsDiagram, context, truth,
                 "recall": scores["recall"],
                 "mean_abs_error_frames": scores["mean_abs_error_frames"],
                 "found": len(found), "true": len(true_frames)}
-            seen = [label not in hidden.get(view, ()) for label in labels]
+            seen = [label not in result["hidden_actions"][view]
+                    for label in labels]
             for key in ("start_accuracy_pct", "end_accuracy_pct"):
                 table["per_view"][view][f"visible_{key}"] = _mean(
                     [a for a, ok in zip(scores[key], seen) if ok])
@@ -272,7 +282,8 @@ def report_markdown(report: dict) -> str:
                          f"{', '.join(hidden) or '-'} | "
                          f"{v['visible_start_accuracy_pct']:.1f} / "
                          f"{v['visible_end_accuracy_pct']:.1f} |")
-        lines += ["", "Hidden: the view sees under 5 % of its median "
+        lines += ["", f"Hidden: the view sees under {100 * HIDDEN_SHARE:g} "
+                  "% of its median "
                   "action's image change along the action (robot posed "
                   "along the path and rendered; `mns_drake/visibility.py`)."]
         views = list(seg["per_view_action"])

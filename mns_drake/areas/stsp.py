@@ -33,12 +33,10 @@ from pydrake.systems.sensors import ImageRgba8U
 
 from mns_drake.learning.inc_ksfa import (
     IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA)
-from mns_drake.learning.segmentation import SlowFeatureSegmenter
+from mns_drake.learning.segmentation import ZETA_CAP, SlowFeatureSegmenter
 
 # Neighbours of its own value an impulse may have (see preprocess).
 _IMPULSE_NEIGHBOURS = 2
-# Large enough for plots; zeta is infinite only at the very first change.
-_ZETA_CAP = 1e6
 
 
 def make_feature_model(config):
@@ -124,7 +122,7 @@ class STSp(LeafSystem):
         self.DeclareVectorOutputPort(
             "significance_ratio", 1,
             lambda c, o: o.SetAtIndex(0, min(self._channel(c).zeta_,
-                                             _ZETA_CAP)),
+                                             ZETA_CAP)),
             prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort(
             "smoothed_significance_ratio", 1,

@@ -298,10 +298,12 @@ class IncrementalKernelSFA(_IncrementalWhitening):
                 setattr(other, key, dict(value))
         return other
 
-    def _kernel(self, A, B):
-        d2 = (np.sum(A * A, axis=1)[:, None] + np.sum(B * B, axis=1)[None]
-              - 2 * A @ B.T)
+    def _rbf(self, d2):
         return np.exp(-self.gamma * np.maximum(d2, 0.0))
+
+    def _kernel(self, A, B):
+        return self._rbf(np.sum(A * A, axis=1)[:, None]
+                         + np.sum(B * B, axis=1)[None] - 2 * A @ B.T)
 
     def _kernel_rows(self, X):
         """kappa(x, D) for the frames X (rows). A frame is tested for
@@ -319,8 +321,7 @@ class IncrementalKernelSFA(_IncrementalWhitening):
             key = x.tobytes()
             k = cache.pop(key, None)
             if k is None or len(k) != len(D):
-                d2 = x @ x + sq - 2 * (D @ x)
-                k = np.exp(-self.gamma * np.maximum(d2, 0.0))
+                k = self._rbf(x @ x + sq - 2 * (D @ x))
             cache[key] = rows[i] = k
         while len(cache) > self._ROW_CACHE_SIZE:
             cache.pop(next(iter(cache)))

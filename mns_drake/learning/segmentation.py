@@ -40,7 +40,7 @@ import numpy as np
 
 IDLE, ACTIVE = 0, 1
 # Still frames (zeta = 0) enter the geometric mean as this; infinite zeta
-# (the first change of a stream) as ZETA_CAP.
+# (the first change of a stream) as ZETA_CAP (also the cap STSp reports).
 ZETA_FLOOR, ZETA_CAP = 1e-6, 1e6
 
 

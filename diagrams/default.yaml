@@ -19,10 +19,10 @@ camera:
   background: {rgba: [0.55, 0.60, 0.65, 1.0]}
 perspectives:
   - {name: v1, azimuth_deg: 45.0}
-  - {name: v2, azimuth_deg: 90.0}
+  - {name: v2, azimuth_deg: 90.0, elevation_deg: 60.0}
   - {name: v3, azimuth_deg: 135.0}
   - {name: v4, azimuth_deg: 180.0}
-  - {name: v5, azimuth_deg: 270.0}
+  - {name: v5, azimuth_deg: 270.0, elevation_deg: 60.0}
   - {name: v6, azimuth_deg: 315.0}
   - {name: v7, azimuth_deg: 67.5, trained: false}
   - {name: v8, azimuth_deg: 292.5, trained: false}
@@ -50,6 +50,9 @@ stsp:
   tau: 0.002
   tau_end: 0.006
   look_ahead: 2
+  valley_ratio: 0.05
+  valley_rise: 8.0
+  valley_frames: 3
   min_frames: 6
 f5:
   model: tgar_hmm       # tgar_hmm | fixed_hmm

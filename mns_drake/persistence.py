@@ -15,6 +15,7 @@ file raises ``ModelFileError`` naming the file and the problem.
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 import os
@@ -85,7 +86,9 @@ def _unflatten(node, arrays):
                 for k, v in node["__dict__"]}
     if "__object__" in node:
         cls = _CLASSES[node["__object__"]]
-        obj = cls.__new__(cls)
+        # A dataclass starts from its defaults: a file saved before a field
+        # was added loads with that field's default.
+        obj = cls() if dataclasses.is_dataclass(cls) else cls.__new__(cls)
         for k, v in node["state"].items():
             setattr(obj, k, _unflatten(v, arrays))
         return obj

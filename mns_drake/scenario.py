@@ -68,7 +68,15 @@ class Perspective:
 
 
 def _default_perspectives() -> list[Perspective]:
-    trained = [Perspective(name=f"v{i + 1}", azimuth_deg=az)
+    # The profiles (90, 270) look from above the shoulder: at elevation 10
+    # the far arm is behind the body for every action, so BAR90 and RAR90
+    # render the same STSp frame (squared distance < 0.005 against 1.78
+    # for the raise itself) and no model can tell one-arm from two-arm
+    # primitives there (recall 75 % on both). At 60 degrees both arms show
+    # (nearest two actions' end frames 0.14 / 0.05 of the median raise).
+    elevation = {90.0: 60.0, 270.0: 60.0}
+    trained = [Perspective(name=f"v{i + 1}", azimuth_deg=az,
+                           elevation_deg=elevation.get(az, 10.0))
                for i, az in enumerate((45.0, 90.0, 135.0, 180.0, 270.0,
                                        315.0))]
     # Two views between trained ones, seen only in the recall phase.
@@ -172,6 +180,17 @@ class STSp:
     tau: float = 0.002
     tau_end: float = 0.006
     look_ahead: int = 2
+    # A primitive is split at a valley of the smoothed zeta below
+    # valley_ratio of its peak that rises valley_rise-fold within
+    # valley_frames frames (a raise turning into its lower without a pause:
+    # from behind, v4 joined one in three; 0 frames turns it off). Replayed
+    # on three default runs' logged zeta: v4 94.0-95.3 -> 98.1 % start
+    # accuracy, v1, v3, v6 of one run +1.2-2.8 %, the self view unchanged;
+    # a rise of 5 instead of 8 also split one fast raise in the self view
+    # (its zeta flickers between 0.002 and 1 of its peak at 2.8 rad/s).
+    valley_ratio: float = 0.05
+    valley_rise: float = 8.0
+    valley_frames: int = 3
     min_frames: int = 6
 
 
@@ -606,6 +625,12 @@ def validate(s: Scenario) -> None:
              a.tau_end, ">= stsp.tau")
     _require(isinstance(a.look_ahead, int) and 0 <= a.look_ahead <= 10,
              "stsp.look_ahead", a.look_ahead, "0..10")
+    _require(_finite(a.valley_ratio) and 0 < a.valley_ratio < 1,
+             "stsp.valley_ratio", a.valley_ratio, "(0, 1)")
+    _require(_finite(a.valley_rise) and a.valley_rise > 1,
+             "stsp.valley_rise", a.valley_rise, "> 1")
+    _require(isinstance(a.valley_frames, int) and 0 <= a.valley_frames <= 10,
+             "stsp.valley_frames", a.valley_frames, "0..10")
     _require(isinstance(a.min_frames, int) and 1 <= a.min_frames <= 60,
              "stsp.min_frames", a.min_frames, "1..60")
     f = s.f5

@@ -23,8 +23,9 @@ from mns_drake.robot.actions import LOWER_OF, RAISE_LABELS, make_action
 from mns_drake.robot.darwin_op import NUM_JOINTS
 from mns_drake.robot.scene import AddMirrorScene
 
-# Default scenario: LAR90 from v2 0.00, LAR180 0.02, RAR90 / RAR180 from v5
-# 0.00 / 0.03; the next smallest are 0.13-0.16 (RRAF90, RRAF from v5).
+# Default scenario: RLAF90 / LLAF90 from v3 0.04; the next smallest are
+# 0.08 (RAR90 from v5) and 0.13 (LAR90 from v2). With the profiles at
+# elevation 10 instead of 60, LAR90 from v2 was 0.00, LAR180 0.02.
 HIDDEN_SHARE = 0.05
 
 

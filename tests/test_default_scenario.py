@@ -3,8 +3,8 @@
 Run with ``.venv/bin/python -m pytest -m slow``. It guards what the default
 scenario measured when it was written (see the README's "Measured"): F5's
 done-when bars, the self view's segmentation bars, floors under the other
-views' figures, and Table 2 where it was met (the side views v2 and v5,
-with a limb hidden, are floored at what they reach).
+views' figures, and Table 2 where it was met (v3, which hides RLAF90, and
+v5 are floored at what they reach).
 """
 
 import json
@@ -47,28 +47,28 @@ class TestDefaultScenario(unittest.TestCase):
         self.assertGreaterEqual(v0["start_accuracy_pct"], 98.0)
         self.assertGreaterEqual(v0["end_accuracy_pct"], 98.0)
         for view, scores in seg["per_view"].items():
-            self.assertGreaterEqual(scores["boundary_f1"], 0.65, view)
+            # The profiles from above the shoulder see the far arm start
+            # behind the torso: their onsets are late.
+            floor = 93.0 if view in ("v2", "v5") else 97.5
+            self.assertGreaterEqual(scores["boundary_f1"], 0.75, view)
             self.assertGreaterEqual(scores["visible_start_accuracy_pct"],
-                                    94.0, view)
+                                    floor, view)
             self.assertGreaterEqual(scores["visible_end_accuracy_pct"],
-                                    94.0, view)
-        # The hidden limbs of the two profiles, measured from the renders.
-        self.assertEqual(seg["hidden_actions"]["v2"],
-                         ["LAL180", "LAL90", "LAR180", "LAR90"])
-        self.assertEqual(seg["hidden_actions"]["v5"],
-                         ["RAL180", "RAL90", "RAR180", "RAR90"])
-        for view in ("v0", "v1", "v4", "v6"):
+                                    floor, view)
+        # Measured from the renders: only v3 hides a limb (its forward
+        # raises of the arm behind the body).
+        self.assertEqual(seg["hidden_actions"]["v3"], ["LLAF90", "RLAF90"])
+        for view in ("v0", "v1", "v2", "v4", "v5", "v6"):
             self.assertEqual(seg["hidden_actions"][view], [], view)
 
     def test_recall(self):
         per_view = self.report["recall"]["per_view"]
-        for view in ("v0", "v1", "v4", "v6"):
+        for view in ("v0", "v1", "v2", "v4", "v6"):
             self.assertGreaterEqual(per_view[view]["recall_rate_pct"], 99.0,
                                     view)
-        # v3 hides RLAF90 (an explicit failure); v2 and v5 a whole arm.
-        self.assertGreaterEqual(per_view["v3"]["recall_rate_pct"], 95.0)
-        for view in ("v2", "v5"):
-            self.assertGreaterEqual(per_view[view]["recall_rate_pct"], 70.0,
+        # v3 hides RLAF90 (an explicit failure); v5 took LAL90 for BAL90.
+        for view in ("v3", "v5"):
+            self.assertGreaterEqual(per_view[view]["recall_rate_pct"], 95.0,
                                     view)
         confusion = self.report["recall"]["confusion"]
         for raise_, lower in LOWER_OF.items():

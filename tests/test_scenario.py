@@ -58,6 +58,7 @@ class TestScenario(unittest.TestCase):
             "stsp: {tau: -1.0}": "stsp.tau",
             "stsp: {tau: 0.01, tau_end: 0.001}": "stsp.tau_end",
             "stsp: {look_ahead: -1}": "stsp.look_ahead",
+            "stsp: {valley_rise: 0.5}": "stsp.valley_rise",
             "camera: {renderer_class: RenderEngineOptix}":
                 "camera.renderer_class",
             "stsp: {image_width: 1000}": "stsp.image_width",

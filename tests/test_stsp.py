@@ -193,7 +193,8 @@ class TestEpisodicSegmenter(unittest.TestCase):
         deltas[10:30] = 1.0
         deltas[45:48] = 1.0            # too short to keep
         _, segments = segment_stream(deltas, tau=0.1, tau_end=0.1,
-                                     look_ahead=0, min_frames=6)
+                                     look_ahead=0, valley_frames=0,
+                                     min_frames=6)
         self.assertEqual(segments, [(10, 29)])
 
     def test_smoothing_bridges_a_dip_and_ignores_a_blip(self):
@@ -227,7 +228,7 @@ class TestEpisodicSegmenter(unittest.TestCase):
         speed[(t < 10) | (t > 90)] = 0.0
         deltas = speed ** 2 + 1e-3 * ((t >= 10) & (t <= 90))
         _, one = segment_stream(deltas, tau=1e-3, tau_end=1e-3,
-                                look_ahead=0)
+                                look_ahead=0, valley_frames=0)
         self.assertEqual(one, [(10, 90)])
         _, two = segment_stream(deltas, tau=1e-3, tau_end=2e-2,
                                 look_ahead=2)
@@ -236,11 +237,33 @@ class TestEpisodicSegmenter(unittest.TestCase):
         for found, true in ((s1, 10), (e1, 49), (s2, 50), (e2, 90)):
             self.assertLessEqual(abs(found - true), 2)
 
+    def test_a_turn_that_stays_visible_is_split_at_its_valley(self):
+        """From behind, an overhead arm turning from its raise into its
+        lower keeps changing the image: zeta stays above tau_end through
+        the turn but falls to a few per cent of the movement's. The valley
+        split ends the raise before the turn and starts the lower after
+        it; without it they are one primitive. A shallower dip (to 1 % of
+        the peak change, not 0.25 %) is no valley."""
+        t = np.arange(70)
+        speed = np.where(t < 30, np.sin(np.pi * (t - 10) / 20),
+                         np.sin(np.pi * (t - 30) / 20))
+        moving = (t >= 10) & (t <= 50)
+        turn = np.where(moving, np.maximum(speed, 0.05), 0.0)
+        _, split = segment_stream(turn ** 2)
+        self.assertEqual(split, [(9, 29), (31, 49)])
+        _, merged = segment_stream(turn ** 2, valley_frames=0)
+        self.assertEqual(merged, [(9, 49)])
+        shallow = np.where(moving, np.maximum(speed, 0.1), 0.0)
+        _, one = segment_stream(shallow ** 2)
+        self.assertEqual(one, [(9, 49)])
+
     def test_bad_thresholds_are_refused(self):
         with self.assertRaisesRegex(ValueError, "tau <= tau_end"):
             EpisodicSegmenter(tau=0.01, tau_end=0.001)
         with self.assertRaisesRegex(ValueError, "look_ahead"):
             EpisodicSegmenter(look_ahead=-1)
+        with self.assertRaisesRegex(ValueError, "valley_ratio"):
+            EpisodicSegmenter(valley_ratio=1.5)
 
     def test_raw_frame_changes(self):
         frames = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 2.0]])

@@ -12,7 +12,8 @@ Ports
 input ``rgba_image``; outputs ``slow_features`` (n_components),
 ``significance_ratio`` (zeta of Eq 13), ``smoothed_significance_ratio``
 (what segmentation thresholds: zeta smoothed, of the frame ``look_ahead``
-frames back), ``segment_state`` (0 idle, 1 active, as of that frame),
+frames back), ``segment_state`` (0 idle, 1 active, as of the frame
+``look_ahead + valley_frames`` back: the last one decided),
 ``segment_index`` (primitives completed) and ``last_segment``
 ([primitives completed, first frame, last frame] of the latest one, frames
 counted from 0 at t = 0; -1 before any).
@@ -58,7 +59,8 @@ def make_channel(config) -> SlowFeatureSegmenter:
         make_feature_model(config), warm_up_frames=config.warm_up_frames,
         block_frames=config.block_frames, tau=config.tau,
         tau_end=config.tau_end, look_ahead=config.look_ahead,
-        min_frames=config.min_frames)
+        valley_ratio=config.valley_ratio, valley_rise=config.valley_rise,
+        valley_frames=config.valley_frames, min_frames=config.min_frames)
 
 
 def frame_problem(rgba: np.ndarray, size) -> str | None:

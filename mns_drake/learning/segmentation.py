@@ -28,6 +28,16 @@ quick scenarios (three phases, every view; the sweep is in the issue note):
   settles on a long slow tail that the joint-speed truth (0.1 rad/s)
   already counts as still; a lower start threshold because the onset of a
   smooth movement is faint in the image.
+- a primitive is split at a deep valley: a frame whose smoothed zeta is a
+  local minimum below ``valley_ratio`` of the primitive's peak so far,
+  exceeded ``valley_rise``-fold within the next ``valley_frames`` frames,
+  ends one primitive (the frame before) and starts the next (the frame
+  after). This is a raise turning into its lower without a pause where
+  the turn stays visible: from behind (v4) the overhead arm keeps zeta
+  at 2-4 % of its peak through the turn, above ``tau_end``; elsewhere a
+  turn falls below ``tau_end`` anyway. The decision on frame t waits for
+  frame t + look_ahead + valley_frames: that is the whole look-ahead
+  (5 frames, 0.17 s at 30 fps, by default).
 - runs shorter than ``min_frames`` are dropped.
 """
 
@@ -53,20 +63,26 @@ class EpisodicSegmenter:
     tau : start threshold on the smoothed significance ratio (the paper's
         single threshold: 0.0125).
     tau_end : confirmation and end threshold (>= tau).
-    look_ahead : frames after a frame needed to decide it (the smoothing
-        half-width; 0 thresholds zeta itself, as the paper).
+    look_ahead : the smoothing half-width (0 thresholds zeta itself, as
+        the paper).
+    valley_ratio, valley_rise, valley_frames : the valley split (see the
+        module docstring; valley_frames 0 turns it off).
     min_frames : shortest primitive kept.
 
     Attributes
     ----------
     n_frames_ : frames seen. sum_delta_ : sum of their changes.
     state_ : IDLE or ACTIVE (as of the last frame decided).
-    smoothed_ : smoothed zeta of the last frame decided (0 before any).
+    smoothed_ : smoothed zeta of the newest frame smoothed (0 before any);
+        it is decided valley_frames frames later.
     segments_ : (start, end) frames, inclusive.
     """
     tau: float = 2e-3
     tau_end: float = 6e-3
     look_ahead: int = 2
+    valley_ratio: float = 0.05
+    valley_rise: float = 8.0
+    valley_frames: int = 3
     min_frames: int = 6
     n_frames_: int = 0
     sum_delta_: float = 0.0
@@ -77,6 +93,10 @@ class EpisodicSegmenter:
     origin_: int = 0
     # log zeta of the last 2 look_ahead + 1 frames (None: a skipped frame).
     _window: list = dataclasses.field(default_factory=list)
+    # (frame, smoothed zeta) smoothed but not yet decided, oldest first.
+    _queue: list = dataclasses.field(default_factory=list)
+    _previous: float = 0.0          # smoothed zeta of the last frame decided
+    _peak: float = 0.0              # of the open primitive so far
     _confirmed: bool = False
     _start: int = -1
     _last_above: int = -1
@@ -87,6 +107,10 @@ class EpisodicSegmenter:
                              f" tau_end={self.tau_end}")
         if self.look_ahead < 0 or self.min_frames < 1:
             raise ValueError("look_ahead must be >= 0 and min_frames >= 1")
+        if not (0 < self.valley_ratio < 1 and self.valley_rise > 1
+                and self.valley_frames >= 0):
+            raise ValueError("need 0 < valley_ratio < 1, valley_rise > 1 and"
+                             " valley_frames >= 0")
 
     def significance(self, delta: float) -> float:
         """zeta of Eq 13 for the next frame's change (inf if nothing has
@@ -129,25 +153,49 @@ class EpisodicSegmenter:
             return                     # frame t itself was skipped
         total = sum(w for w, _ in pairs)
         self.smoothed_ = float(np.exp(sum(w * v for w, v in pairs) / total))
-        self._decide(t, self.smoothed_)
+        # Reassigned, never mutated: copies of the segmenter share it.
+        self._queue = self._queue + [(t, self.smoothed_)]
+        if len(self._queue) > self.valley_frames:
+            (t, s), *self._queue = self._queue
+            self._decide(t, s, [v for _, v in self._queue])
 
-    def _decide(self, t: int, s: float) -> None:
+    def _decide(self, t: int, s: float, ahead: list) -> None:
+        previous, self._previous = self._previous, s
         if self.state_ == IDLE:
             if s > self.tau:
                 self.state_, self._start, self._last_above = ACTIVE, t, t
                 self._confirmed = s > self.tau_end
+                self._peak = s
         elif not self._confirmed:
+            self._peak = max(self._peak, s)
             if s > self.tau:
                 self._last_above = t
                 self._confirmed = s > self.tau_end
             else:
                 self.state_ = IDLE
         elif s > self.tau_end:
+            if self._is_valley(t, s, previous, ahead):
+                self._close(t - 1)
+                self.state_, self._start, self._last_above = ACTIVE, t + 1, \
+                    t + 1
+                self._peak = 0.0
+                return
             self._last_above = t
+            self._peak = max(self._peak, s)
         else:
-            if self._last_above - self._start + 1 >= self.min_frames:
-                self.segments_.append((self._start, self._last_above))
+            self._close(self._last_above)
             self.state_ = IDLE
+
+    def _is_valley(self, t, s, previous, ahead) -> bool:
+        return (self.valley_frames > 0 and len(ahead) == self.valley_frames
+                and s < self.valley_ratio * self._peak
+                and t - self._start >= self.min_frames
+                and s < previous and ahead[0] >= s
+                and max(ahead) > self.valley_rise * s)
+
+    def _close(self, end: int) -> None:
+        if end - self._start + 1 >= self.min_frames:
+            self.segments_.append((self._start, end))
 
     def restart(self) -> None:
         """Starts a new stream (a new phase): frames are numbered from 0
@@ -155,8 +203,9 @@ class EpisodicSegmenter:
         kept, so zeta keeps its scale."""
         self.origin_ = self.n_frames_
         self.segments_ = []
-        self._window = []
+        self._window, self._queue = [], []
         self.state_, self._confirmed, self.smoothed_ = IDLE, False, 0.0
+        self._previous = self._peak = 0.0
         self._start = self._last_above = -1
 
     @property

@@ -6,9 +6,10 @@
 Targets are ratios measured side by side in one process (these machines
 are noisy):
 
-- brain overhead: the babbling phase with every area, over the same
-  diagram with the areas replaced by sinks that only grab each camera's
-  frame (plant + cameras). Target <= 1.5.
+- brain overhead: the babbling phase with every area (and the loggers of
+  the scenario's signals), over the same diagram with the areas replaced
+  by sinks that only grab each camera's frame (plant + cameras); each the
+  fastest of two interleaved runs. Target <= 1.5.
 - real time: simulated over wall seconds of that babbling phase with all
   its cameras (target >= 1.0); with --full-run also the whole `mns-drake
   run` (default scenario: target under 10 minutes).
@@ -65,14 +66,14 @@ class CameraSink(LeafSystem):
             self.get_input_port(i).Eval(context)
 
 
-def babbling_wall_times(scenario):
-    """(wall s with every area, wall s with sinks, simulated s)."""
-    schedule = experiment.phase_schedule(scenario, "babbling")
+def _full_wall_time(scenario, schedule):
     mns = BuildMnsDiagram(scenario=scenario, schedule=schedule)
     t0 = time.perf_counter()
     experiment.simulate(mns, record=False)
-    full = time.perf_counter() - t0
+    return time.perf_counter() - t0
 
+
+def _sinks_wall_time(scenario, schedule):
     builder = DiagramBuilder()
     r = scenario.robot
     scene = AddMirrorScene(
@@ -95,8 +96,20 @@ def babbling_wall_times(scenario):
     scene.SetPositions(context, "twin", mirror_matrix() @ q0)
     t0 = time.perf_counter()
     simulator.AdvanceTo(schedule.end_time)
-    sinks = time.perf_counter() - t0
-    return full, sinks, schedule.end_time
+    return time.perf_counter() - t0
+
+
+def babbling_wall_times(scenario, repeats=2):
+    """(wall s with every area, wall s with sinks, simulated s): the
+    fastest of ``repeats`` runs of each, interleaved (sinks first). A
+    disturbance of the machine only ever adds time, and on these machines
+    one run of the sinks diagram took anywhere from 66 to 95 s."""
+    schedule = experiment.phase_schedule(scenario, "babbling")
+    full, sinks = [], []
+    for _ in range(repeats):
+        sinks.append(_sinks_wall_time(scenario, schedule))
+        full.append(_full_wall_time(scenario, schedule))
+    return min(full), min(sinks), schedule.end_time
 
 
 def inc_ksfa_scaling(n_frames):

@@ -34,6 +34,10 @@ from mns_drake.visualization import AreaMarkers
 
 PHASES = ("babbling", "association", "recall")
 
+# The foreground share is a check, not a signal: measured and logged at
+# 5 Hz (at 30 Hz it cost 3 % of a run).
+SHARE_PERIOD_S = 0.2
+
 
 @dataclasses.dataclass
 class Learned:
@@ -254,7 +258,8 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     views = list(scene.cameras)
     share = builder.AddNamedSystem("foreground_share", ForegroundShare(
         views, width=scenario.camera.width, height=scenario.camera.height,
-        background_rgba=scenario.camera.background.rgba))
+        background_rgba=scenario.camera.background.rgba, period=period,
+        stride=max(1, round(SHARE_PERIOD_S / period))))
     for i, view in enumerate(views):
         builder.Connect(scene.cameras[view], share.get_input_port(i))
     signals = {
@@ -279,10 +284,8 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                 signals[name] = port
     loggers = {}
     for name, port in signals.items():
-        # The foreground share is a check, not a signal: 5 Hz is plenty,
-        # and at 30 Hz it cost 3 % of a run.
         logger = LogVectorOutput(
-            port, builder, publish_period=0.2 if name ==
+            port, builder, publish_period=SHARE_PERIOD_S if name ==
             "cameras.foreground_share" else period)
         logger.set_name(f"log[{name}]")
         loggers[name] = logger

@@ -162,12 +162,13 @@ class STSp:
     # Whitening floor, relative to the largest singular value.
     whiten_tol: float = 1e-3
     # Learning schedule: frame by frame at first, then in blocks (a novel
-    # frame is learned at once). Blocks of 30 frames cost a third as much
-    # (the SVD update dominates STSp) but views v3 and v6 lost 1.3 % of
-    # boundary accuracy and v3 recalled a hidden RLAF90 as its lower
-    # (default run, against blocks of 10).
+    # frame is learned at once). The SVD update dominates STSp's cost:
+    # blocks of 20 frames instead of 10 halve it, and the default run's
+    # tables stayed within 0.1 % (babbling 159 -> 127 s wall). Blocks of
+    # 30 cost views v3 and v6 1.3 % of boundary accuracy and v3 recalled
+    # a hidden RLAF90 as its lower.
     warm_up_frames: int = 150
-    block_frames: int = 10
+    block_frames: int = 20
     # Segmentation (Eq 13; the rule is in learning/segmentation.py): a
     # primitive starts where zeta, smoothed over 2 look_ahead + 1 frames,
     # rises above tau, and ends where it falls below tau_end. The paper's

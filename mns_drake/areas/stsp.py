@@ -113,41 +113,33 @@ class STSp(LeafSystem):
         self._size = (height, width)
         self.DeclareAbstractInputPort("rgba_image",
                                       Value(ImageRgba8U(width, height)))
-        self._state_index = self.DeclareAbstractState(
-            Value(channel if channel is not None
-                  else make_channel(self._config)))
+        channel = channel if channel is not None else make_channel(
+            self._config)
+        self._n_components = config.n_components
+        self._state_index = self.DeclareAbstractState(Value(channel))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
-        ticket = {self.abstract_state_ticket(self._state_index)}
-        n = config.n_components
-        self.DeclareVectorOutputPort("slow_features", n, self._calc_features,
-                                     prerequisites_of_calc=ticket)
-        self.DeclareVectorOutputPort(
-            "significance_ratio", 1,
-            lambda c, o: o.SetAtIndex(0, min(self._channel(c).zeta_,
-                                             ZETA_CAP)),
-            prerequisites_of_calc=ticket)
-        self.DeclareVectorOutputPort(
-            "smoothed_significance_ratio", 1,
-            lambda c, o: o.SetAtIndex(
-                0, self._channel(c).segmenter_.smoothed_),
-            prerequisites_of_calc=ticket)
-        self.DeclareVectorOutputPort(
-            "segment_state", 1,
-            lambda c, o: o.SetAtIndex(0, self._channel(c).segmenter_.state_),
-            prerequisites_of_calc=ticket)
-        self.DeclareVectorOutputPort(
-            "segment_index", 1,
-            lambda c, o: o.SetAtIndex(
-                0, self._channel(c).segmenter_.segment_index),
-            prerequisites_of_calc=ticket)
+        # The outputs are numeric state the update writes: a state output
+        # port is served without a call into Python, which a logger on
+        # every port of every view otherwise makes each frame (about 7 %
+        # of a default run).
+        self._outputs = {}
+        for name, value in self._output_values(channel).items():
+            self._outputs[name] = self.DeclareDiscreteState(value)
+            self.DeclareStateOutputPort(name, self._outputs[name])
 
-        self.DeclareVectorOutputPort("last_segment", 3, self._calc_last,
-                                     prerequisites_of_calc=ticket)
-
-    def _calc_last(self, context, output):
-        segments = self._channel(context).segmenter_.segments_
+    def _output_values(self, channel) -> dict:
+        segmenter = channel.segmenter_
+        features = np.zeros(self._n_components)
+        if channel.features_ is not None:
+            features[:len(channel.features_)] = channel.features_
+        segments = segmenter.segments_
         start, end = segments[-1] if segments else (-1, -1)
-        output.SetFromVector([len(segments), start, end])
+        return {"slow_features": features,
+                "significance_ratio": [min(channel.zeta_, ZETA_CAP)],
+                "smoothed_significance_ratio": [segmenter.smoothed_],
+                "segment_state": [segmenter.state_],
+                "segment_index": [segmenter.segment_index],
+                "last_segment": [len(segments), start, end]}
 
     def _channel(self, context) -> SlowFeatureSegmenter:
         return context.get_abstract_state(self._state_index).get_value()
@@ -162,12 +154,8 @@ class STSp(LeafSystem):
         image = self.get_input_port().Eval(context).data
         if frame_problem(image, self._size) is not None:
             channel.reject()
-            return
-        channel.step(preprocess(image, self._config))
-
-    def _calc_features(self, context, output):
-        features = self._channel(context).features_
-        values = np.zeros(output.size())
-        if features is not None:
-            values[:len(features)] = features
-        output.SetFromVector(values)
+        else:
+            channel.step(preprocess(image, self._config))
+        for name, value in self._output_values(channel).items():
+            state.get_mutable_discrete_state(self._outputs[name]) \
+                .SetFromVector(value)

@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import math
 
 import numpy as np
 
@@ -121,12 +122,14 @@ class EpisodicSegmenter:
 
     def update(self, delta: float) -> float:
         """Takes the next frame's change; returns its zeta."""
-        if not np.isfinite(delta) or delta < 0:
+        # Scalars: math, not numpy (this runs for every frame of every
+        # view, twice).
+        if not math.isfinite(delta) or delta < 0:
             raise ValueError(f"delta must be finite and >= 0, not {delta}")
         zeta = self.significance(delta)
         self.n_frames_ += 1
         self.sum_delta_ += delta
-        self._push(float(np.log(np.clip(zeta, ZETA_FLOOR, ZETA_CAP))))
+        self._push(math.log(min(max(zeta, ZETA_FLOOR), ZETA_CAP)))
         return zeta
 
     def skip(self) -> None:
@@ -152,7 +155,7 @@ class EpisodicSegmenter:
         if not pairs or self._window[-h - 1] is None:
             return                     # frame t itself was skipped
         total = sum(w for w, _ in pairs)
-        self.smoothed_ = float(np.exp(sum(w * v for w, v in pairs) / total))
+        self.smoothed_ = math.exp(sum(w * v for w, v in pairs) / total)
         # Reassigned, never mutated: copies of the segmenter share it.
         self._queue = self._queue + [(t, self.smoothed_)]
         if len(self._queue) > self.valley_frames:

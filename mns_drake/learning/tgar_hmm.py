@@ -103,7 +103,7 @@ class TGARHMM:
 
     def log_emissions(self, O) -> np.ndarray:
         """log b_j(O_t) for every frame and state (T x n)."""
-        return np.array([self.map_.log_likelihood(o) for o in O])
+        return self.map_.log_likelihoods(np.atleast_2d(O))
 
     def partial_fit(self, O):
         """Learns one observed sequence (rows: frames)."""

@@ -275,24 +275,46 @@ class ForegroundShare(LeafSystem):
     """Per view, the share of pixels that differ from the background colour.
 
     Inputs ``{view}.rgba_image``; output ``foreground_share`` (one per
-    view), a cheap check that each camera sees the demonstrator.
+    view), a cheap check that each camera sees the demonstrator, measured
+    every ``stride`` camera frames (``period`` apart).
+
+    It is measured in an unrestricted update, the pass in which STSp reads
+    its frames, so each camera renders once a frame: read at publish time
+    or in a discrete update (after that pass is applied) every image was
+    rendered again (7 % of a default run at 5 Hz). The update fires every
+    frame, at STSp's times (a period of stride frames would fall a rounding
+    error apart from them), and measures every stride-th.
     """
 
     def __init__(self, views, *, width: int, height: int, background_rgba,
-                 tolerance: int = 8):
+                 period: float, stride: int = 6, tolerance: int = 8):
         super().__init__()
         self._background = np.round(255 * np.asarray(background_rgba[:3]))
         self._tolerance = tolerance
+        self._stride = stride
         model = Value(ImageRgba8U(width, height))
         self._inputs = [self.DeclareAbstractInputPort(f"{v}.rgba_image",
                                                       model) for v in views]
-        self.DeclareVectorOutputPort("foreground_share", len(views),
-                                     self._calc)
+        self._share = self.DeclareDiscreteState(len(views))
+        self._frame = self.DeclareDiscreteState(1)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0,
+                                                    self._update)
+        # Also at initialisation: a logger's sample at t = 0 comes before
+        # the first periodic update.
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._measure)
+        self.DeclareStateOutputPort("foreground_share", self._share)
 
-    def _calc(self, context, output):
-        # Every 4th pixel each way: a share, not a mask, is wanted.
-        output.SetFromVector([
-            foreground_share(port.Eval(context).data[::4, ::4],
+    def _update(self, context, state):
+        frame = context.get_discrete_state(self._frame).GetAtIndex(0)
+        state.get_mutable_discrete_state(self._frame).SetAtIndex(
+            0, frame + 1)
+        if frame % self._stride == 0:
+            self._measure(context, state)
+
+    def _measure(self, context, state):
+        # Every 8th pixel each way: a share, not a mask, is wanted.
+        state.get_mutable_discrete_state(self._share).SetFromVector([
+            foreground_share(port.Eval(context).data[::8, ::8],
                              self._background, self._tolerance)
             for port in self._inputs])
 

@@ -5,7 +5,9 @@ import unittest
 
 import cv2
 import numpy as np
+from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
 
 from mns_drake.build import BuildMnsDiagram
 from mns_drake.experiment import simulate
@@ -13,7 +15,8 @@ from mns_drake.robot.actions import (
     RAISE_LABELS, joint_segments, make_action, make_schedule)
 from mns_drake.robot.darwin_op import ARM_INDICES, NUM_JOINTS, mirror_matrix
 from mns_drake.robot.scene import (
-    AddMirrorScene, ImageRotation, SaltPepperNoise, foreground_share)
+    AddMirrorScene, ForegroundShare, ImageRotation, SaltPepperNoise,
+    foreground_share)
 from mns_drake.scenario import Perspective, Scenario, load_scenario
 
 ARTIFACTS = pathlib.Path(__file__).resolve().parent / "artifacts"
@@ -252,3 +255,37 @@ class TestRenderEngines(unittest.TestCase):
                 rendering.make_render_engine("RenderEngineGl", (0, 0, 0))
         with self.assertRaisesRegex(ValueError, "RenderEngineGl"):
             rendering.make_render_engine("RenderEngineOptix", (0, 0, 0))
+
+
+class TestForegroundShare(unittest.TestCase):
+    def test_measured_from_the_first_sample(self):
+        """The share is in the state from t = 0 (a logger's first sample
+        comes before the first periodic update) and is that of the image
+        the camera renders."""
+        scenario = load_scenario(["diagrams/quick.yaml"])
+        c = scenario.camera
+        builder = DiagramBuilder()
+        scene = AddMirrorScene(
+            builder, plant_config=scenario.plant, motion="kinematic", kp=1,
+            kd=0, mirror_distance_m=scenario.robot.mirror_distance_m,
+            demonstrator="twin", camera=c, perspectives=[])
+        builder.ExportInput(scene.desired_state["observer"], "q")
+        share = builder.AddSystem(ForegroundShare(
+            ["v0"], width=c.width, height=c.height,
+            background_rgba=c.background.rgba, period=1 / c.fps, stride=3))
+        builder.Connect(scene.cameras["v0"], share.get_input_port(0))
+        log = LogVectorOutput(share.get_output_port(), builder, 1 / c.fps)
+        diagram = builder.Build()
+        simulator = Simulator(diagram)
+        context = simulator.get_mutable_context()
+        diagram.get_input_port().FixValue(context, np.zeros(2 * NUM_JOINTS))
+        simulator.AdvanceTo(0.2)
+        values = log.FindLog(context).data()[0]
+        camera = scene.cameras["v0"]
+        image = camera.Eval(camera.get_system().GetMyContextFromRoot(
+            context)).data
+        expected = foreground_share(
+            image[::8, ::8], np.round(255 * np.array(c.background.rgba[:3])))
+        # Still robots: every sample, t = 0 included, is the same share.
+        self.assertGreater(expected, 0.0)
+        np.testing.assert_allclose(values, expected)

@@ -1,5 +1,6 @@
 """model.npz: round trip, atomic writes, and clear errors for bad files."""
 
+import json
 import os
 import pathlib
 import signal
@@ -65,6 +66,29 @@ class TestPersistence(unittest.TestCase):
         a.step(y)
         b.step(y)
         np.testing.assert_array_equal(a.model.W_, b.model.W_)
+
+    def test_a_file_from_before_a_field_was_added_loads_its_default(self):
+        """A model saved before the segmenter had its valley fields (the
+        file's metadata lacks them) loads with their defaults and segments
+        on; nothing else in it changes."""
+        learned = learned_things()
+        save_model(self.path, scenario_yaml="", learned=learned)
+        with np.load(self.path) as archive:
+            arrays = {k: archive[k] for k in archive.files}
+        metadata = json.loads(arrays.pop("metadata").tobytes())
+        state = metadata["learned"]["stsp"]["__dict__"][0][1]["state"]
+        for segmenter in ("segmenter_", "baseline_"):
+            for field in ("valley_ratio", "valley_rise", "valley_frames",
+                          "_queue", "_previous", "_peak"):
+                del state[segmenter]["state"][field]
+        np.savez(self.path, metadata=np.frombuffer(
+            json.dumps(metadata).encode(), dtype=np.uint8), **arrays)
+        loaded, _ = load_model(self.path)
+        channel = loaded["stsp"]["v0"]
+        self.assertEqual(channel.segmenter_.valley_frames, 3)
+        self.assertEqual(channel.segmenter_.segments_,
+                         learned["stsp"]["v0"].segmenter_.segments_)
+        channel.step(np.random.default_rng(2).uniform(size=1200))
 
     def test_missing_truncated_corrupt_and_wrong_version_files(self):
         with self.assertRaisesRegex(ModelFileError, "does not exist"):

@@ -41,6 +41,7 @@ from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem
 
 from mns_drake.learning.tgar_hmm import MotorClasses
+from mns_drake.learning.tgarm import gaussian_log_likelihoods
 from mns_drake.robot.darwin_op import ARM_INDICES, NUM_JOINTS
 
 
@@ -243,6 +244,5 @@ class F5(LeafSystem):
     def _active_node(s: F5State, q) -> int:
         """The node of highest log-likelihood (Eq 14) over every class, as
         numbered class after class."""
-        means, L_inv, half_logdet = s.stacked_nodes()
-        y = np.einsum("nij,nj->ni", L_inv, q[None] - means)
-        return int(np.argmax(-0.5 * np.sum(y * y, axis=1) - half_logdet))
+        return int(np.argmax(gaussian_log_likelihoods(
+            np.asarray(q, float)[None], *s.stacked_nodes())[0]))

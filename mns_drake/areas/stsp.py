@@ -115,7 +115,6 @@ class STSp(LeafSystem):
                                       Value(ImageRgba8U(width, height)))
         channel = channel if channel is not None else make_channel(
             self._config)
-        self._n_components = config.n_components
         self._state_index = self.DeclareAbstractState(Value(channel))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
         # The outputs are numeric state the update writes: a state output
@@ -129,7 +128,7 @@ class STSp(LeafSystem):
 
     def _output_values(self, channel) -> dict:
         segmenter = channel.segmenter_
-        features = np.zeros(self._n_components)
+        features = np.zeros(self._config.n_components)
         if channel.features_ is not None:
             features[:len(channel.features_)] = channel.features_
         segments = segmenter.segments_

@@ -24,6 +24,18 @@ from __future__ import annotations
 import numpy as np
 
 
+def gaussian_log_likelihoods(O, means, cholesky_inv, half_logdet):
+    """log N(o_t; mu_j, Gamma_j) of Eq 14 for every row o_t of O and node j
+    (T x n), from the nodes' means, inverse Cholesky factors L_j^-1 and
+    1/2 log |Gamma_j|. Through the inverse factors (covariances are
+    floored, so they are well conditioned): 6x faster than a solve per
+    frame, equal to 1e-13."""
+    diff = O[:, None, :] - means[None]
+    y = np.matmul(cholesky_inv[None], diff[..., None])[..., 0]
+    return (-0.5 * np.sum(y * y, axis=2) - half_logdet
+            - 0.5 * means.shape[1] * np.log(2 * np.pi))
+
+
 class TGARM:
     """A topological map of Gaussian nodes grown by adaptive resonance.
 
@@ -114,20 +126,15 @@ class TGARM:
 
     def log_likelihood(self, o) -> np.ndarray:
         """log p(o | j) of Eq 14 for every node."""
-        return (-0.5 * self.mahalanobis2(o) - self._half_logdet()
-                - 0.5 * self.dim_ * np.log(2 * np.pi))
+        return self.log_likelihoods(np.asarray(o, float)[None])[0]
 
     def log_likelihoods(self, O) -> np.ndarray:
         """log p(o_t | j) of Eq 14 for every frame (rows of O) and node
         (T x n) at once: F5 classifies each segment against every node of
-        every class. Through the inverse Cholesky factors (covariances are
-        floored, so they are well conditioned): 6x faster than a solve per
-        frame, equal to 1e-13."""
-        diff = np.asarray(O, float)[:, None, :] - self.means_[None]
-        L_inv = np.linalg.inv(self.cholesky_)
-        y = np.matmul(L_inv[None], diff[..., None])[..., 0]
-        return (-0.5 * np.sum(y * y, axis=2) - self._half_logdet()
-                - 0.5 * self.dim_ * np.log(2 * np.pi))
+        every class."""
+        return gaussian_log_likelihoods(
+            np.asarray(O, float), self.means_,
+            np.linalg.inv(self.cholesky_), self._half_logdet())
 
     def match(self, o) -> np.ndarray:
         """The match function of Eq 15 for every node."""

@@ -1,11 +1,12 @@
 """cProfile of a stretch of the default scenario's babbling phase.
 
-    python bench/profile_babbling.py [SECONDS] [FROM] [--top N]
+    python bench/profile_babbling.py [SECONDS] [FROM] [--top N] [--sinks]
 
 Simulates the babbling diagram up to FROM simulated seconds (default 95:
 the kernel dictionaries are full by then, the steady state), then profiles
 the next SECONDS (default 15) and prints the top costs by own time and
-real time over the stretch.
+real time over the stretch. With --sinks, the same of the diagram whose
+areas are sinks (the brain-overhead benchmark's denominator).
 """
 
 from __future__ import annotations
@@ -13,11 +14,17 @@ from __future__ import annotations
 import argparse
 import cProfile
 import pstats
+import pathlib
+import sys
 import time
 
 from mns_drake import experiment
 from mns_drake.build import BuildMnsDiagram
 from mns_drake.scenario import load_scenario
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+
+from run_benchmarks import sinks_simulator  # noqa: E402
 
 
 def main() -> None:
@@ -25,11 +32,16 @@ def main() -> None:
     parser.add_argument("seconds", nargs="?", type=float, default=15.0)
     parser.add_argument("start", nargs="?", type=float, default=95.0)
     parser.add_argument("--top", type=int, default=25)
+    parser.add_argument("--sinks", action="store_true",
+                        help="profile the diagram of sinks instead")
     args = parser.parse_args()
     scenario = load_scenario([])
     schedule = experiment.phase_schedule(scenario, "babbling")
-    mns = BuildMnsDiagram(scenario=scenario, schedule=schedule)
-    simulator = experiment.make_simulator(mns)
+    if args.sinks:
+        simulator = sinks_simulator(scenario, schedule)
+    else:
+        simulator = experiment.make_simulator(BuildMnsDiagram(
+            scenario=scenario, schedule=schedule))
     simulator.Initialize()
     simulator.AdvanceTo(args.start)
     profile = cProfile.Profile()

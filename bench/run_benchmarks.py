@@ -8,8 +8,8 @@ are noisy):
 
 - brain overhead: the babbling phase with every area (and the loggers of
   the scenario's signals), over the same diagram with the areas replaced
-  by sinks that only grab each camera's frame (plant + cameras); each the
-  fastest of two interleaved runs. Target <= 1.5.
+  by sinks that only grab each camera's frame (plant + cameras), the two
+  advanced in turns of 5 simulated seconds in one process. Target <= 1.5.
 - real time: simulated over wall seconds of that babbling phase with all
   its cameras (target >= 1.0); with --full-run also the whole `mns-drake
   run` (default scenario: target under 10 minutes).
@@ -66,14 +66,9 @@ class CameraSink(LeafSystem):
             self.get_input_port(i).Eval(context)
 
 
-def _full_wall_time(scenario, schedule):
-    mns = BuildMnsDiagram(scenario=scenario, schedule=schedule)
-    t0 = time.perf_counter()
-    experiment.simulate(mns, record=False)
-    return time.perf_counter() - t0
-
-
-def _sinks_wall_time(scenario, schedule):
+def sinks_simulator(scenario, schedule) -> Simulator:
+    """The babbling diagram with the areas replaced by sinks (plant and
+    cameras only), posed where ``schedule`` starts."""
     builder = DiagramBuilder()
     r = scenario.robot
     scene = AddMirrorScene(
@@ -94,22 +89,31 @@ def _sinks_wall_time(scenario, schedule):
     context = simulator.get_mutable_context()
     scene.SetPositions(context, "observer", q0)
     scene.SetPositions(context, "twin", mirror_matrix() @ q0)
-    t0 = time.perf_counter()
-    simulator.AdvanceTo(schedule.end_time)
-    return time.perf_counter() - t0
+    return simulator
 
 
-def babbling_wall_times(scenario, repeats=2):
-    """(wall s with every area, wall s with sinks, simulated s): the
-    fastest of ``repeats`` runs of each, interleaved (sinks first). A
-    disturbance of the machine only ever adds time, and on these machines
-    one run of the sinks diagram took anywhere from 66 to 95 s."""
+def babbling_wall_times(scenario, slice_s=5.0):
+    """(wall s with every area, wall s with sinks, simulated s) of the
+    babbling phase. The two diagrams live in one process and advance in
+    turns of ``slice_s`` simulated seconds, so that a disturbance of the
+    machine falls on both alike: on these machines one run of the sinks
+    diagram alone took anywhere from 66 to 97 s."""
     schedule = experiment.phase_schedule(scenario, "babbling")
-    full, sinks = [], []
-    for _ in range(repeats):
-        sinks.append(_sinks_wall_time(scenario, schedule))
-        full.append(_full_wall_time(scenario, schedule))
-    return min(full), min(sinks), schedule.end_time
+    simulators = {
+        "sinks": sinks_simulator(scenario, schedule),
+        "full": experiment.make_simulator(BuildMnsDiagram(
+            scenario=scenario, schedule=schedule))}
+    wall = dict.fromkeys(simulators, 0.0)
+    for simulator in simulators.values():
+        simulator.Initialize()
+    t = 0.0
+    while t < schedule.end_time:
+        t = min(schedule.end_time, t + slice_s)
+        for name, simulator in simulators.items():
+            t0 = time.perf_counter()
+            simulator.AdvanceTo(t)
+            wall[name] += time.perf_counter() - t0
+    return wall["full"], wall["sinks"], schedule.end_time
 
 
 def inc_ksfa_scaling(n_frames):

@@ -46,7 +46,7 @@ stsp:
   max_rank: 60
   whiten_tol: 0.001
   warm_up_frames: 150
-  block_frames: 20
+  block_frames: 40
   tau: 0.002
   tau_end: 0.006
   look_ahead: 2

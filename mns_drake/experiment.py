@@ -31,7 +31,7 @@ from mns_drake.figures import (
     early_figure, noise_figure, significance_figure, trajectory_figure,
     vigilance_figure)
 from mns_drake.metrics import aligned_rms, segmentation_scores
-from mns_drake.visibility import HIDDEN_SHARE, hidden_actions, visible_motion
+from mns_drake.visibility import HIDDEN_SHARE, Visibility, measure_visibility
 from mns_drake.persistence import (
     ModelFileError, load_model, save_model, write_atomically)
 from mns_drake.robot.actions import Schedule, joint_segments, make_schedule
@@ -144,18 +144,25 @@ def _mean(values):
 
 
 def score_segmentation(mns: MnsDiagram, context, truth,
-                       hidden=None) -> dict:
+                       visibility: Visibility | None = None) -> dict:
     """Table 1: each view's found primitives against the joint-based truth,
     per view and per action, for STSp and for the raw-difference baseline.
-    ``hidden``: {view: [labels]} its camera cannot see (``visibility``);
-    each view's accuracies are also given over the other actions."""
-    hidden = hidden or {}
+    ``visibility``: what each camera can see (``visibility``); each view's
+    accuracies are also given over what it sees (``visible_*``): a start
+    (end) counts unless the action is hidden from the view or the moving
+    limb is hidden at that boundary."""
+    hidden = visibility.hidden_actions() if visibility else {}
+    boundaries = visibility.hidden_boundaries() if visibility else {}
     true_frames = [(g.start, g.end) for g in truth]
     labels = [g.label for g in truth]
     result = {"per_view": {}, "per_action": {}, "per_view_action": {},
               "hidden_actions": {view: sorted(set(hidden.get(view, ()))
                                               & set(labels))
                                  for view in mns.stsp},
+              "hidden_boundaries": {
+                  view: {side: sorted(set(labels_) & set(labels))
+                         for side, labels_ in boundaries[view].items()}
+                  for view in mns.stsp if view in boundaries},
               "baseline_raw_difference": {"per_view": {}}}
     per_action = {}
     for view, area in mns.stsp.items():
@@ -172,11 +179,14 @@ def score_segmentation(mns: MnsDiagram, context, truth,
                 "recall": scores["recall"],
                 "mean_abs_error_frames": scores["mean_abs_error_frames"],
                 "found": len(found), "true": len(true_frames)}
-            seen = [label not in result["hidden_actions"][view]
-                    for label in labels]
-            for key in ("start_accuracy_pct", "end_accuracy_pct"):
+            hidden_at = result["hidden_boundaries"].get(view, {})
+            for side in ("start", "end"):
+                key = f"{side}_accuracy_pct"
+                unseen = set(result["hidden_actions"][view]) | set(
+                    hidden_at.get(side, ()))
                 table["per_view"][view][f"visible_{key}"] = _mean(
-                    [a for a, ok in zip(scores[key], seen) if ok])
+                    [a for a, label in zip(scores[key], labels)
+                     if label not in unseen])
             if table is result:
                 by_label = {}
                 for label, s_acc, e_acc in zip(
@@ -282,13 +292,17 @@ def report_markdown(report: dict) -> str:
                          f"{', '.join(hidden) or '-'} | "
                          f"{v['visible_start_accuracy_pct']:.1f} / "
                          f"{v['visible_end_accuracy_pct']:.1f} |")
-        lines += ["", f"Hidden: the view sees under {100 * HIDDEN_SHARE:g} "
-                  "% of its median "
-                  "action's image change along the action (robot posed "
-                  "along the path and rendered; `mns_drake/visibility.py`)."]
+        share = f"{100 * HIDDEN_SHARE:g} %"
+        lines += ["", f"Hidden action: the view sees under {share} of its "
+                  "median action's image change along the action. Hidden "
+                  f"boundary (+): at that pose the view shows under {share} "
+                  "of the most it shows of the moving limb along the path "
+                  "(label images). The others' accuracies leave out both. "
+                  "Robot posed along each path and rendered: "
+                  "`mns_drake/visibility.py`."]
         views = list(seg["per_view_action"])
         lines += ["", "Per action and view: start / end accuracy (%); "
-                  "* hidden from that view.", "",
+                  "* action hidden from that view, + boundary hidden.", "",
                   "| action | " + " | ".join(views) + " |",
                   "|---|" + "---|" * len(views)]
         for label in seg["per_action"]:
@@ -297,9 +311,12 @@ def report_markdown(report: dict) -> str:
                 a = seg["per_view_action"][view].get(label)
                 star = "*" if label in seg.get("hidden_actions", {}).get(
                     view, []) else ""
-                cells.append(f"{a['start_accuracy_pct']:.1f} / "
-                             f"{a['end_accuracy_pct']:.1f}{star}" if a
-                             else "-")
+                at = seg.get("hidden_boundaries", {}).get(view, {})
+                mark = {side: "+" if label in at.get(side, []) else ""
+                        for side in ("start", "end")}
+                cells.append(f"{a['start_accuracy_pct']:.1f}{mark['start']}"
+                             f" / {a['end_accuracy_pct']:.1f}{mark['end']}"
+                             f"{star}" if a else "-")
             lines.append(f"| {label} | " + " | ".join(cells) + " |")
     f5 = report.get("f5")
     if f5:
@@ -694,8 +711,8 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
                                speed_threshold=g.speed_threshold_rad_s,
                                min_frames=g.min_frames)
 
-    segmentation = score_segmentation(
-        mns, context, truth, hidden_actions(visible_motion(scenario)))
+    segmentation = score_segmentation(mns, context, truth,
+                                      measure_visibility(scenario))
     f5_report = score_f5(mns, context, truth, q_sensed, scenario)
     (out_dir / "figures").mkdir(exist_ok=True)
     true_frames = [(g.start, g.end) for g in truth]

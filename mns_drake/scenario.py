@@ -164,11 +164,11 @@ class STSp:
     # Learning schedule: frame by frame at first, then in blocks (a novel
     # frame is learned at once). The SVD update dominates STSp's cost:
     # blocks of 20 frames instead of 10 halve it, and the default run's
-    # tables stayed within 0.1 % (babbling 159 -> 127 s wall). Blocks of
-    # 30 cost views v3 and v6 1.3 % of boundary accuracy and v3 recalled
-    # a hidden RLAF90 as its lower.
+    # tables stayed within 0.1 % (babbling 159 -> 127 s wall). With the
+    # valley split, blocks of 40 kept them within 0.1 % again, recall the
+    # same (blocks of 30 before it cost v3 and v6 1.3 %).
     warm_up_frames: int = 150
-    block_frames: int = 20
+    block_frames: int = 40
     # Segmentation (Eq 13; the rule is in learning/segmentation.py): a
     # primitive starts where zeta, smoothed over 2 look_ahead + 1 frames,
     # rises above tau, and ends where it falls below tau_end. The paper's

@@ -47,19 +47,34 @@ class TestDefaultScenario(unittest.TestCase):
         self.assertGreaterEqual(v0["start_accuracy_pct"], 98.0)
         self.assertGreaterEqual(v0["end_accuracy_pct"], 98.0)
         for view, scores in seg["per_view"].items():
-            # The profiles from above the shoulder see the far arm start
-            # behind the torso: their onsets are late.
-            floor = 93.0 if view in ("v2", "v5") else 97.5
             self.assertGreaterEqual(scores["boundary_f1"], 0.75, view)
             self.assertGreaterEqual(scores["visible_start_accuracy_pct"],
-                                    floor, view)
+                                    95.0, view)
             self.assertGreaterEqual(scores["visible_end_accuracy_pct"],
-                                    floor, view)
-        # Measured from the renders: only v3 hides a limb (its forward
-        # raises of the arm behind the body).
+                                    95.0, view)
+        # Measured from the renders: v3 hides the forward raise of the arm
+        # behind the body; from the profiles the far arm hangs out of
+        # sight, so its raises start (and its lowers end) hidden.
         self.assertEqual(seg["hidden_actions"]["v3"], ["LLAF90", "RLAF90"])
         for view in ("v0", "v1", "v2", "v4", "v5", "v6"):
             self.assertEqual(seg["hidden_actions"][view], [], view)
+        at = seg["hidden_boundaries"]
+        self.assertEqual(at["v2"]["start"], ["LAR180", "LAR90", "RLAF",
+                                             "RLAF90"])
+        self.assertEqual(at["v5"]["start"], ["RAR180", "RAR90", "RRAF",
+                                             "RRAF90"])
+        for view in ("v0", "v1", "v3", "v4", "v6"):
+            self.assertEqual(at[view], {"start": [], "end": []}, view)
+        # The bar: no action below 90 % except where it is hidden.
+        for view, per_action in seg["per_view_action"].items():
+            for label, a in per_action.items():
+                if label in seg["hidden_actions"][view]:
+                    continue
+                for side in ("start", "end"):
+                    if label not in at[view][side]:
+                        self.assertGreaterEqual(
+                            a[f"{side}_accuracy_pct"], 90.0,
+                            (view, label, side))
 
     def test_recall(self):
         per_view = self.report["recall"]["per_view"]

@@ -14,7 +14,8 @@ from hypothesis.extra.numpy import arrays
 
 from mns_drake.learning.batch_sfa import batch_kernel_sfa, batch_linear_sfa
 from mns_drake.learning.inc_ksfa import (
-    IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA)
+    IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA,
+    update_centered_svd)
 
 
 def wiskott_signal(n=240):
@@ -31,6 +32,36 @@ def assert_same_up_to_sign(test, A, B, atol):
         sign = np.sign(A[:, j] @ B[:, j])
         np.testing.assert_allclose(A[:, j], sign * B[:, j], atol=atol,
                                    err_msg=f"feature {j}")
+
+
+class TestSvdUpdate(unittest.TestCase):
+    def check(self, m, blocks):
+        """Block updates from nothing against one SVD of all the data."""
+        X = np.random.default_rng(m).normal(size=(sum(blocks), m)) @ \
+            np.diag(np.linspace(1.0, 0.05, m))
+        U, s, mean, n = np.zeros((m, 0)), np.zeros(0), np.zeros(m), 0
+        start = 0
+        for b in blocks:
+            U, s, mean, n = update_centered_svd(U, s, mean, n,
+                                                X[start:start + b])
+            start += b
+        U_ref, s_ref, _ = np.linalg.svd((X - X.mean(axis=0)).T,
+                                        full_matrices=False)
+        k = min(m, len(X) - 1)
+        np.testing.assert_allclose(mean, X.mean(axis=0), atol=1e-12)
+        np.testing.assert_allclose(s, s_ref[:k], rtol=1e-9)
+        assert_same_up_to_sign(self, U, U_ref[:, :k], atol=1e-8)
+        return U
+
+    def test_updates_before_full_rank_are_exact(self):
+        # 30 samples in 40 dimensions: the QR step of Eq 10 every block.
+        self.check(40, [1, 9, 20])
+
+    def test_updates_at_full_rank_are_exact(self):
+        # Full rank after the first block: the later ones take the k x k
+        # core's eigenvectors instead of Psi's SVD.
+        U = self.check(8, [20, 5, 1, 30])
+        np.testing.assert_allclose(U.T @ U, np.eye(8), atol=1e-12)
 
 
 class TestKernelSFA(unittest.TestCase):

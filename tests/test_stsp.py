@@ -11,7 +11,7 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.sensors import ImageRgba8U
 
 from mns_drake.areas.stsp import (
-    STSp, frame_problem, make_channel, preprocess)
+    STSp, make_channel, preprocess, stsp_input)
 from mns_drake.learning.segmentation import (
     EpisodicSegmenter, raw_frame_changes, segment_stream)
 from mns_drake.metrics import segmentation_scores
@@ -131,14 +131,22 @@ class TestSTSpArea(unittest.TestCase):
         self.assertEqual(scores["boundary_f1"], 1.0)
 
     def test_frame_problems(self):
+        def problem(rgba):
+            return stsp_input(rgba, self.config, (H, W))[1]
+
         ok = np.zeros((H, W, 4), np.uint8)
-        ok[0, 0] = 9
-        self.assertIsNone(frame_problem(ok, (H, W)))
-        self.assertEqual(frame_problem(np.zeros((0, 0, 4), np.uint8),
-                                       (H, W)), "empty")
-        self.assertIn("size", frame_problem(ok[:10], (H, W)))
-        self.assertEqual(frame_problem(np.zeros((H, W, 4), np.uint8),
-                                       (H, W)), "all one colour")
+        ok[:8, :8] = 90
+        x, why = stsp_input(ok, self.config, (H, W))
+        self.assertIsNone(why)
+        np.testing.assert_array_equal(x, preprocess(ok, self.config))
+        self.assertEqual(problem(np.zeros((0, 0, 4), np.uint8)), "empty")
+        self.assertIn("size", problem(ok[:10]))
+        self.assertEqual(problem(np.zeros((H, W, 4), np.uint8)),
+                         "all one colour")
+        # One faint pixel is averaged away: STSp would see a blank frame.
+        faint = np.zeros((H, W, 4), np.uint8)
+        faint[0, 0] = 1
+        self.assertEqual(problem(faint), "all one colour")
 
     def test_every_feature_block_segments(self):
         for block in ("linear_sfa", "pca"):

@@ -18,8 +18,9 @@ frames back), ``segment_state`` (0 idle, 1 active, as of the frame
 ([primitives completed, first frame, last frame] of the latest one, frames
 counted from 0 at t = 0; -1 before any).
 
-A frame that is empty, of the wrong size or all one colour is skipped and
-counted (``rejected_frames_`` of the channel), never learned.
+A frame that is empty, of the wrong size or blank (all one colour at
+STSp's resolution) is skipped and counted (``rejected_frames_`` of the
+channel), never learned.
 """
 
 from __future__ import annotations
@@ -63,18 +64,22 @@ def make_channel(config) -> SlowFeatureSegmenter:
         valley_frames=config.valley_frames, min_frames=config.min_frames)
 
 
-def frame_problem(rgba: np.ndarray, size) -> str | None:
-    """Why a camera frame cannot be used (None if it can): empty, of the
-    wrong size (rows, columns), or all one colour (a dead camera)."""
+def stsp_input(rgba: np.ndarray, config, size) -> tuple:
+    """(x, None): the STSp input vector of a camera frame (``preprocess``),
+    or (None, why) when the frame cannot be used: empty, of the wrong size
+    (rows, columns), or blank at STSp's resolution (its input is constant:
+    a dead camera, all one colour)."""
     if rgba.size == 0:
-        return "empty"
+        return None, "empty"
     if rgba.shape[:2] != tuple(size) or rgba.ndim != 3:
-        return f"size {rgba.shape[:2]} is not {tuple(size)}"
-    # A coarse grid of pixels settles almost every frame cheaply.
-    if not np.any(rgba[::8, ::8, :3] != rgba[0, 0, :3]) and \
-            not np.any(rgba[..., :3] != rgba[0, 0, :3]):
-        return "all one colour"
-    return None
+        return None, f"size {rgba.shape[:2]} is not {tuple(size)}"
+    x = preprocess(rgba, config)
+    # Checked on the small input, not the image: the image's 300 KB are
+    # read once (by the grey conversion), and a difference the
+    # downsampling averages away is one STSp cannot see either.
+    if x.max() == x.min():
+        return None, "all one colour"
+    return x, None
 
 
 def preprocess(rgba: np.ndarray, config) -> np.ndarray:
@@ -150,11 +155,12 @@ class STSp(LeafSystem):
     def _update(self, context, state):
         channel = state.get_mutable_abstract_state(self._state_index) \
             .get_mutable_value()
-        image = self.get_input_port().Eval(context).data
-        if frame_problem(image, self._size) is not None:
-            channel.reject()
+        x, problem = stsp_input(self.get_input_port().Eval(context).data,
+                                self._config, self._size)
+        if problem is None:
+            channel.step(x)
         else:
-            channel.step(preprocess(image, self._config))
+            channel.reject()
         for name, value in self._output_values(channel).items():
             state.get_mutable_discrete_state(self._outputs[name]) \
                 .SetFromVector(value)

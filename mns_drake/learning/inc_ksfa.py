@@ -29,6 +29,9 @@ import scipy.linalg
 
 # Singular values below this (relative) are numerically zero and dropped.
 _RANK_EPS = 1e-10
+# The same for squared singular values from an eigen-decomposition (about
+# the square of 1e-7: its precision on s is the square root of eps).
+_GRAM_EPS = 1e-14
 # A direction whose standard deviation is below this is constant: it is
 # never whitened (a still image must not have its rounding noise blown up).
 _STD_FLOOR = 1e-6
@@ -47,12 +50,31 @@ def update_centered_svd(U, s, mean, n, Z, *, max_rank=None):
     sqrt(nA nB / (nA + nB)) (mu_B - mu_A), before the QR step; then the
     update is exact (no forgetting). Gram-Schmidt is done twice so that
     [U Q] stays orthonormal over long streams.
+
+    Once U spans the whole space (k = m: a full kernel dictionary's
+    expansion is full rank) the new block has no residual, there is no QR
+    step, and [U D, B] = U [D, U^T B]: its left singular vectors are U
+    times the eigenvectors of the k x k core D^2 + (U^T B)(U^T B)^T, the
+    same update at a third of the cost of the SVD of Eq 10's Psi.
     """
     nB = Z.shape[0]
     mu_B = Z.mean(axis=0)
     B = (Z - mu_B).T
     if n > 0:
         B = np.column_stack([B, np.sqrt(n * nB / (n + nB)) * (mu_B - mean)])
+    mean_new = (n * mean + nB * mu_B) / (n + nB) if n > 0 else mu_B
+    if U.shape[1] == U.shape[0] > 0:
+        proj = U.T @ B
+        core = proj @ proj.T
+        core[np.diag_indices_from(core)] += s * s
+        w, V = np.linalg.eigh(core)
+        w, V = w[::-1], V[:, ::-1]
+        # Eigenvalues are squares: relative precision eps on s^2 is
+        # sqrt(eps) on s, the floor below which a direction is dropped.
+        keep = w > _GRAM_EPS * max(w[0], 1e-300)
+        if max_rank is not None:
+            keep[max_rank:] = False
+        return U @ V[:, keep], np.sqrt(w[keep]), mean_new, n + nB
     proj = U.T @ B
     resid = B - U @ proj
     again = U.T @ resid
@@ -65,7 +87,6 @@ def update_centered_svd(U, s, mean, n, Z, *, max_rank=None):
     if max_rank is not None:
         keep[max_rank:] = False
     U_new = np.hstack([U, Q]) @ U_hat[:, keep]
-    mean_new = (n * mean + nB * mu_B) / (n + nB) if n > 0 else mu_B
     return U_new, s_new[keep], mean_new, n + nB
 
 
@@ -153,7 +174,8 @@ class _IncrementalWhitening:
         return self
 
     def fit(self, X):
-        for attr in [a for a in vars(self) if a.endswith("_")]:
+        for attr in [a for a in vars(self) if a.endswith("_")
+                     or a in getattr(self, "_transient", ())]:
             delattr(self, attr)
         return self.partial_fit(X)
 

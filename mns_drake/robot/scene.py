@@ -259,6 +259,9 @@ class Scene:
     desired_state: dict      # robot name -> InputPort [q; v] (40), not twin
     q_sensed: dict           # robot name -> OutputPort q (20)
     cameras: dict            # view name -> rgba image OutputPort
+    # View name -> label image OutputPort (each pixel the index of the body
+    # it shows); only views rendered by a camera of their own.
+    label_images: dict = dataclasses.field(default_factory=dict)
 
     def SetPositions(self, root_context, name: str, q: np.ndarray) -> None:
         """Sets robot ``name``'s joint positions (ROBOTIS order, its own
@@ -432,11 +435,12 @@ def AddMirrorScene(builder: DiagramBuilder, *, plant_config:
         builder.Connect(to_pose.get_output_port(),
                         scene_graph.get_source_pose_port(plant.get_source_id()))
 
-    cameras = _add_cameras(builder, plant, scene_graph, camera, perspectives,
-                           observer=instances["observer"],
-                           target=[2 * mirror_distance_m, 0, CHEST_HEIGHT_M])
+    cameras, label_images = _add_cameras(
+        builder, plant, scene_graph, camera, perspectives,
+        observer=instances["observer"],
+        target=[2 * mirror_distance_m, 0, CHEST_HEIGHT_M])
     return Scene(plant, scene_graph, motion, instances, maps, desired_state,
-                 q_sensed, cameras)
+                 q_sensed, cameras, label_images)
 
 
 def _position_start(plant, instance) -> int:
@@ -446,9 +450,10 @@ def _position_start(plant, instance) -> int:
 
 
 def _add_cameras(builder, plant, scene_graph, camera, perspectives, *,
-                 observer, target) -> dict:
-    """The head camera "v0" on the observer's head, then each perspective."""
-    cameras = {}
+                 observer, target) -> tuple[dict, dict]:
+    """The head camera "v0" on the observer's head, then each perspective:
+    {view: colour image port}, {view: label image port}."""
+    cameras, labels = {}, {}
     head = plant.GetBodyByName("head", observer)
     mount = plant.GetJointByName("head_camera_mount", observer)
     X_HC = mount.frame_on_parent().GetFixedPoseInBodyFrame()
@@ -469,6 +474,7 @@ def _add_cameras(builder, plant, scene_graph, camera, perspectives, *,
         builder.Connect(scene_graph.get_query_output_port(),
                         sensor.query_object_input_port())
         cameras[name] = sensor.color_image_output_port()
+        labels[name] = sensor.label_image_output_port()
     for p in perspectives:
         if p.kind == "image_rotation":
             rotation = builder.AddNamedSystem(f"camera_{p.name}", ImageRotation(
@@ -477,4 +483,4 @@ def _add_cameras(builder, plant, scene_graph, camera, perspectives, *,
             builder.Connect(cameras["v0"], rotation.get_input_port())
             cameras[p.name] = rotation.get_output_port()
     return {name: cameras[name]
-            for name in ["v0"] + [p.name for p in perspectives]}
+            for name in ["v0"] + [p.name for p in perspectives]}, labels

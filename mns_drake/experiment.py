@@ -426,7 +426,9 @@ def _recall_table(records, truth, class_of, names, *, trained: bool):
         outcomes.append((g, r, recalled))
     return {"trained": trained, "trials": len(truth), "correct": correct,
             "recall_rate_pct": 100.0 * correct / max(len(truth), 1),
-            "failed": failed, "recalls": len(records)}, confusion, outcomes
+            "failed": failed, "recalls": len(records),
+            "confusion": {label: dict(row) for label, row in
+                          confusion.items()}}, confusion, outcomes
 
 
 def _merge_confusion(total: dict, confusion: dict) -> None:
@@ -488,7 +490,7 @@ def score_recall(mns: MnsDiagram, context, scenario, learned, names,
             per_view[view] = {"trained": view in trained,
                               "trials": len(truth), "correct": 0,
                               "recall_rate_pct": 0.0, "failed": len(truth),
-                              "recalls": 0}
+                              "recalls": 0, "confusion": {}}
     per_view["v0"], conf, outcomes_v0 = _recall_table(
         pf_state.recalls["v0"], truth, pf_class, names, trained=True)
     _merge_confusion(confusion, conf)

@@ -165,8 +165,10 @@ class STSp:
     # frame is learned at once). The SVD update dominates STSp's cost:
     # blocks of 20 frames instead of 10 halve it, and the default run's
     # tables stayed within 0.1 % (babbling 159 -> 127 s wall). With the
-    # valley split, blocks of 40 kept them within 0.1 % again, recall the
-    # same (blocks of 30 before it cost v3 and v6 1.3 %).
+    # valley split, blocks of 40 kept them within 0.1 % again and every
+    # recall rate (the one change: v3 takes the RLAF90 it cannot see for
+    # its lower instead of failing); blocks of 30 before it cost v3 and v6
+    # 1.3 %.
     warm_up_frames: int = 150
     block_frames: int = 40
     # Segmentation (Eq 13; the rule is in learning/segmentation.py): a

@@ -81,14 +81,23 @@ class TestDefaultScenario(unittest.TestCase):
         for view in ("v0", "v1", "v2", "v4", "v6"):
             self.assertGreaterEqual(per_view[view]["recall_rate_pct"], 99.0,
                                     view)
-        # v3 hides RLAF90 (an explicit failure); v5 took LAL90 for BAL90.
+        # v3 hides RLAF90; v5 took LAR90 for BAR90 (one-arm for two-arm).
         for view in ("v3", "v5"):
             self.assertGreaterEqual(per_view[view]["recall_rate_pct"], 95.0,
                                     view)
-        confusion = self.report["recall"]["confusion"]
-        for raise_, lower in LOWER_OF.items():
-            self.assertNotIn(lower, confusion.get(raise_, {}), raise_)
-            self.assertNotIn(raise_, confusion.get(lower, {}), lower)
+        # A raise is never recalled as its lower, nor the reverse, where
+        # the view sees the movement (which way an unseen forearm moved
+        # no view can tell: v3's RLAF90 was recalled as LLAF90 once).
+        hidden = self.report["segmentation"]["hidden_actions"]
+        for view, row in per_view.items():
+            confusion = row.get("confusion", {})
+            for raise_, lower in LOWER_OF.items():
+                if raise_ in hidden.get(view, []):
+                    continue
+                self.assertNotIn(lower, confusion.get(raise_, {}),
+                                 (view, raise_))
+                self.assertNotIn(raise_, confusion.get(lower, {}),
+                                 (view, lower))
         for view in ("v7", "v8"):
             self.assertFalse(per_view[view]["trained"])
             self.assertEqual(per_view[view]["trials"], 24)

@@ -5,6 +5,7 @@ unit-variance signals) up to the sign of each feature, for features whose
 slowness is well separated from the next.
 """
 
+import copy
 import unittest
 
 import numpy as np
@@ -32,6 +33,26 @@ def assert_same_up_to_sign(test, A, B, atol):
         sign = np.sign(A[:, j] @ B[:, j])
         np.testing.assert_allclose(A[:, j], sign * B[:, j], atol=atol,
                                    err_msg=f"feature {j}")
+
+
+class TestCopies(unittest.TestCase):
+    def test_a_shallow_copy_is_a_snapshot(self):
+        # STSp copies a model shallowly before it learns (copy on write):
+        # learning must rebind the learned arrays, never write into them.
+        X, _ = wiskott_signal()
+        for model in (IncrementalKernelSFA(n_components=2, gamma=0.5),
+                      IncrementalLinearSFA(n_components=2),
+                      IncrementalPCA(n_components=2)):
+            model.partial_fit(X[:60])
+            snapshot = copy.copy(model)
+            saved = {k: np.array(v) for k, v in vars(model).items()
+                     if isinstance(v, np.ndarray)}
+            model.partial_fit(X[60:200])
+            for key, value in saved.items():
+                np.testing.assert_array_equal(getattr(snapshot, key), value,
+                                              err_msg=key)
+            self.assertNotEqual(snapshot.n_samples_seen_,
+                                model.n_samples_seen_)
 
 
 class TestSvdUpdate(unittest.TestCase):

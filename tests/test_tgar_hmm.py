@@ -1,6 +1,7 @@
 """TGARM, the scaled HMM against hmmlearn, TGAR-HMM and motor classes."""
 
 import unittest
+import warnings
 
 import numpy as np
 from hmmlearn.hmm import GaussianHMM
@@ -78,6 +79,20 @@ class TestScaledHMMAgainstHmmlearn(unittest.TestCase):
                                                      algorithm="viterbi")
         np.testing.assert_array_equal(path, ref_path)
         self.assertAlmostEqual(logp / ref_logp, 1.0, delta=1e-9)
+
+    def test_a_beta_that_would_overflow_gives_no_path_not_nan(self):
+        # State 1 is reached at t = 0 with a denormal alpha (b = e^-722):
+        # the scaled beta divides by a scale of 1e-167 and overflows.
+        log_b = np.array([[0.0, -721.555], [-384.614, 0.0],
+                          [-1176.808, -227.531]])
+        A = np.array([[1.0, 0.0], [0.998, 0.002]])
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            post = forward_backward(log_b, np.array([0.5, 0.5]), A)
+            pi, A_new, _ = baum_welch_step(log_b, np.array([0.5, 0.5]), A)
+        self.assertEqual(post.log_likelihood, -np.inf)
+        self.assertTrue(np.all(np.isfinite(post.gamma)))
+        np.testing.assert_array_equal(A_new, A)
 
 
 class TestTGARM(unittest.TestCase):

@@ -40,6 +40,12 @@ from mns_drake.learning.segmentation import ZETA_CAP, SlowFeatureSegmenter
 # Neighbours of its own value an impulse may have (see preprocess).
 _IMPULSE_NEIGHBOURS = 2
 
+# A 320 x 240 frame is too small to split across threads: OpenCV's pool
+# only waits on cores the renderer keeps busy (single-threaded, the grey
+# conversion and downsampling cost a fifth less over 30 s of the default
+# babbling).
+cv2.setNumThreads(1)
+
 
 def make_feature_model(config):
     """The feature block named by ``config.features`` (an ``STSp``

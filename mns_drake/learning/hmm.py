@@ -40,12 +40,19 @@ def forward_backward(log_b, pi, A) -> Posteriors:
     if np.any(c < 1e-200):
         return Posteriors(-np.inf, np.zeros((T, n)), np.zeros((n, n)))
     beta[T - 1] = 1.0
-    for t in range(T - 2, -1, -1):
-        beta[t] = (A @ (b[t + 1] * beta[t + 1])) / c[t + 1]
-    gamma = alpha * beta
     xi_sum = np.zeros((n, n))
-    for t in range(T - 1):
-        xi_sum += A * np.outer(alpha[t], b[t + 1] * beta[t + 1]) / c[t + 1]
+    # A scaled beta is bounded only where alpha is not (numerically) zero:
+    # a state reached with a denormal alpha can overflow it. Such a pass
+    # is treated as a sequence with no path too.
+    with np.errstate(over="ignore", invalid="ignore"):
+        for t in range(T - 2, -1, -1):
+            beta[t] = (A @ (b[t + 1] * beta[t + 1])) / c[t + 1]
+        gamma = alpha * beta
+        for t in range(T - 1):
+            xi_sum += A * np.outer(alpha[t], b[t + 1] * beta[t + 1]) / \
+                c[t + 1]
+    if not (np.all(np.isfinite(gamma)) and np.all(np.isfinite(xi_sum))):
+        return Posteriors(-np.inf, np.zeros((T, n)), np.zeros((n, n)))
     return Posteriors(float(np.sum(np.log(c)) + shift.sum()), gamma, xi_sum)
 
 

@@ -109,7 +109,10 @@ class _IncrementalWhitening:
     """The shared machinery: expansion, incremental whitening, derivatives.
 
     Subclasses define ``_expand`` (frames -> expanded vectors z, Eq 7's
-    z = h(x)) and may grow the expansion as they learn.
+    z = h(x)) and may grow the expansion as they learn. Learning rebinds
+    the learned attributes and never writes into their arrays, so a
+    shallow copy is a snapshot that later learning leaves alone (STSp's
+    copy on write relies on it).
     """
 
     def __init__(self, *, n_components=8, whiten_tol=1e-3, max_rank=None):
@@ -311,13 +314,18 @@ class IncrementalKernelSFA(_IncrementalWhitening):
     _transient = ("_row_cache", "_dictionary_sq")
     _ROW_CACHE_SIZE = 64
 
+    def __copy__(self):
+        other = self.__class__.__new__(self.__class__)
+        for key, value in vars(self).items():
+            setattr(other, key, dict(value) if key in self._transient
+                    and isinstance(value, dict) else value)
+        return other
+
     def __deepcopy__(self, memo):
         other = copy.copy(self)
         for key, value in vars(self).items():
             if key not in self._transient:
                 setattr(other, key, copy.deepcopy(value, memo))
-            elif isinstance(value, dict):
-                setattr(other, key, dict(value))
         return other
 
     def _rbf(self, d2):

@@ -319,7 +319,10 @@ class SlowFeatureSegmenter:
             self.block_frames
         if self.pending_ and (len(self.pending_) >= block or novel):
             if getattr(self, "_model_shared", False):
-                self.model = copy.deepcopy(self.model)
+                # Shallow: learning rebinds the model's arrays, never
+                # writes into them, so the 2 MB model need not be copied
+                # at every update.
+                self.model = copy.copy(self.model)
                 self._model_shared = False
             self.model.partial_fit(np.array(self.pending_))
             self.pending_ = []

@@ -95,7 +95,7 @@ class F5State:
             maps = [m.map_ for m in self.repertoire.classes_]
             self.stacked = (
                 np.concatenate([m.means_ for m in maps]),
-                np.concatenate([np.linalg.inv(m.cholesky_) for m in maps]),
+                np.concatenate([m._cholesky_inv() for m in maps]),
                 np.concatenate([m._half_logdet() for m in maps]))
         return self.stacked
 

@@ -63,8 +63,8 @@ def update_centered_svd(U, s, mean, n, Z, *, max_rank=None):
     if n > 0:
         B = np.column_stack([B, np.sqrt(n * nB / (n + nB)) * (mu_B - mean)])
     mean_new = (n * mean + nB * mu_B) / (n + nB) if n > 0 else mu_B
+    proj = U.T @ B
     if U.shape[1] == U.shape[0] > 0:
-        proj = U.T @ B
         core = proj @ proj.T
         core[np.diag_indices_from(core)] += s * s
         w, V = np.linalg.eigh(core)
@@ -75,7 +75,6 @@ def update_centered_svd(U, s, mean, n, Z, *, max_rank=None):
         if max_rank is not None:
             keep[max_rank:] = False
         return U @ V[:, keep], np.sqrt(w[keep]), mean_new, n + nB
-    proj = U.T @ B
     resid = B - U @ proj
     again = U.T @ resid
     resid -= U @ again

@@ -124,6 +124,11 @@ class TGARM:
         return np.sum(np.log(np.diagonal(self.cholesky_, axis1=1, axis2=2)),
                       axis=1)
 
+    def _cholesky_inv(self) -> np.ndarray:
+        """L_j^-1 of every node's Cholesky factor (Eq 14 through products,
+        see ``gaussian_log_likelihoods``)."""
+        return np.linalg.inv(self.cholesky_)
+
     def log_likelihood(self, o) -> np.ndarray:
         """log p(o | j) of Eq 14 for every node."""
         return self.log_likelihoods(np.asarray(o, float)[None])[0]
@@ -133,8 +138,8 @@ class TGARM:
         (T x n) at once: F5 classifies each segment against every node of
         every class."""
         return gaussian_log_likelihoods(
-            np.asarray(O, float), self.means_,
-            np.linalg.inv(self.cholesky_), self._half_logdet())
+            np.asarray(O, float), self.means_, self._cholesky_inv(),
+            self._half_logdet())
 
     def match(self, o) -> np.ndarray:
         """The match function of Eq 15 for every node."""

@@ -42,14 +42,15 @@ def main() -> None:
     else:
         simulator = experiment.make_simulator(BuildMnsDiagram(
             scenario=scenario, schedule=schedule))
-    simulator.Initialize()
-    simulator.AdvanceTo(args.start)
-    profile = cProfile.Profile()
-    t0 = time.perf_counter()
-    profile.enable()
-    simulator.AdvanceTo(args.start + args.seconds)
-    profile.disable()
-    wall = time.perf_counter() - t0
+    with experiment.single_threaded_blas():
+        simulator.Initialize()
+        simulator.AdvanceTo(args.start)
+        profile = cProfile.Profile()
+        t0 = time.perf_counter()
+        profile.enable()
+        simulator.AdvanceTo(args.start + args.seconds)
+        profile.disable()
+        wall = time.perf_counter() - t0
     print(f"{args.seconds} s simulated in {wall:.1f} s wall (profiled): "
           f"real time {args.seconds / wall:.2f}")
     pstats.Stats(profile).sort_stats("tottime").print_stats(args.top)

@@ -19,6 +19,8 @@ are noisy):
   100).
 - TGAR-HMM: a full Baum-Welch refit with hmmlearn (same number of states,
   all sequences) over one incremental update (reported).
+
+Everything runs with BLAS on one thread, as ``experiment.simulate`` does.
 """
 
 from __future__ import annotations
@@ -170,6 +172,12 @@ def tgar_hmm_against_hmmlearn(n_sequences=20):
 
 
 def main(argv=None):
+    # Everything timed runs as a simulation does: BLAS on one thread.
+    with experiment.single_threaded_blas():
+        _main(argv)
+
+
+def _main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", choices=("quick", "default"),
                         default="default")

@@ -1,7 +1,7 @@
 # The full model (the built-in default scenario, spelled out): the head
 # camera v0 plus six trained perspective cameras around the demonstrator
 # and two never trained (recall only), every Table 1 action babbled three
-# times, associated once and recalled once.
+# times, associated twice and recalled once.
 random_seed: 0
 robot:
   motion: pd            # pd | kinematic
@@ -66,7 +66,7 @@ f5:
   sweep_vigilance: [0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95]
 association:            # babbling again, STSp and F5 frozen
   actions: []           # [] = the babbling's
-  repetitions: 1
+  repetitions: 2
   duration_range_s: [1.0, 2.0]
   pause_range_s: [0.6, 1.0]
   fluid_probability: 0.0

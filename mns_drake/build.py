@@ -180,6 +180,16 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         builder.Connect(image_port, area.get_input_port())
         return area
 
+    # The foreground share first: it has every camera render ahead of the
+    # areas (see ForegroundShare).
+    views = list(scene.cameras)
+    share = builder.AddNamedSystem("foreground_share", ForegroundShare(
+        views, width=scenario.camera.width, height=scenario.camera.height,
+        background_rgba=scenario.camera.background.rgba, period=period,
+        stride=max(1, round(SHARE_PERIOD_S / period))))
+    for i, view in enumerate(views):
+        builder.Connect(scene.cameras[view], share.get_input_port(i))
+
     stsp = {view: add_stsp(view, port, seen_through[view])
             for view, port in scene.cameras.items()}
     if phase == "recall":
@@ -255,13 +265,6 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                         scene.desired_state["observer"])
 
     # Add the loggers, sampled at the camera rate.
-    views = list(scene.cameras)
-    share = builder.AddNamedSystem("foreground_share", ForegroundShare(
-        views, width=scenario.camera.width, height=scenario.camera.height,
-        background_rgba=scenario.camera.background.rgba, period=period,
-        stride=max(1, round(SHARE_PERIOD_S / period))))
-    for i, view in enumerate(views):
-        builder.Connect(scene.cameras[view], share.get_input_port(i))
     signals = {
         "observer.q_sensed": scene.q_sensed["observer"],
         f"{demonstrator}.q_sensed": scene.q_sensed[demonstrator],

@@ -1,10 +1,14 @@
-"""The experiment: body babbling in front of the mirror, then its report.
+"""The experiment: babbling before the mirror, association, recall; the report.
 
-``run(scenario=..., out_dir=...)`` draws the babbling schedule from the
-scenario's seed, simulates the observer and its mirror twin while every
-camera renders, recovers the ground-truth primitives from the sensed joint
-angles, and writes the run's files. The brain areas and the recall phase
-join as their issues land.
+``run(scenario=..., out_dir=...)`` draws each phase's schedule from the
+scenario's seed and simulates its diagram: the observer babbles before its
+mirror twin while every camera renders (STSp and F5 learn), babbles again
+with both frozen (PF, STSa and AIP learn), then watches a partner from
+every perspective and imitates it. Each phase is scored against the
+ground-truth primitives recovered from the sensed joint angles, and the
+run's files are written (``report.json``, ``report.md``, figures,
+recordings, diagrams, ``model.npz``). ``recall_only`` is the recall phase
+on a saved model.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ import tqdm
 from pydrake.common.yaml import yaml_dump_typed
 from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
+from threadpoolctl import threadpool_limits
 
 from mns_drake.build import BuildMnsDiagram, Learned, MnsDiagram
 from mns_drake.areas.f5 import make_repertoire
@@ -83,9 +88,21 @@ def make_simulator(mns: MnsDiagram) -> Simulator:
     return simulator
 
 
+def single_threaded_blas():
+    """A context in which BLAS runs on one thread, as a simulation should:
+    the areas' linear algebra is on matrices of at most a few hundred rows,
+    too small to split, and a second BLAS thread only contends with the
+    renderer's. Over 10 s of the default babbling with another process
+    on the second core, the eigen-decompositions of Inc-KSFA took 5.9 s
+    on two threads and 0.14 s on one."""
+    return threadpool_limits(limits=1, user_api="blas")
+
+
+@threadpool_limits.wrap(limits=1, user_api="blas")
 def simulate(mns: MnsDiagram, *, snapshot_times=(), record: bool = True,
              realtime_rate: float = 0.0, progress: bool = False):
-    """Simulates ``mns`` over its schedule.
+    """Simulates ``mns`` over its schedule (BLAS on one thread: see
+    ``single_threaded_blas``).
 
     Returns the root context and, per snapshot time, every camera's image
     (view -> H x W x 3 uint8 RGB). With ``progress``, a progress bar on
@@ -352,6 +369,10 @@ def report_markdown(report: dict) -> str:
                       f"{len(association['stsa']['per_stream'])} views "
                       f"({association['stsa']['visual_classes']} visual "
                       f"classes, {association['stsa']['units']} units)"
+                      if "stsa" in association else "") + ". Episodes of one "
+                  "primitive joined into one sequence: PF "
+                  f"{association['pf'].get('episodes_joined', 0)}" + (
+                      f", STSa {association['stsa'].get('episodes_joined', 0)}"
                       if "stsa" in association else "") + "."]
     recall = report.get("recall")
     if recall:
@@ -359,12 +380,14 @@ def report_markdown(report: dict) -> str:
                   "Per view: the partner's primitives whose recalled motor "
                   "class is the true action (self view: PF; others: STSa -> "
                   "AIP).", "",
-                  "| view | trained | trials | correct | failed | recall % |",
-                  "|---|---|---|---|---|---|"]
+                  "| view | trained | trials | correct | failed | recall % "
+                  "| recalls of joined episodes |",
+                  "|---|---|---|---|---|---|---|"]
         for view, v in recall["per_view"].items():
             lines.append(f"| {view} | {'yes' if v['trained'] else 'no'} | "
                          f"{v['trials']} | {v['correct']} | {v['failed']} | "
-                         f"{v['recall_rate_pct']:.1f} |")
+                         f"{v['recall_rate_pct']:.1f} | "
+                         f"{v.get('joined_recalls', 0)} |")
         lines += ["", f"Overall (trained views): {recall['overall_pct']:.1f}"
                   " %.", "", "Noise (self view, Fig 15):", "",
                   "| salt and pepper | median filter | recall % |",
@@ -427,6 +450,7 @@ def _recall_table(records, truth, class_of, names, *, trained: bool):
     return {"trained": trained, "trials": len(truth), "correct": correct,
             "recall_rate_pct": 100.0 * correct / max(len(truth), 1),
             "failed": failed, "recalls": len(records),
+            "joined_recalls": sum(r.episodes > 1 for r in records),
             "confusion": {label: dict(row) for label, row in
                           confusion.items()}}, confusion, outcomes
 
@@ -490,7 +514,8 @@ def score_recall(mns: MnsDiagram, context, scenario, learned, names,
             per_view[view] = {"trained": view in trained,
                               "trials": len(truth), "correct": 0,
                               "recall_rate_pct": 0.0, "failed": len(truth),
-                              "recalls": 0, "confusion": {}}
+                              "recalls": 0, "joined_recalls": 0,
+                              "confusion": {}}
     per_view["v0"], conf, outcomes_v0 = _recall_table(
         pf_state.recalls["v0"], truth, pf_class, names, trained=True)
     _merge_confusion(confusion, conf)
@@ -839,6 +864,7 @@ def score_association(mns: MnsDiagram, context, scenario) -> dict:
             per_stream[stream] = per_stream.get(stream, 0) + 1
         return {"pairs_learned": len(state.learned),
                 "per_stream": per_stream, "unpaired": state.unpaired,
+                "episodes_joined": state.joined,
                 "visual_classes": len(state.memory.memory_)}
 
     result = {"primitives": len(mns.schedule.primitives),

@@ -267,10 +267,13 @@ class Recall:
 
 
 def _default_association() -> Babbling:
-    # After babbling, the observer babbles each pair once more with its
+    # After babbling, the observer babbles each pair twice more with its
     # slow features frozen: what PF and STSa memorize must be in the
-    # features recall will use (they drift while Inc-KSFA learns).
-    return Babbling(actions=[], repetitions=1, duration_range_s=[1.0, 2.0],
+    # features recall will use (they drift while Inc-KSFA learns). Seen
+    # once, a visual class is one sequence at one speed, and from a profile
+    # a far arm's lower against the same lower with both arms came within
+    # 1 % in resonance (default scenario, v5); twice, 40 %.
+    return Babbling(actions=[], repetitions=2, duration_range_s=[1.0, 2.0],
                     pause_range_s=[0.6, 1.0], fluid_probability=0.0)
 
 

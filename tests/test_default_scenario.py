@@ -77,27 +77,24 @@ class TestDefaultScenario(unittest.TestCase):
                             (view, label, side))
 
     def test_recall(self):
+        # The issue's bar, Table 2: >= 99 % from every trained perspective.
         per_view = self.report["recall"]["per_view"]
-        for view in ("v0", "v1", "v2", "v4", "v6"):
-            self.assertGreaterEqual(per_view[view]["recall_rate_pct"], 99.0,
-                                    view)
-        # v3 hides RLAF90; v5 took LAR90 for BAR90 (one-arm for two-arm).
-        for view in ("v3", "v5"):
-            self.assertGreaterEqual(per_view[view]["recall_rate_pct"], 95.0,
-                                    view)
-        # A raise is never recalled as its lower, nor the reverse, where
-        # the view sees the movement (which way an unseen forearm moved
-        # no view can tell: v3's RLAF90 was recalled as LLAF90 once).
-        hidden = self.report["segmentation"]["hidden_actions"]
+        for view, row in per_view.items():
+            if row["trained"]:
+                self.assertGreaterEqual(row["recall_rate_pct"], 99.0, view)
+        # A raise is never recalled as its lower, nor the reverse.
         for view, row in per_view.items():
             confusion = row.get("confusion", {})
             for raise_, lower in LOWER_OF.items():
-                if raise_ in hidden.get(view, []):
-                    continue
                 self.assertNotIn(lower, confusion.get(raise_, {}),
                                  (view, raise_))
                 self.assertNotIn(raise_, confusion.get(lower, {}),
                                  (view, lower))
+        # Each view's visual classes hold both associated babbles of every
+        # primitive, a primitive seen in two episodes joined into one.
+        stsa = self.report["association"]["stsa"]
+        self.assertEqual(stsa["per_stream"], {v: 48 for v in (
+            "v0", "v1", "v2", "v3", "v4", "v5", "v6")})
         for view in ("v7", "v8"):
             self.assertFalse(per_view[view]["trained"])
             self.assertEqual(per_view[view]["trials"], 24)

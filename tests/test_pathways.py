@@ -3,8 +3,8 @@
 A synthetic source plays what STSp and F5 would report: per view, slow
 features along each primitive's path (each view sees them through its own
 linear map: STSp is view-dependent) and segments found a few frames after
-they end (each view cuts them a little differently), and F5's motor
-segments.
+they end (each view cuts them a little differently, and may see a
+primitive as two episodes), and F5's motor segments.
 """
 
 import unittest
@@ -37,20 +37,26 @@ def make_plan(order, durations, pause=12):
     return plan
 
 
+SPLIT_GAP = 6   # frames a split primitive's two episodes are apart
+
+
 class Source(LeafSystem):
     """Features and segments of ``plan`` for each view; ``shift`` moves a
-    view's cut (frames)."""
+    view's cut (frames); ``split[view]``: the plan's primitives that view
+    sees as two episodes, SPLIT_GAP frames apart half way."""
 
-    def __init__(self, plan, views, shift):
+    def __init__(self, plan, views, shift, split=None):
         super().__init__()
         self._plan, self._shift = plan, shift
+        self._split = split or {}
         for v, map_to in views.items():
             self.DeclareVectorOutputPort(
                 f"features_{v}", N, lambda c, o, M=VIEW_MAPS[map_to]:
                 o.SetFromVector(M @ self.pose(self.frame(c))))
             self.DeclareVectorOutputPort(
                 f"segment_{v}", 3, lambda c, o, v=v: o.SetFromVector(
-                    self.segment(self.frame(c), shift.get(v, 0))))
+                    self.segment(self.frame(c), shift.get(v, 0),
+                                 self._split.get(v, ()))))
         self.DeclareVectorOutputPort(
             "motor_segment", 4, lambda c, o: o.SetFromVector(
                 self.motor(self.frame(c))))
@@ -68,8 +74,16 @@ class Source(LeafSystem):
                 q = start + (3 * s**2 - 2 * s**3) * (end - start)
         return q
 
-    def segment(self, frame, shift):
-        done = [(f + shift, l + shift) for _, f, l in self._plan
+    def segment(self, frame, shift, split=()):
+        episodes = []
+        for k, (_, f, l) in enumerate(self._plan):
+            if k in split:
+                middle = (f + l) // 2
+                episodes += [(f, middle - SPLIT_GAP // 2),
+                             (middle + SPLIT_GAP // 2, l)]
+            else:
+                episodes.append((f, l))
+        done = [(f + shift, l + shift) for f, l in episodes
                 if l + shift + 3 <= frame]
         return [len(done), *(done[-1] if done else (-1, -1))]
 
@@ -78,9 +92,9 @@ class Source(LeafSystem):
         return [len(done), *(done[-1] if done else (-1, -1, -1))]
 
 
-def build(plan, *, learning, views, shift, learned=None):
+def build(plan, *, learning, views, shift, learned=None, split=None):
     builder = DiagramBuilder()
-    source = builder.AddSystem(Source(plan, views, shift))
+    source = builder.AddSystem(Source(plan, views, shift, split))
     streams = [Stream(v, v if v in VIEW_MAPS else "v1") for v in views]
     learned = learned or {}
     pf = builder.AddSystem(PF(PFConfig(initial_covariance=3.0),
@@ -118,9 +132,10 @@ class TestPathways(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         babble = make_plan([0, 1, 2, 0, 1, 2], [40, 35, 45, 30, 50, 38])
+        # v1 sees the second primitive (a lower) as two episodes.
         pf, stsa, aip, mine = build(babble, learning=True,
                                     views={"v0": "v0", "v1": "v1"},
-                                    shift={"v1": 2})
+                                    shift={"v1": 2}, split={"v1": {1}})
         cls.pf_state = pf.state(mine(pf))
         cls.stsa_state = stsa.state(mine(stsa))
         cls.learned = {"pf": cls.pf_state.memory,
@@ -145,6 +160,36 @@ class TestPathways(unittest.TestCase):
             self.assertEqual(self.stsa_state.memory.recall_hetero(f"v1:{c}"),
                              u)
             self.assertEqual(self.learned["aip"].recall_hetero(u), c)
+
+    def test_episodes_of_one_primitive_are_one_sequence(self):
+        # v1's two episodes of the first lower pair with one motor segment:
+        # one sequence from the first's start to the second's end.
+        self.assertEqual(self.stsa_state.joined, 1)
+        self.assertEqual(self.stsa_state.memory.memory_["v1:1"].n_sequences_,
+                         2)
+        _, first, last = make_plan([0, 1, 2, 0, 1, 2],
+                                   [40, 35, 45, 30, 50, 38])[1]
+        spans = [e[1:3] for e in self.stsa_state.learned
+                 if e[0] == "v1" and e[3] == "v1:1"]
+        self.assertIn((first + 2, last + 2), spans)
+        self.assertEqual(len(self.stsa_state.learned), 12)
+
+    def test_a_primitive_seen_as_two_episodes_is_recalled_once(self):
+        plan = make_plan([0, 1, 2], [44, 40, 36])
+        pf, stsa, aip, mine = build(plan, learning=False,
+                                    views={"v0": "v0", "v1": "v1"},
+                                    shift={}, learned=self.learned,
+                                    split={"v1": {0, 1}})
+        records = stsa.state(mine(stsa)).recalls["v1"]
+        units = self.learned["units"]
+        self.assertEqual([r.response for r in records],
+                         [units[c] for c, _, _ in plan])
+        self.assertEqual([(r.first, r.last, r.episodes) for r in records],
+                         [(f, l, 1 + (k < 2))
+                          for k, (_, f, l) in enumerate(plan)])
+        # The count of recalls is the primitives', not the episodes'.
+        self.assertEqual(aip.GetOutputPort("recall_v1").Eval(
+            mine(aip))[0], len(plan))
 
     def test_recall_of_new_speeds_and_order_from_every_view(self):
         plan = make_plan([2, 0, 1, 0, 1], [30, 55, 28, 44, 36])

@@ -69,6 +69,21 @@ class TestTGARAM(unittest.TestCase):
         self.assertEqual(self.am.recall_auto(sequence([1, 1, 1], [3, 0, 1],
                                                       35))[0], "new")
 
+    def test_rememorize_replaces_one_label_only(self):
+        before = copy.deepcopy(self.am.memory_)
+        halves = [sequence(*self.side, 40)[:20], sequence(*self.side, 40)]
+        self.am.rememorize("side", halves[1:])
+        self.assertEqual(self.am.memory_["side"].n_sequences_, 1)
+        for label in ("up", "down"):
+            np.testing.assert_array_equal(self.am.memory_[label].transmat_,
+                                          before[label].transmat_)
+        # A bad sequence: one clear error, the label's memory kept.
+        kept = copy.deepcopy(self.am.memory_["side"])
+        with self.assertRaisesRegex(ValueError, "rememorize"):
+            self.am.rememorize("side", [halves[0], np.full((5, 3), np.nan)])
+        np.testing.assert_array_equal(self.am.memory_["side"].map_.means_,
+                                      kept.map_.means_)
+
 
 if __name__ == "__main__":
     unittest.main()

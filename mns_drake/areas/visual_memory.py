@@ -16,13 +16,23 @@ stream's segment overlaps F5's latest ``motor_segment`` by at least half
 the shorter of the two, its frames are memorized under the visual class
 ``"<view>:<motor class>"`` and the edge visual class -> response is
 strengthened. A segment that finds no motor segment within
-``pair_timeout_s`` is dropped and counted (``unpaired``).
+``pair_timeout_s`` is dropped and counted (``unpaired``). A view may see
+one primitive as several episodes (an arm passing behind the torso stops
+the image changing half way): the segments of a view that pair with the
+same motor segment are one sequence, the view's frames from the first's
+start to the last's end, and the visual class is learned again from its
+sequences with the joined one in place of its parts
+(``TGARAM.rememorize``; ``joined`` counts them).
 
 Recall. When a stream completes a segment, its frames are recalled
 (``TGARAM.recall_auto``, Algorithm 2, a sequence against each sub-network's
 temporal path) and the visual class's response is the recalled class
 (``recall_hetero``); below the recall match the outcome is an explicit
-failure (-1).
+failure (-1). A segment that begins within ``join_gap_s`` of the one
+before may be the rest of the same primitive: the two are recalled as one
+sequence too, and that reading replaces the previous recall when it
+resonates better than either part alone (a part that failed says nothing
+for the whole); the recall count then stays as it was.
 
 Ports
 -----
@@ -57,19 +67,22 @@ class Stream:
 @dataclasses.dataclass
 class RecallRecord:
     """One recalled primitive: its frames, the visual class recalled (None:
-    failed), the response, the resonance and the sequence itself."""
+    failed), the response, the resonance, the sequence itself and how many
+    of the stream's segments it joins."""
     first: int
     last: int
     label: str | None
     response: int
     score: float
     V: np.ndarray
+    episodes: int = 1
 
 
 @dataclasses.dataclass
 class VisualMemoryState:
     """The learned memory and what the streams are in the middle of.
-    Copies share the TGAR-AM until one learns (copy on write)."""
+    Copies share the TGAR-AM and the learned sequences until one learns
+    (copy on write)."""
     memory: TGARAM
     # Motor class -> response (PF: the class itself; STSa: its unit).
     responses: dict
@@ -84,6 +97,10 @@ class VisualMemoryState:
     learned: list = dataclasses.field(default_factory=list)
     unpaired: int = 0
     recalls: dict = dataclasses.field(default_factory=dict)
+    # Visual class -> [(stream, motor segment's first and last frame),
+    # first frame, last frame, sequence] of each sequence it learned.
+    sequences: dict = dataclasses.field(default_factory=dict)
+    joined: int = 0
 
     def __deepcopy__(self, memo):
         return dataclasses.replace(
@@ -117,13 +134,14 @@ class VisualMemory(LeafSystem):
     def __init__(self, config, *, streams, n_features: int, period: float,
                  learning: bool, memory: TGARAM | None = None,
                  responses: dict | None = None, memory_s: float = 10.0,
-                 pair_timeout_s: float = 3.0):
+                 pair_timeout_s: float = 3.0, join_gap_s: float = 0.5):
         super().__init__()
         self._config = copy.deepcopy(config)
         self.streams = list(streams)
         self.learning = learning
         self._period = period
         self._timeout = int(round(pair_timeout_s / period))
+        self._join_gap = int(round(join_gap_s / period))
         rows = int(round(memory_s / period))
         names = [s.name for s in self.streams]
         self._state_index = self.DeclareAbstractState(Value(
@@ -213,38 +231,71 @@ class VisualMemory(LeafSystem):
             matches = [m for m in st.motor if m[2] >= 0
                        and _overlap(segment, m) >= 0.5]
             if matches:
-                m = max(matches, key=lambda m: _overlap(segment, m))
-                self._learn(st, stream, segment, m[2])
+                self._learn(st, stream, segment, max(
+                    matches, key=lambda m: _overlap(segment, m)))
             elif frame - segment[1] > self._timeout:
                 st.unpaired += 1
             else:
                 still_pending.append(segment)
         st.pending[s] = still_pending
 
-    def _learn(self, st, stream, segment, c):
-        V = self._frames(st, stream.name, *segment)
+    def _learn(self, st, stream, segment, motor):
+        s, (m_first, m_last, c) = stream.name, motor
+        label = f"{stream.feature_view}:{c}"
+        entries = list(st.sequences.get(label, ()))
+        key = (s, m_first, m_last)
+        k = next((i for i, e in enumerate(entries) if e[0] == key), None)
+        first, last = segment
+        if k is not None:
+            # Another episode of a primitive this view has seen already.
+            first, last = min(first, entries[k][1]), max(last, entries[k][2])
+        V = self._frames(st, s, first, last)
         if len(V) < 2:
             st.unpaired += 1
             return
-        label = f"{stream.feature_view}:{c}"
         st.memory = copy.deepcopy(st.memory)
-        st.memory.memorize(V, label)
-        response = self._response(st, c)
-        st.memory.associate(label, response)
-        st.learned.append((stream.name, *segment, label, c, response))
+        if k is None:
+            entries.append((key, first, last, V))
+            st.memory.memorize(V, label)
+            response = self._response(st, c)
+            st.memory.associate(label, response)
+            st.learned.append((s, first, last, label, c, response))
+        else:
+            _, old_first, old_last, _ = entries[k]
+            entries[k] = (key, first, last, V)
+            st.memory.rememorize(label, [e[3] for e in entries])
+            j = st.learned.index(next(
+                e for e in st.learned
+                if e[0] == s and e[1:4] == (old_first, old_last, label)))
+            st.learned[j] = (s, first, last, *st.learned[j][3:])
+            st.joined += 1
+        st.sequences = {**st.sequences, label: entries}
 
     def labels_of(self, memory: TGARAM, feature_view: str) -> list:
         """The visual classes of one view."""
         return [k for k in memory.memory_
                 if k.split(":", 1)[0] == feature_view]
 
-    def _recall(self, st, stream, segment):
-        V = self._frames(st, stream.name, *segment)
+    def _recall_sequence(self, st, stream, first, last) -> RecallRecord:
+        V = self._frames(st, stream.name, first, last)
         label, score = st.memory.recall_auto(
             V, labels=self.labels_of(st.memory, stream.feature_view))
         response = -1
         if label is not FAILED:
             r = st.memory.recall_hetero(label)
             response = -1 if r is FAILED else int(r)
-        st.recalls[stream.name].append(
-            RecallRecord(*segment, label, response, float(score), V))
+        return RecallRecord(first, last, label, response, float(score), V)
+
+    def _recall(self, st, stream, segment):
+        records = st.recalls[stream.name]
+        record = self._recall_sequence(st, stream, *segment)
+        if records and segment[0] - records[-1].last <= self._join_gap:
+            before = records[-1]
+            joined = self._recall_sequence(st, stream, before.first,
+                                           segment[1])
+            if joined.label is not FAILED and joined.score > max(
+                    before.score, record.score):
+                joined.episodes = before.episodes + 1
+                records[-1] = joined
+                return
+        records.append(record)

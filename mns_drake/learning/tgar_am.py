@@ -75,6 +75,19 @@ class TGARAM:
                 covariance_floor=self.covariance_floor)
         self.memory_[label].partial_fit(V)
 
+    def rememorize(self, label, sequences) -> None:
+        """Replaces ``label``'s sub-network by one learned from
+        ``sequences`` in order (e.g. after two of them turned out to be
+        one); every other sub-network is left as it was."""
+        sequences = [np.atleast_2d(np.asarray(V, float)) for V in sequences]
+        if not sequences or any(len(V) < 2 or not np.all(np.isfinite(V))
+                                for V in sequences):
+            raise ValueError("rememorize: each sequence needs >= 2 finite "
+                             "rows")
+        self.memory_.pop(label, None)
+        for V in sequences:
+            self.memorize(V, label)
+
     def associate(self, key, response) -> None:
         """Adds (or strengthens) the edge key class -> response class."""
         responses = self.associations_.setdefault(key, {})

@@ -287,6 +287,13 @@ class ForegroundShare(LeafSystem):
     rendered again (7 % of a default run at 5 Hz). The update fires every
     frame, at STSp's times (a period of stride frames would fall a rounding
     error apart from them), and measures every stride-th.
+
+    Every frame it also reads every camera, so that added to a diagram
+    before the areas (a diagram runs its systems' updates in the order
+    they were added) it has the cameras render back to back and the areas
+    find their frames rendered: interleaved with the areas' work a render
+    cost 2.26 ms of the default babbling's frames, back to back 1.56 ms
+    (the renderer's threads and caches stay warm).
     """
 
     def __init__(self, views, *, width: int, height: int, background_rgba,
@@ -308,18 +315,19 @@ class ForegroundShare(LeafSystem):
         self.DeclareStateOutputPort("foreground_share", self._share)
 
     def _update(self, context, state):
+        images = [port.Eval(context) for port in self._inputs]
         frame = context.get_discrete_state(self._frame).GetAtIndex(0)
         state.get_mutable_discrete_state(self._frame).SetAtIndex(
             0, frame + 1)
         if frame % self._stride == 0:
-            self._measure(context, state)
+            self._measure(context, state, images)
 
-    def _measure(self, context, state):
+    def _measure(self, context, state, images=None):
+        images = images or [port.Eval(context) for port in self._inputs]
         # Every 8th pixel each way: a share, not a mask, is wanted.
         state.get_mutable_discrete_state(self._share).SetFromVector([
-            foreground_share(port.Eval(context).data[::8, ::8],
-                             self._background, self._tolerance)
-            for port in self._inputs])
+            foreground_share(image.data[::8, ::8], self._background,
+                             self._tolerance) for image in images])
 
 
 def foreground_share(rgba: np.ndarray, background_rgb, tolerance=8) -> float:

@@ -186,6 +186,15 @@ class TestPdTracking(unittest.TestCase):
         self.assertLess(err.max(), 0.05)
         self.assertLess(np.sqrt((err[:, ARM_INDICES] ** 2).mean()), 0.02)
 
+    def test_the_cameras_render_ahead_of_the_areas(self):
+        # A diagram runs its systems' updates in the order they were
+        # added: the foreground share, which reads every camera, first.
+        names = [system.get_name() for system in
+                 self.mns.diagram.GetSystems()]
+        share = names.index("foreground_share")
+        for name in ("stsp_v0", "stsp_v1", "f5"):
+            self.assertLess(share, names.index(name), name)
+
     def test_twin_moves_the_mirrored_joints(self):
         np.testing.assert_allclose(self.q_twin, self.q @ mirror_matrix().T,
                                    atol=1e-3)

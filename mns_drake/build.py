@@ -15,7 +15,8 @@ import fnmatch
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.systems.framework import Diagram, DiagramBuilder, PortDataType
-from pydrake.systems.primitives import LogVectorOutput
+from pydrake.systems.primitives import (
+    LogVectorOutput, Multiplexer, VectorLogSink)
 
 from mns_drake.areas.aip import AIP
 from mns_drake.areas.f5 import F5
@@ -83,13 +84,22 @@ def feature_views(scenario: Scenario) -> dict:
 
 
 @dataclasses.dataclass
+class LoggedSignal:
+    """Where a logged signal's samples are: its logger, and its rows in
+    that logger's data."""
+    logger: VectorLogSink
+    rows: slice
+
+
+@dataclasses.dataclass
 class MnsDiagram:
     """A built diagram and the handles a run needs."""
     diagram: Diagram
     scene: Scene
     schedule: Schedule
     phase: str
-    # Signal name -> logger, sampled at the camera rate.
+    # Signal name -> LoggedSignal (sampled at the camera rate, the
+    # foreground share at its own).
     loggers: dict
     visualizer: MeshcatVisualizer | None
     # View (or noisy stream) name -> its STSp channel.
@@ -120,8 +130,9 @@ class MnsDiagram:
 
     def log(self, root_context, name: str):
         """(times, values frames x n) of logged signal ``name``."""
-        log = self.loggers[name].FindLog(root_context)
-        return log.sample_times().copy(), log.data().T.copy()
+        signal = self.loggers[name]
+        log = signal.logger.FindLog(root_context)
+        return log.sample_times().copy(), log.data()[signal.rows].T.copy()
 
 
 def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
@@ -285,13 +296,29 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                     or port.get_name() in ("significance_ratio",
                                            "smoothed_significance_ratio")):
                 signals[name] = port
-    loggers = {}
+    # One logger per rate, its signals stacked by a multiplexer: a logger
+    # is a system, and the simulator asks every system for its next event
+    # at every 1 ms plant step (the default run logs over 50 ports).
+    rates = {}
     for name, port in signals.items():
+        rate = "foreground share" if name == "cameras.foreground_share" \
+            else "camera rate"
+        rates.setdefault(rate, []).append((name, port))
+    loggers = {}
+    for rate, members in rates.items():
+        mux = builder.AddNamedSystem(f"signals at the {rate}", Multiplexer(
+            [port.size() for _, port in members]))
+        row = 0
+        for i, (name, port) in enumerate(members):
+            builder.Connect(port, mux.get_input_port(i))
+            loggers[name] = slice(row, row + port.size())
+            row += port.size()
         logger = LogVectorOutput(
-            port, builder, publish_period=SHARE_PERIOD_S if name ==
-            "cameras.foreground_share" else period)
-        logger.set_name(f"log[{name}]")
-        loggers[name] = logger
+            mux.get_output_port(), builder, publish_period=SHARE_PERIOD_S
+            if rate == "foreground share" else period)
+        logger.set_name(f"log at the {rate}")
+        for name, _ in members:
+            loggers[name] = LoggedSignal(logger, loggers[name])
 
     # Export what the outside may use.
     for name, port in scene.q_sensed.items():

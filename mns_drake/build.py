@@ -301,24 +301,20 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     # at every 1 ms plant step (the default run logs over 50 ports).
     rates = {}
     for name, port in signals.items():
-        rate = "foreground share" if name == "cameras.foreground_share" \
-            else "camera rate"
-        rates.setdefault(rate, []).append((name, port))
+        rates.setdefault(SHARE_PERIOD_S if name == "cameras.foreground_share"
+                         else period, []).append((name, port))
     loggers = {}
-    for rate, members in rates.items():
-        mux = builder.AddNamedSystem(f"signals at the {rate}", Multiplexer(
-            [port.size() for _, port in members]))
-        row = 0
-        for i, (name, port) in enumerate(members):
+    for publish_period, members in rates.items():
+        sizes = [port.size() for _, port in members]
+        mux = builder.AddNamedSystem(f"signals every {publish_period:.3g} s",
+                                     Multiplexer(sizes))
+        for i, (_, port) in enumerate(members):
             builder.Connect(port, mux.get_input_port(i))
-            loggers[name] = slice(row, row + port.size())
-            row += port.size()
-        logger = LogVectorOutput(
-            mux.get_output_port(), builder, publish_period=SHARE_PERIOD_S
-            if rate == "foreground share" else period)
-        logger.set_name(f"log at the {rate}")
-        for name, _ in members:
-            loggers[name] = LoggedSignal(logger, loggers[name])
+        logger = LogVectorOutput(mux.get_output_port(), builder,
+                                 publish_period=publish_period)
+        logger.set_name(f"log every {publish_period:.3g} s")
+        for (name, _), end, size in zip(members, np.cumsum(sizes), sizes):
+            loggers[name] = LoggedSignal(logger, slice(end - size, end))
 
     # Export what the outside may use.
     for name, port in scene.q_sensed.items():

@@ -88,6 +88,9 @@ def make_simulator(mns: MnsDiagram) -> Simulator:
     return simulator
 
 
+_ONE_BLAS_THREAD = {"limits": 1, "user_api": "blas"}
+
+
 def single_threaded_blas():
     """A context in which BLAS runs on one thread, as a simulation should:
     the areas' linear algebra is on matrices of at most a few hundred rows,
@@ -95,10 +98,10 @@ def single_threaded_blas():
     renderer's. Over 10 s of the default babbling with another process
     on the second core, the eigen-decompositions of Inc-KSFA took 5.9 s
     on two threads and 0.14 s on one."""
-    return threadpool_limits(limits=1, user_api="blas")
+    return threadpool_limits(**_ONE_BLAS_THREAD)
 
 
-@threadpool_limits.wrap(limits=1, user_api="blas")
+@threadpool_limits.wrap(**_ONE_BLAS_THREAD)
 def simulate(mns: MnsDiagram, *, snapshot_times=(), record: bool = True,
              realtime_rate: float = 0.0, progress: bool = False):
     """Simulates ``mns`` over its schedule (BLAS on one thread: see

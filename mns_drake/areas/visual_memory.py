@@ -98,7 +98,8 @@ class VisualMemoryState:
     unpaired: int = 0
     recalls: dict = dataclasses.field(default_factory=dict)
     # Visual class -> [(stream, motor segment's first and last frame),
-    # first frame, last frame, sequence] of each sequence it learned.
+    # first frame, last frame, sequence, its row in ``learned``] of each
+    # sequence it learned.
     sequences: dict = dataclasses.field(default_factory=dict)
     joined: int = 0
 
@@ -255,18 +256,15 @@ class VisualMemory(LeafSystem):
             return
         st.memory = copy.deepcopy(st.memory)
         if k is None:
-            entries.append((key, first, last, V))
+            entries.append((key, first, last, V, len(st.learned)))
             st.memory.memorize(V, label)
             response = self._response(st, c)
             st.memory.associate(label, response)
             st.learned.append((s, first, last, label, c, response))
         else:
-            _, old_first, old_last, _ = entries[k]
-            entries[k] = (key, first, last, V)
+            j = entries[k][4]
+            entries[k] = (key, first, last, V, j)
             st.memory.rememorize(label, [e[3] for e in entries])
-            j = st.learned.index(next(
-                e for e in st.learned
-                if e[0] == s and e[1:4] == (old_first, old_last, label)))
             st.learned[j] = (s, first, last, *st.learned[j][3:])
             st.joined += 1
         st.sequences = {**st.sequences, label: entries}

@@ -315,19 +315,20 @@ class ForegroundShare(LeafSystem):
         self.DeclareStateOutputPort("foreground_share", self._share)
 
     def _update(self, context, state):
-        images = [port.Eval(context) for port in self._inputs]
+        for port in self._inputs:
+            port.Eval(context)         # renders it (see the class)
         frame = context.get_discrete_state(self._frame).GetAtIndex(0)
         state.get_mutable_discrete_state(self._frame).SetAtIndex(
             0, frame + 1)
         if frame % self._stride == 0:
-            self._measure(context, state, images)
+            self._measure(context, state)
 
-    def _measure(self, context, state, images=None):
-        images = images or [port.Eval(context) for port in self._inputs]
+    def _measure(self, context, state):
         # Every 8th pixel each way: a share, not a mask, is wanted.
         state.get_mutable_discrete_state(self._share).SetFromVector([
-            foreground_share(image.data[::8, ::8], self._background,
-                             self._tolerance) for image in images])
+            foreground_share(port.Eval(context).data[::8, ::8],
+                             self._background, self._tolerance)
+            for port in self._inputs])
 
 
 def foreground_share(rgba: np.ndarray, background_rgb, tolerance=8) -> float:

@@ -73,18 +73,25 @@ def sinks_simulator(scenario, schedule) -> Simulator:
     cameras only), posed where ``schedule`` starts."""
     builder = DiagramBuilder()
     r = scenario.robot
+    trained = [p for p in scenario.perspectives if p.trained]
+    # The same cameras as the brain's diagram, the moving ones of
+    # viewpoint variety included.
     scene = AddMirrorScene(
         builder, plant_config=scenario.plant, motion=r.motion, kp=r.kp,
         kd=r.kd, mirror_distance_m=r.mirror_distance_m, demonstrator="twin",
-        camera=scenario.camera,
-        perspectives=[p for p in scenario.perspectives if p.trained])
+        camera=scenario.camera, perspectives=trained,
+        moving=[p.name for p in trained if p.kind == "camera"]
+        if scenario.viewpoint_variety.active("babbling") else (),
+        variety=scenario.viewpoint_variety,
+        seed=[scenario.random_seed, 4, 0])
     babbling = builder.AddSystem(MotorBabbling(schedule))
     builder.Connect(babbling.get_output_port(), scene.desired_state[
         "observer"])
     c = scenario.camera
-    sink = builder.AddSystem(CameraSink(len(scene.cameras), c.width,
-                                        c.height, 1.0 / c.fps))
-    for i, port in enumerate(scene.cameras.values()):
+    ports = [*scene.cameras.values(), *scene.moving_cameras.values()]
+    sink = builder.AddSystem(CameraSink(len(ports), c.width, c.height,
+                                        1.0 / c.fps))
+    for i, port in enumerate(ports):
         builder.Connect(port, sink.get_input_port(i))
     simulator = Simulator(builder.Build())
     q0, _ = schedule.desired_state(0.0)

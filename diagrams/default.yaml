@@ -1,6 +1,7 @@
 # The full model (the built-in default scenario, spelled out): the head
 # camera v0 plus six trained perspective cameras around the demonstrator
-# and two never trained (recall only), every Table 1 action babbled three
+# and five never trained (recall only: two between trained cameras, one
+# higher, one farther, one rolled), every Table 1 action babbled three
 # times, associated twice and recalled once.
 random_seed: 0
 robot:
@@ -26,6 +27,16 @@ perspectives:
   - {name: v6, azimuth_deg: 315.0}
   - {name: v7, azimuth_deg: 67.5, trained: false}
   - {name: v8, azimuth_deg: 292.5, trained: false}
+  - {name: v9, azimuth_deg: 45.0, elevation_deg: 25.0, trained: false}
+  - {name: v10, azimuth_deg: 180.0, distance_m: 1.0, trained: false}
+  - {name: v11, azimuth_deg: 315.0, roll_deg: 10.0, trained: false}
+viewpoint_variety:      # moving cameras while babbling (0 = none)
+  phases: [babbling]    # babbling | association
+  azimuth_deg: 20.0
+  elevation_deg: 12.0
+  roll_deg: 0.0
+  distance_scale: [1.0, 1.0]
+  max_dictionary: 500   # STSp's, for a view with a moving camera
 babbling:
   actions: [RAR180, RBAF, RAL180, LBAF, LAR180, RLAF90, LAL180, LLAF90,
             BAR180, RRAF, BAL180, LRAF, LAR90, RRAF90, LAL90, LRAF90,
@@ -39,6 +50,8 @@ stsp:
   image_width: 40
   image_height: 30
   median_filter: 0
+  framing: body         # body | none
+  framing_zoom: 1.0
   n_components: 16
   gamma: 0.2
   max_dictionary: 150

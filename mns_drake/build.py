@@ -22,7 +22,7 @@ from mns_drake.areas.aip import AIP
 from mns_drake.areas.f5 import F5
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
-from mns_drake.areas.stsp import STSp
+from mns_drake.areas.stsp import STSp, make_channel
 from mns_drake.areas.visual_memory import Stream
 from mns_drake.learning.tgar_am import TGARAM
 from mns_drake.learning.tgar_hmm import MotorClasses
@@ -166,7 +166,12 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         builder, plant_config=scenario.plant, motion=robot.motion,
         kp=robot.kp, kd=robot.kd, mirror_distance_m=robot.mirror_distance_m,
         demonstrator=demonstrator, camera=scenario.camera,
-        perspectives=perspectives, urdf=robot.urdf or None)
+        perspectives=perspectives, urdf=robot.urdf or None,
+        moving=[p.name for p in perspectives
+                if p.trained and p.kind == "camera"]
+        if scenario.viewpoint_variety.active(phase) else (),
+        variety=scenario.viewpoint_variety,
+        seed=[scenario.random_seed, 4, PHASES.index(phase)])
 
     # Add the motor commands.
     babbling = builder.AddNamedSystem("motor_babbling",
@@ -185,24 +190,45 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     def add_stsp(name, image_port, channel_of, config=scenario.stsp):
         channel = None if learned is None else \
             learned.stsp[channel_of].frozen_copy()
+        moving = scene.moving_cameras.get(name) if phase == "babbling" \
+            else None
+        if moving is not None:
+            channel = make_channel(
+                config,
+                tolerant_dictionary=scenario.viewpoint_variety.max_dictionary)
         area = builder.AddNamedSystem(f"stsp_{name}", STSp(
             config, width=width, height=height, period=period, view=name,
-            channel=channel))
-        builder.Connect(image_port, area.get_input_port())
+            channel=channel, learning_image=moving is not None))
+        builder.Connect(image_port, area.GetInputPort("rgba_image"))
+        if moving is not None:
+            # Viewpoint variety: the features learn from the moving camera.
+            builder.Connect(moving, area.GetInputPort("learning_image"))
         return area
 
     # The foreground share first: it has every camera render ahead of the
-    # areas (see ForegroundShare).
-    views = list(scene.cameras)
+    # areas (see ForegroundShare); moving cameras come after the views.
+    views = list(scene.cameras) + [f"{v}_moving"
+                                   for v in scene.moving_cameras]
     share = builder.AddNamedSystem("foreground_share", ForegroundShare(
         views, width=scenario.camera.width, height=scenario.camera.height,
         background_rgba=scenario.camera.background.rgba, period=period,
         stride=max(1, round(SHARE_PERIOD_S / period))))
-    for i, view in enumerate(views):
-        builder.Connect(scene.cameras[view], share.get_input_port(i))
+    for i, port in enumerate([*scene.cameras.values(),
+                              *scene.moving_cameras.values()]):
+        builder.Connect(port, share.get_input_port(i))
 
-    stsp = {view: add_stsp(view, port, seen_through[view])
+    # The head camera's frame is read whole (framing_zoom is for the
+    # perspectives, whose cameras may come nearer than the one learned
+    # from; the head camera never moves).
+    head = dataclasses.replace(scenario.stsp, framing_zoom=1.0)
+    stsp = {view: add_stsp(view, port, seen_through[view],
+                           head if view == "v0" else scenario.stsp)
             for view, port in scene.cameras.items()}
+    if phase == "association":
+        # Viewpoint variety: what STSa memorizes is seen by the moving
+        # camera, through the view's own STSp.
+        for view, port in scene.moving_cameras.items():
+            stsp[f"{view}_moving"] = add_stsp(f"{view}_moving", port, view)
     if phase == "recall":
         for k, (name, (density, median)) in enumerate(
                 scenario.noise_streams().items()):
@@ -215,7 +241,7 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                 builder.Connect(image, noise.get_input_port())
                 image = noise.get_output_port()
             stsp[name] = add_stsp(name, image, "v0", dataclasses.replace(
-                scenario.stsp, median_filter=median))
+                head, median_filter=median))
 
     # Add F5: it learns (babbling) or classifies (association) the
     # primitives the self view's STSp finds, and plays what PF recalls.
@@ -233,9 +259,11 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     if phase != "babbling":
         learning = phase == "association"
 
-        def connect_streams(area, streams, segment_of=lambda s: s.name):
+        def connect_streams(area, streams, segment_of=lambda s: s.name,
+                            features_of=lambda s: stsp[s.name].GetOutputPort(
+                                "slow_features")):
             for s in streams:
-                builder.Connect(stsp[s.name].GetOutputPort("slow_features"),
+                builder.Connect(features_of(s),
                                 area.GetInputPort(f"slow_features_{s.name}"))
                 builder.Connect(
                     stsp[segment_of(s)].GetOutputPort("last_segment"),
@@ -254,12 +282,38 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         connect_streams(pf, pf_streams, segment_of=lambda s: "v0")
         if scenario.stsa.enabled:
             views = list(scene.cameras)
-            streams = [Stream(v, seen_through[v]) for v in views]
+            # A view whose STSp has view-tolerant features (viewpoint
+            # variety) is memorized in both sets; what its own classes do
+            # not recall, its view-tolerant ones may.
+            tolerant = {v for v in views if stsp[v].HasOutputPort(
+                "tolerant_slow_features")}
+            streams = []
+            for v in views:
+                if v in tolerant:
+                    streams += [
+                        Stream(v, seen_through[v], fallback=f"{v}_tolerant"),
+                        Stream(f"{v}_tolerant", f"{seen_through[v]}_tolerant",
+                               fallback_only=True)]
+                else:
+                    streams.append(Stream(v, seen_through[v]))
             stsa = builder.AddNamedSystem("stsa", STSa(
                 scenario.stsa, streams=streams, n_features=n, period=period,
                 learning=learning, memory=learned.stsa,
                 responses=learned.stsa_units))
-            connect_streams(stsa, streams)
+            # A view's segments are its fixed camera's; with a moving
+            # camera (association with viewpoint variety) it is what STSa
+            # learns from over those segments.
+            def stsa_features(s):
+                view = s.name.removesuffix("_tolerant")
+                seen = f"{view}_moving" if f"{view}_moving" in stsp else view
+                return stsp[seen].GetOutputPort(
+                    "tolerant_slow_features" if s.fallback_only
+                    else "slow_features")
+
+            connect_streams(stsa, streams,
+                            segment_of=lambda s: s.name.removesuffix(
+                                "_tolerant"),
+                            features_of=stsa_features)
             aip = builder.AddNamedSystem("aip", AIP(
                 streams=views, period=period, learning=learning,
                 memory=learned.aip))

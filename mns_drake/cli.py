@@ -49,6 +49,31 @@ def _parser() -> argparse.ArgumentParser:
         command.add_argument("--meshcat-port", type=int, default=None)
         command.add_argument("--quiet", action="store_true",
                              help="no progress bar")
+    views = commands.add_parser(
+        "views", help="the view-tuning curve of a saved model: recall from "
+                      "cameras all round the demonstrator, and sweeps of "
+                      "elevation, distance and roll")
+    views.add_argument("--model", required=True, metavar="DIR/model.npz",
+                       help="a model written by 'mns-drake run'")
+    views.add_argument("scenarios", nargs="*", metavar="SCENARIO.yaml",
+                       help="scenario files laid over the model's own "
+                            "(e.g. a new recall schedule)")
+    views.add_argument("--out", default="views", metavar="DIR",
+                       help="output folder (default: %(default)s)")
+    views.add_argument("--set", dest="overrides", metavar="YAML",
+                       help="YAML laid over the scenario files")
+    views.add_argument("--step", type=float, default=7.5, metavar="DEG",
+                       help="azimuth step of the ring (default: "
+                            "%(default)s)")
+    views.add_argument("--around", metavar="VIEW",
+                       help="the trained camera the elevation, distance "
+                            "and roll sweeps are around (default: the "
+                            "first at the ring's elevation)")
+    views.add_argument("--batch", type=int, default=24, metavar="N",
+                       help="cameras per simulated diagram (default: "
+                            "%(default)s)")
+    views.add_argument("--quiet", action="store_true",
+                       help="no progress lines")
     compare = commands.add_parser(
         "compare", help="the headline numbers of runs side by side")
     compare.add_argument("runs", nargs="+", metavar="RUN_DIR")
@@ -99,7 +124,7 @@ def main(argv=None) -> int:
         return 0
     try:
         base = None
-        if args.command == "recall":
+        if args.command in ("recall", "views"):
             _, scenario_yaml = load_model(args.model)
             base = (f"{args.model} (its scenario)", scenario_yaml)
         scenario = load_scenario(args.scenarios, overrides=args.overrides,
@@ -109,12 +134,14 @@ def main(argv=None) -> int:
         return 2
     # Imported late: loading the scenario is enough to reject bad input.
     from mns_drake import experiment
-    if args.command == "recall":
+    if args.command in ("recall", "views"):
         try:
             experiment.load_learned(args.model)
         except ModelFileError as e:
             print(f"mns-drake: error: {e}", file=sys.stderr)
             return 2
+    if args.command == "views":
+        return _views(args, scenario)
     meshcat = experiment.make_meshcat(args.meshcat_host, args.meshcat_port)
     if args.meshcat:
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
@@ -126,6 +153,31 @@ def main(argv=None) -> int:
     else:
         report = experiment.recall_only(model_path=args.model, **options)
     print(json.dumps({"out": args.out, "timing": report["timing"]}))
+    return 0
+
+
+def _views(args, scenario) -> int:
+    from mns_drake.views import view_tuning
+    if not 0 < args.step <= 90 or not 360 / args.step == round(
+            360 / args.step):
+        print(f"mns-drake: error: --step {args.step:g} must divide 360 "
+              "degrees and be at most 90", file=sys.stderr)
+        return 2
+    if args.batch < 1:
+        print(f"mns-drake: error: --batch {args.batch} must be >= 1",
+              file=sys.stderr)
+        return 2
+    try:
+        result = view_tuning(model_path=args.model, scenario=scenario,
+                             out_dir=args.out, step_deg=args.step,
+                             around=args.around, batch=args.batch,
+                             progress=not args.quiet)
+    except ValueError as e:
+        print(f"mns-drake: error: {e}", file=sys.stderr)
+        return 2
+    print(json.dumps({"out": args.out,
+                      "half_max_width_deg": result["half_max_width_deg"],
+                      "wall_s": round(result["wall_s"], 1)}))
     return 0
 
 

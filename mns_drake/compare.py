@@ -28,6 +28,13 @@ def _headline(report: dict) -> dict:
             mark = "" if v["trained"] else " (untrained)"
             rows[f"recall %, {view}{mark}"] = f"{v['recall_rate_pct']:.1f}"
         rows["recall %, trained views"] = f"{recall['overall_pct']:.1f}"
+        if recall.get("never_trained"):
+            n = recall["never_trained"]
+            rows["recall %, views never trained (wrong %)"] = \
+                f"{n['recall_pct']:.1f} ({n['wrong_pct']:.1f})"
+        if recall.get("open_set"):
+            rows["never babbled, rejected %"] = \
+                f"{recall['open_set']['rejected_pct']:.1f}"
         for row in report.get("noise", []):
             if row["salt_pepper"] == 0.2:
                 name = "median" if row["denoise"] else "raw"

@@ -30,7 +30,8 @@ from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 from threadpoolctl import threadpool_limits
 
-from mns_drake.build import BuildMnsDiagram, Learned, MnsDiagram
+from mns_drake.build import (
+    BuildMnsDiagram, Learned, MnsDiagram, feature_views)
 from mns_drake.areas.f5 import make_repertoire
 from mns_drake.figures import (
     early_figure, noise_figure, significance_figure, trajectory_figure,
@@ -383,16 +384,30 @@ def report_markdown(report: dict) -> str:
                   "Per view: the partner's primitives whose recalled motor "
                   "class is the true action (self view: PF; others: STSa -> "
                   "AIP).", "",
-                  "| view | trained | trials | correct | failed | recall % "
-                  "| recalls of joined episodes |",
-                  "|---|---|---|---|---|---|---|"]
+                  "| view | trained | trials | correct | wrong | failed | "
+                  "recall % | recalls of joined episodes | never babbled: "
+                  "rejected |",
+                  "|---|---|---|---|---|---|---|---|---|"]
         for view, v in recall["per_view"].items():
+            wrong = v["trials"] - v["correct"] - v["failed"]
+            unknown = (f"{v['unknown_rejected']} / {v['unknown_trials']}"
+                       if v.get("unknown_trials") else "-")
             lines.append(f"| {view} | {'yes' if v['trained'] else 'no'} | "
-                         f"{v['trials']} | {v['correct']} | {v['failed']} | "
-                         f"{v['recall_rate_pct']:.1f} | "
-                         f"{v.get('joined_recalls', 0)} |")
+                         f"{v['trials']} | {v['correct']} | {wrong} | "
+                         f"{v['failed']} | {v['recall_rate_pct']:.1f} | "
+                         f"{v.get('joined_recalls', 0)} | {unknown} |")
         lines += ["", f"Overall (trained views): {recall['overall_pct']:.1f}"
-                  " %.", "", "Noise (self view, Fig 15):", "",
+                  " %."]
+        if recall.get("never_trained"):
+            n = recall["never_trained"]
+            lines += [f"Views never trained ({n['views']}): "
+                      f"{n['recall_pct']:.1f} % right, {n['wrong_pct']:.1f} "
+                      "% wrong (the rest failed explicitly)."]
+        if recall.get("open_set"):
+            lines += ["Primitives never babbled, rejected (failed "
+                      f"explicitly): {recall['open_set']['rejected_pct']:.1f}"
+                      " % over every view."]
+        lines += ["", "Noise (self view, Fig 15):", "",
                   "| salt and pepper | median filter | recall % |",
                   "|---|---|---|"]
         for row in report["noise"]:
@@ -438,21 +453,35 @@ def _best_record(records, g):
 
 def _recall_table(records, truth, class_of, names, *, trained: bool):
     """One stream's recall: per true primitive, the overlapping recall's
-    motor class named by its true action (failed: none or FAILED)."""
-    correct = failed = 0
+    motor class named by its true action (failed: none or FAILED).
+
+    A primitive no motor class is named by was never babbled (the open
+    set): it is counted apart, rejected when its recall failed
+    explicitly, and stays out of the recall rate."""
+    correct = failed = unknown = rejected = 0
+    known = set(names.values())
     confusion = {}      # true label -> Counter of recalled labels
     outcomes = []
     for g in truth:
         r = _best_record(records, g)
         c = class_of(r) if r is not None else -1
         recalled = names.get(c) if c >= 0 else None
-        failed += recalled is None
-        correct += recalled == g.label
+        if g.label in known:
+            failed += recalled is None
+            correct += recalled == g.label
+        else:
+            unknown += 1
+            rejected += recalled is None
         confusion.setdefault(g.label, Counter())[recalled or "FAILED"] += 1
         outcomes.append((g, r, recalled))
-    return {"trained": trained, "trials": len(truth), "correct": correct,
-            "recall_rate_pct": 100.0 * correct / max(len(truth), 1),
-            "failed": failed, "recalls": len(records),
+    trials = len(truth) - unknown
+    return {"trained": trained, "trials": trials, "correct": correct,
+            "recall_rate_pct": 100.0 * correct / max(trials, 1),
+            "failed": failed, "wrong": trials - correct - failed,
+            "unknown_trials": unknown, "unknown_rejected": rejected,
+            "unknown_rejected_pct": 100.0 * rejected / unknown
+            if unknown else None,
+            "recalls": len(records),
             "joined_recalls": sum(r.episodes > 1 for r in records),
             "confusion": {label: dict(row) for label, row in
                           confusion.items()}}, confusion, outcomes
@@ -523,9 +552,31 @@ def score_recall(mns: MnsDiagram, context, scenario, learned, names,
         pf_state.recalls["v0"], truth, pf_class, names, trained=True)
     _merge_confusion(confusion, conf)
     per_view = {v: per_view[v] for v in views}
+    seen_through = feature_views(scenario)
+    for v, row in per_view.items():
+        row["seen_through"] = seen_through.get(v, v)
+
+    def share(rows, key="correct"):
+        return 100.0 * sum(v[key] for v in rows) / max(
+            sum(v["trials"] for v in rows), 1)
+
     trained_rows = [v for v in per_view.values() if v["trained"]]
-    overall = 100.0 * sum(v["correct"] for v in trained_rows) / max(
-        sum(v["trials"] for v in trained_rows), 1)
+    untrained_rows = [v for v in per_view.values() if not v["trained"]]
+    overall = share(trained_rows)
+    for row in per_view.values():
+        row.setdefault("wrong", row["trials"] - row["correct"]
+                       - row["failed"])
+    never_trained = {
+        "recall_pct": share(untrained_rows),
+        "wrong_pct": share(untrained_rows, "wrong"),
+        "views": len(untrained_rows)} if untrained_rows else None
+    unknown = [v for v in per_view.values() if v.get("unknown_trials")]
+    open_set = {
+        "rejected_pct": 100.0 * sum(v["unknown_rejected"] for v in unknown)
+        / sum(v["unknown_trials"] for v in unknown),
+        "per_view_rejected_pct": {
+            view: v["unknown_rejected_pct"] for view, v in per_view.items()
+            if v.get("unknown_trials")}} if unknown else None
 
     # Fig 15: the self view's noisy copies, delimited by its clean segments.
     noise = [{"salt_pepper": 0.0, "denoise": False,
@@ -568,6 +619,7 @@ def score_recall(mns: MnsDiagram, context, scenario, learned, names,
                               "rms_rad": aligned_rms(executed, demo)})
     return {
         "recall": {"per_view": per_view, "overall_pct": overall,
+                   "never_trained": never_trained, "open_set": open_set,
                    "confusion": confusion,
                    "pathways": {"pf": {"v0": per_view["v0"]},
                                 "aip": aip_per_view}},

@@ -114,3 +114,47 @@ def early_figure(path, fractions):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def view_tuning_figure(path, result):
+    """Recall against viewpoint (``mns_drake.views``): right and wrong
+    shares around the ring of azimuth, and against elevation, distance and
+    roll around one trained view; trained cameras marked."""
+    fig, axes = plt.subplots(1, 4, figsize=(15, 3.4),
+                             gridspec_kw={"width_ratios": [2.2, 1, 1, 1]})
+    labels = {"azimuth": "azimuth (deg)", "elevation": "elevation (deg)",
+              "distance": "distance (m)", "roll": "roll (deg)"}
+    around = next(t for t in result["trained"]
+                  if t["view"] == result["around"])
+    centre = {"elevation": around["elevation_deg"],
+              "distance": around["distance_m"], "roll": around["roll_deg"]}
+    for ax, sweep in zip(axes, labels):
+        rows = result["sweeps"][sweep]
+        x = np.array([r["distance_m"] if sweep == "distance" else r["value"]
+                      for r in rows])
+        right = np.array([r["recall_pct"] for r in rows])
+        wrong = np.array([r["wrong_pct"] for r in rows])
+        ax.plot(x, right, "o-", color="tab:green", ms=3, label="right")
+        ax.plot(x, wrong, "s--", color="tab:red", ms=3, label="wrong")
+        if sweep == "azimuth":
+            for t in result["trained"]:
+                if abs(t["elevation_deg"] - result["ring_elevation_deg"]) \
+                        < 1e-6:
+                    ax.axvline(t["azimuth_deg"], color="0.5", lw=0.8)
+                    ax.text(t["azimuth_deg"], 103, t["view"], ha="center",
+                            fontsize=7)
+            ax.set_xlim(0, 360)
+            width = result["half_max_width_deg"].get("mean")
+            ax.set_title("around the demonstrator" + (
+                f" (half-max width {width:.0f} deg)" if width is not None
+                else ""))
+        else:
+            ax.axvline(centre[sweep], color="0.5", lw=0.8)
+            ax.set_title(f"{sweep}, {result['around']}")
+        ax.set_ylim(-3, 108)
+        ax.set_xlabel(labels[sweep])
+    axes[0].set_ylabel("% of primitives")
+    axes[0].legend(loc="lower left", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -79,10 +79,51 @@ def _default_perspectives() -> list[Perspective]:
                            elevation_deg=elevation.get(az, 10.0))
                for i, az in enumerate((45.0, 90.0, 135.0, 180.0, 270.0,
                                        315.0))]
-    # Two views between trained ones, seen only in the recall phase.
+    # Views never trained, seen only in the recall phase: two between
+    # trained cameras, one higher, one farther and one rolled.
     return trained + [
         Perspective(name="v7", azimuth_deg=67.5, trained=False),
-        Perspective(name="v8", azimuth_deg=292.5, trained=False)]
+        Perspective(name="v8", azimuth_deg=292.5, trained=False),
+        Perspective(name="v9", azimuth_deg=45.0, elevation_deg=25.0,
+                    trained=False),
+        Perspective(name="v10", azimuth_deg=180.0, distance_m=1.0,
+                    trained=False),
+        Perspective(name="v11", azimuth_deg=315.0, roll_deg=10.0,
+                    trained=False)]
+
+
+@dataclasses.dataclass
+class ViewpointVariety:
+    """Viewpoint variety while babbling: beside each trained perspective
+    camera, a camera whose pose is drawn anew every frame, uniformly within
+    these ranges about the perspective's own (robot/scene.py,
+    MovingViewpoints). That view's STSp learns view-tolerant slow features
+    from the moving camera's frames, which are what STSa memorizes and
+    recalls, and segments the fixed camera's frames with features learned
+    from them as without it (learning/segmentation.py). All ranges 0: no
+    moving cameras. With "association" in ``phases`` as well, each view's moving
+    camera is also what STSa memorizes from, over the segments of the
+    fixed camera."""
+    # Phases with moving cameras: "babbling", and optionally "association".
+    phases: list[str] = dataclasses.field(
+        default_factory=lambda: ["babbling"])
+    # Half-widths of the azimuth, elevation and roll ranges (deg).
+    azimuth_deg: float = 20.0
+    elevation_deg: float = 12.0
+    roll_deg: float = 0.0
+    # [min, max] factor of the perspective's distance.
+    distance_scale: list[float] = dataclasses.field(
+        default_factory=lambda: [1.0, 1.0])
+    # The kernel dictionary budget of the view-tolerant features: a
+    # sector's frames need more atoms than one pose's (stsp.max_dictionary,
+    # 150). With 150, the default scenario's trained views fell to 20-24
+    # of 24 (docs/view_invariance.md).
+    max_dictionary: int = 500
+
+    def active(self, phase: str) -> bool:
+        return phase in self.phases and (
+            self.azimuth_deg > 0 or self.elevation_deg > 0
+            or self.roll_deg > 0 or self.distance_scale != [1.0, 1.0])
 
 
 @dataclasses.dataclass
@@ -150,6 +191,16 @@ class STSp:
     image_width: int = 40
     image_height: int = 30
     median_filter: int = 0
+    # Framing before downsampling: "none" (the camera's frame as it is) or
+    # "body" (each phase's frames zoomed and turned so the demonstrator at
+    # rest appears at the size and roll the channel learned it at: a camera
+    # farther away or rolled; mns_drake/framing.py).
+    framing: str = "body"
+    # With "body": the frame STSp reads, zoomed by this about the centre
+    # (at 1.3 the demonstrator with both arms overhead still fits, and a
+    # camera up to 1.3x nearer than the one learned from shows no part of
+    # the frame it did not see).
+    framing_zoom: float = 1.0
     # Slow features used for the change delta (l of Eq 12).
     n_components: int = 16
     # Inc-KSFA: RBF width (1 / squared distance of [0, 1] images), the
@@ -317,6 +368,8 @@ class Scenario:
     camera: CameraConfig = dataclasses.field(default_factory=_default_camera)
     perspectives: list[Perspective] = dataclasses.field(
         default_factory=_default_perspectives)
+    viewpoint_variety: ViewpointVariety = dataclasses.field(
+        default_factory=ViewpointVariety)
     babbling: Babbling = dataclasses.field(default_factory=Babbling)
     stsp: STSp = dataclasses.field(default_factory=STSp)
     f5: F5 = dataclasses.field(default_factory=F5)
@@ -590,6 +643,21 @@ def validate(s: Scenario) -> None:
                  f"{f}.distance_m", p.distance_m, "[0.4, 5.0] m")
         _require(_finite(p.roll_deg) and -360 <= p.roll_deg <= 360,
                  f"{f}.roll_deg", p.roll_deg, "[-360, 360] deg")
+    v = s.viewpoint_variety
+    for i, phase in enumerate(v.phases):
+        _require(phase in ("babbling", "association"),
+                 f"viewpoint_variety.phases[{i}]", phase,
+                 "'babbling' or 'association'")
+    for name, hi in (("azimuth_deg", 90), ("elevation_deg", 45),
+                     ("roll_deg", 45)):
+        value = getattr(v, name)
+        _require(_finite(value) and 0 <= value <= hi,
+                 f"viewpoint_variety.{name}", value, f"[0, {hi}] deg")
+    _check_range_pair(v.distance_scale, "viewpoint_variety.distance_scale",
+                      0.5, 2.0)
+    _require(isinstance(v.max_dictionary, int)
+             and 2 <= v.max_dictionary <= 2000,
+             "viewpoint_variety.max_dictionary", v.max_dictionary, "2..2000")
     for name in ("babbling", "association", "recall.schedule"):
         _check_schedule(s, name)
     g = s.ground_truth
@@ -608,6 +676,10 @@ def validate(s: Scenario) -> None:
     _require(isinstance(a.image_height, int) and 3 <= a.image_height
              <= c.height, "stsp.image_height", a.image_height,
              f"3..camera.height ({c.height})")
+    _require(a.framing in ("none", "body"), "stsp.framing", a.framing,
+             "'none' or 'body'")
+    _require(_finite(a.framing_zoom) and 0.5 <= a.framing_zoom <= 2.0,
+             "stsp.framing_zoom", a.framing_zoom, "[0.5, 2.0]")
     _require(a.median_filter in (0, 3, 5, 7), "stsp.median_filter",
              a.median_filter, "0 (none), 3, 5 or 7")
     _require(isinstance(a.n_components, int) and 1 <= a.n_components <= 200,

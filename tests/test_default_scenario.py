@@ -1,4 +1,4 @@
-"""The default scenario end to end (slow: about 6 minutes on 2 cores).
+"""The default scenario end to end (slow: about 9 minutes on 2 cores).
 
 Run with ``.venv/bin/python -m pytest -m slow``. It guards what the default
 scenario measured when it was written (see the README's "Measured"): F5's
@@ -92,12 +92,21 @@ class TestDefaultScenario(unittest.TestCase):
                                  (view, lower))
         # Each view's visual classes hold both associated babbles of every
         # primitive, a primitive seen in two episodes joined into one.
+        # STSa holds them in each view's own and view-tolerant features.
         stsa = self.report["association"]["stsa"]
-        self.assertEqual(stsa["per_stream"], {v: 48 for v in (
-            "v0", "v1", "v2", "v3", "v4", "v5", "v6")})
-        for view in ("v7", "v8"):
+        trained = ("v1", "v2", "v3", "v4", "v5", "v6")
+        self.assertEqual(stsa["per_stream"], {
+            "v0": 48, **{v: 48 for v in trained},
+            **{f"{v}_tolerant": 48 for v in trained}})
+        # Views never trained, floored at what seed 0 reached: between
+        # trained cameras (22.5 deg from the nearest), higher (15 deg),
+        # farther (1.25x), rolled (10 deg).
+        for view, least in (("v7", 20), ("v8", 19), ("v9", 18),
+                            ("v10", 23), ("v11", 23)):
             self.assertFalse(per_view[view]["trained"])
             self.assertEqual(per_view[view]["trials"], 24)
+            self.assertGreaterEqual(per_view[view]["correct"], least, view)
+            self.assertLessEqual(per_view[view]["wrong"], 3, view)
         noise = {(r["salt_pepper"], r["denoise"]): r["recall_rate_pct"]
                  for r in self.report["noise"]}
         self.assertGreaterEqual(noise[(0.2, True)], 95.0)

@@ -90,6 +90,42 @@ class TestPersistence(unittest.TestCase):
                          learned["stsp"]["v0"].segmenter_.segments_)
         channel.step(np.random.default_rng(2).uniform(size=1200))
 
+    def test_framing_and_tolerant_features_round_trip(self):
+        """A channel's framing reference and view-tolerant features are
+        saved and loaded; a file from before they existed (its metadata
+        lacks them) loads without them and steps on."""
+        from mns_drake.framing import FramingReference
+        rng = np.random.default_rng(0)
+        channel = make_channel(STSp(warm_up_frames=20),
+                               tolerant_dictionary=30)
+        channel.framing_reference_ = FramingReference(
+            rng.uniform(size=(60, 80)), 1.5)
+        for _ in range(40):
+            channel.step(rng.uniform(size=1200),
+                         learn_from=rng.uniform(size=1200))
+        save_model(self.path, scenario_yaml="", learned={"stsp": channel})
+        loaded = load_model(self.path)[0]["stsp"]
+        np.testing.assert_array_equal(loaded.framing_reference_[0],
+                                      channel.framing_reference_.frame)
+        self.assertEqual(loaded.framing_reference_[1], 1.5)
+        np.testing.assert_array_equal(loaded.tolerant_model.W_,
+                                      channel.tolerant_model.W_)
+        with np.load(self.path) as archive:
+            arrays = {k: archive[k] for k in archive.files}
+        metadata = json.loads(arrays.pop("metadata").tobytes())
+        state = metadata["learned"]["stsp"]["state"]
+        for field in ("framing_reference_", "framing_seen_",
+                      "framing_warp_", "tolerant_model",
+                      "tolerant_features_", "tolerant_pending_",
+                      "_tolerant_shared"):
+            state.pop(field, None)
+        np.savez(self.path, metadata=np.frombuffer(
+            json.dumps(metadata).encode(), dtype=np.uint8), **arrays)
+        old = load_model(self.path)[0]["stsp"]
+        self.assertIsNone(old.framing_reference_)
+        self.assertIsNone(old.tolerant_model)
+        old.frozen_copy().step(rng.uniform(size=1200))
+
     def test_missing_truncated_corrupt_and_wrong_version_files(self):
         with self.assertRaisesRegex(ModelFileError, "does not exist"):
             load_model(self.dir / "nothing.npz")

@@ -15,8 +15,8 @@ from mns_drake.robot.actions import (
     RAISE_LABELS, joint_segments, make_action, make_schedule)
 from mns_drake.robot.darwin_op import ARM_INDICES, NUM_JOINTS, mirror_matrix
 from mns_drake.robot.scene import (
-    AddMirrorScene, ForegroundShare, ImageRotation, SaltPepperNoise,
-    foreground_share)
+    CHEST_HEIGHT_M, AddMirrorScene, ForegroundShare, ImageRotation,
+    SaltPepperNoise, foreground_share)
 from mns_drake.scenario import Perspective, Scenario, load_scenario
 
 ARTIFACTS = pathlib.Path(__file__).resolve().parent / "artifacts"
@@ -298,3 +298,69 @@ class TestForegroundShare(unittest.TestCase):
         # Still robots: every sample, t = 0 included, is the same share.
         self.assertGreater(expected, 0.0)
         np.testing.assert_allclose(values, expected)
+
+
+class TestMovingViewpoints(unittest.TestCase):
+    """Viewpoint variety: beside a perspective camera, one whose pose is
+    drawn anew every frame within the ranges, reproducibly from the seed."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.scenario = load_scenario([])
+        cls.variety = cls.scenario.viewpoint_variety
+        cls.period = 1 / cls.scenario.camera.fps
+        builder = DiagramBuilder()
+        cls.perspective = cls.scenario.perspectives[0]
+        cls.scene = AddMirrorScene(
+            builder, plant_config=cls.scenario.plant, motion="kinematic",
+            kp=1, kd=0, mirror_distance_m=cls.scenario.robot.mirror_distance_m,
+            demonstrator="twin", camera=cls.scenario.camera,
+            perspectives=[cls.perspective], moving=[cls.perspective.name],
+            variety=cls.variety, seed=[7, 4, 0])
+        builder.ExportInput(cls.scene.desired_state["observer"], "q")
+        cls.diagram = builder.Build()
+        cls.context = cls.diagram.CreateDefaultContext()
+        cls.diagram.get_input_port().FixValue(
+            cls.context, np.zeros(2 * NUM_JOINTS))
+
+    def frame(self, k):
+        self.context.SetTime(k * self.period)
+        name = self.perspective.name
+        return [np.array(port.Eval(port.get_system().GetMyContextFromRoot(
+            self.context)).data[..., :3]).astype(int)
+            for port in (self.scene.cameras[name],
+                         self.scene.moving_cameras[name])]
+
+    def test_the_moving_camera_moves_every_frame_and_the_view_stays(self):
+        fixed0, moving0 = self.frame(0)
+        fixed1, moving1 = self.frame(1)
+        fixed2, moving2 = self.frame(2)
+        # Frame 0 is the perspective itself.
+        np.testing.assert_array_equal(moving0, fixed0)
+        np.testing.assert_array_equal(fixed1, fixed0)
+        np.testing.assert_array_equal(fixed2, fixed0)
+        self.assertGreater(np.abs(moving1 - fixed0).mean(), 1.0)
+        self.assertGreater(np.abs(moving2 - moving1).mean(), 1.0)
+        # The same frame again: the same pose.
+        np.testing.assert_array_equal(self.frame(1)[1], moving1)
+
+    def test_poses_stay_within_the_ranges(self):
+        viewpoints = self.diagram.GetSubsystemByName("moving_viewpoints")
+        p, v = self.perspective, self.variety
+        target = np.array([2 * self.scenario.robot.mirror_distance_m, 0,
+                           CHEST_HEIGHT_M])
+        azimuths, elevations = [], []
+        for k in range(1, 200):
+            offset = viewpoints.pose(0, k).translation() - target
+            distance = np.linalg.norm(offset)
+            self.assertAlmostEqual(distance, p.distance_m, places=6)
+            elevations.append(np.degrees(np.arcsin(offset[2] / distance)))
+            azimuths.append(np.degrees(np.arctan2(-offset[1], -offset[0])))
+        for values, centre, half in ((azimuths, p.azimuth_deg, v.azimuth_deg),
+                                     (elevations, p.elevation_deg,
+                                      v.elevation_deg)):
+            values = np.asarray(values) - centre
+            self.assertLessEqual(np.abs(values).max(), half + 1e-6)
+            # Drawn over the whole range, not one corner of it.
+            self.assertGreater(values.max(), 0.8 * half)
+            self.assertLess(values.min(), -0.8 * half)

@@ -290,6 +290,49 @@ if __name__ == "__main__":
 
 
 class TestFrozenChannel(unittest.TestCase):
+    def test_tolerant_features_learn_from_the_learning_frame(self):
+        # Viewpoint variety: the tolerant features learn what the moving
+        # camera sees (here: the square, higher up); the view's own frames
+        # are segmented by features learned from them, as without it.
+        config = STSpConfig(image_width=40, image_height=30,
+                            warm_up_frames=30, gamma=0.5, framing="none")
+        channel = make_channel(config, tolerant_dictionary=40)
+        own, other = make_channel(config), make_channel(
+            dataclasses.replace(config, max_dictionary=40))
+        features = []
+        for frame in range(130):
+            images = []
+            for top in (20, 5):
+                image = np.full((H, W, 4), 60, np.uint8)
+                x0 = int(MovingSquare.position(frame))
+                image[top:top + 20, x0:x0 + 12, :3] = 220
+                images.append(preprocess(image, config))
+            channel.step(images[0], learn_from=images[1])
+            own.step(images[0])
+            other.step(images[1])
+            t = other.model
+            features.append(np.allclose(
+                channel.tolerant_features_,
+                (t.expand(images[0][None])[0] - t.mean_) @ t.W_)
+                and np.array_equal(channel.features_, own.features_))
+        self.assertEqual(channel.segmenter_.segments_,
+                         own.segmenter_.segments_)
+        self.assertEqual(len(channel.segmenter_.segments_), 2)
+        np.testing.assert_array_equal(channel.model.dictionary_,
+                                      own.model.dictionary_)
+        np.testing.assert_array_equal(channel.tolerant_model.dictionary_,
+                                      other.model.dictionary_)
+        self.assertEqual(len(channel.tolerant_model.dictionary_), 40)
+        # The stream reports its own features and the tolerant ones of its
+        # frame.
+        self.assertTrue(all(features))
+        frozen = channel.frozen_copy()
+        self.assertEqual(frozen.tolerant_pending_, [])
+        with self.assertRaisesRegex(ValueError, "learn_from has"):
+            channel.step(images[0], learn_from=images[1][:10])
+        with self.assertRaisesRegex(ValueError, "needs a tolerant_model"):
+            own.step(images[0], learn_from=images[1])
+
     def test_a_frozen_channel_segments_but_learns_nothing(self):
         config = STSpConfig(image_width=40, image_height=30,
                             warm_up_frames=30, gamma=0.5)

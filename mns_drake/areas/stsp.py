@@ -9,7 +9,10 @@ the context (abstract state), never on ``self``.
 
 Ports
 -----
-input ``rgba_image``; outputs ``slow_features`` (n_components),
+input ``rgba_image`` (and ``learning_image``, a moving camera's, for a
+channel with view-tolerant features); outputs ``slow_features``
+(n_components; with view-tolerant features also
+``tolerant_slow_features``),
 ``significance_ratio`` (zeta of Eq 13), ``smoothed_significance_ratio``
 (what segmentation thresholds: zeta smoothed, of the frame ``look_ahead``
 frames back), ``segment_state`` (0 idle, 1 active, as of the frame
@@ -26,6 +29,7 @@ channel), never learned.
 from __future__ import annotations
 
 import copy
+import dataclasses
 
 import cv2
 import numpy as np
@@ -33,6 +37,7 @@ from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.sensors import ImageRgba8U
 
+from mns_drake.framing import apply_warp, frame_warp, measure_framing
 from mns_drake.learning.inc_ksfa import (
     IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA)
 from mns_drake.learning.segmentation import ZETA_CAP, SlowFeatureSegmenter
@@ -61,25 +66,39 @@ def make_feature_model(config):
                max_rank=config.max_rank)
 
 
-def make_channel(config) -> SlowFeatureSegmenter:
+def make_channel(config, tolerant_dictionary: int | None = None
+                 ) -> SlowFeatureSegmenter:
+    """A new channel; with ``tolerant_dictionary``, also view-tolerant
+    features of that dictionary budget (learned from a moving camera:
+    ``SlowFeatureSegmenter``)."""
+    tolerant = None if tolerant_dictionary is None else make_feature_model(
+        dataclasses.replace(config, max_dictionary=tolerant_dictionary))
     return SlowFeatureSegmenter(
-        make_feature_model(config), warm_up_frames=config.warm_up_frames,
+        make_feature_model(config), tolerant_model=tolerant,
+        warm_up_frames=config.warm_up_frames,
         block_frames=config.block_frames, tau=config.tau,
         tau_end=config.tau_end, look_ahead=config.look_ahead,
         valley_ratio=config.valley_ratio, valley_rise=config.valley_rise,
         valley_frames=config.valley_frames, min_frames=config.min_frames)
 
 
-def stsp_input(rgba: np.ndarray, config, size) -> tuple:
+def stsp_input(rgba: np.ndarray, config, size, channel=None) -> tuple:
     """(x, None): the STSp input vector of a camera frame (``preprocess``),
     or (None, why) when the frame cannot be used: empty, of the wrong size
     (rows, columns), or blank at STSp's resolution (its input is constant:
-    a dead camera, all one colour)."""
+    a dead camera, all one colour).
+
+    With ``config.framing == "body"``, ``channel``'s framing is applied
+    (``frame_channel``)."""
     if rgba.size == 0:
         return None, "empty"
     if rgba.shape[:2] != tuple(size) or rgba.ndim != 3:
         return None, f"size {rgba.shape[:2]} is not {tuple(size)}"
-    x = preprocess(rgba, config)
+    grey = grey_frame(rgba, config)
+    warp = None
+    if config.framing == "body" and channel is not None:
+        warp = frame_channel(channel, grey, config)
+    x = downsample(grey, config, warp)
     # Checked on the small input, not the image: the image's 300 KB are
     # read once (by the grey conversion), and a difference the
     # downsampling averages away is one STSp cannot see either.
@@ -88,8 +107,35 @@ def stsp_input(rgba: np.ndarray, config, size) -> tuple:
     return x, None
 
 
-def preprocess(rgba: np.ndarray, config) -> np.ndarray:
-    """Image -> STSp input vector: grey, median filter, downsample, [0, 1]."""
+def frame_channel(channel: SlowFeatureSegmenter, grey: np.ndarray, config):
+    """The warp that frames ``grey`` as ``channel`` learned (None: as it
+    is). The phase's framing is measured on its first frame that shows
+    the demonstrator (at rest, where every schedule starts) and kept for
+    the phase; the channel's first phase sets its reference
+    (``mns_drake.framing``)."""
+    if channel.framing_seen_ is None:
+        seen = measure_framing(grey)
+        if seen is None:
+            return None
+        channel.framing_seen_ = seen
+        if channel.framing_reference_ is None:
+            channel.framing_reference_ = seen
+    if channel.framing_warp_ is None:
+        # False: measured, and no warp needed.
+        warp = frame_warp(channel.framing_seen_, channel.framing_reference_,
+                          grey.shape, zoom=config.framing_zoom)
+        channel.framing_warp_ = False if warp is None else warp
+    return None if channel.framing_warp_ is False else channel.framing_warp_
+
+
+def preprocess(rgba: np.ndarray, config, warp=None) -> np.ndarray:
+    """Image -> STSp input vector: grey, median filter, framing warp,
+    downsample, [0, 1]."""
+    return downsample(grey_frame(rgba, config), config, warp)
+
+
+def grey_frame(rgba: np.ndarray, config) -> np.ndarray:
+    """The image in grey, through the switching median filter if any."""
     grey = cv2.cvtColor(np.ascontiguousarray(rgba), cv2.COLOR_RGBA2GRAY)
     if config.median_filter:
         # A switching median filter: only impulses take their
@@ -106,6 +152,16 @@ def preprocess(rgba: np.ndarray, config) -> np.ndarray:
                                        borderType=cv2.BORDER_CONSTANT) - same
             impulse |= (same == 1) & (neighbours <= _IMPULSE_NEIGHBOURS)
         grey = np.where(impulse, median, grey)
+    return grey
+
+
+def downsample(grey: np.ndarray, config, warp=None) -> np.ndarray:
+    """A grey frame (framed by ``warp`` first, if given) area-downsampled
+    to STSp's size, as a vector in [0, 1]. The warp comes after the
+    median filter: resampled first, impulses smear into grey the filter
+    no longer recognises."""
+    if warp is not None:
+        grey = apply_warp(grey, warp)
     small = cv2.resize(grey, (config.image_width, config.image_height),
                        interpolation=cv2.INTER_AREA)
     return small.astype(float).ravel() / 255.0
@@ -115,17 +171,29 @@ class STSp(LeafSystem):
     """One view's STSp channel (see the module docstring)."""
 
     def __init__(self, config, *, width: int, height: int, period: float,
-                 view: str = "v0", channel: SlowFeatureSegmenter | None = None):
+                 view: str = "v0", channel: SlowFeatureSegmenter | None = None,
+                 learning_image: bool = False):
         """``channel``: a learned channel to start from (a later phase's:
-        see ``SlowFeatureSegmenter.frozen_copy``); default a new one."""
+        see ``SlowFeatureSegmenter.frozen_copy``); default a new one.
+        ``learning_image``: declare a second image input, what the
+        channel's view-tolerant features learn from (a camera moving about
+        this view's pose) while ``rgba_image`` is segmented; the channel
+        must have a tolerant model."""
         super().__init__()
         self._config = copy.deepcopy(config)
         self.view = view
         self._size = (height, width)
         self.DeclareAbstractInputPort("rgba_image",
                                       Value(ImageRgba8U(width, height)))
+        self._learning_image = self.DeclareAbstractInputPort(
+            "learning_image", Value(ImageRgba8U(width, height))) \
+            if learning_image else None
         channel = channel if channel is not None else make_channel(
             self._config)
+        if learning_image and channel.tolerant_model is None:
+            raise ValueError("a learning_image needs a channel with a "
+                             "tolerant model (make_channel's "
+                             "tolerant_dictionary)")
         self._state_index = self.DeclareAbstractState(Value(channel))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
         # The outputs are numeric state the update writes: a state output
@@ -144,7 +212,14 @@ class STSp(LeafSystem):
             features[:len(channel.features_)] = channel.features_
         segments = segmenter.segments_
         start, end = segments[-1] if segments else (-1, -1)
-        return {"slow_features": features,
+        tolerant = {}
+        if channel.tolerant_model is not None:
+            tolerant["tolerant_slow_features"] = np.zeros(
+                self._config.n_components)
+            if channel.tolerant_features_ is not None:
+                f = channel.tolerant_features_
+                tolerant["tolerant_slow_features"][:len(f)] = f
+        return {"slow_features": features, **tolerant,
                 "significance_ratio": [min(channel.zeta_, ZETA_CAP)],
                 "smoothed_significance_ratio": [segmenter.smoothed_],
                 "segment_state": [segmenter.state_],
@@ -161,10 +236,19 @@ class STSp(LeafSystem):
     def _update(self, context, state):
         channel = state.get_mutable_abstract_state(self._state_index) \
             .get_mutable_value()
-        x, problem = stsp_input(self.get_input_port().Eval(context).data,
-                                self._config, self._size)
+        x, problem = stsp_input(
+            self.GetInputPort("rgba_image").Eval(context).data,
+            self._config, self._size, channel)
+        learn_from = None
+        if problem is None and self._learning_image is not None \
+                and channel.learning:
+            # Framed as the view itself is; an unusable frame leaves the
+            # view's own frame to learn from.
+            learn_from, _ = stsp_input(
+                self._learning_image.Eval(context).data, self._config,
+                self._size, channel)
         if problem is None:
-            channel.step(x)
+            channel.step(x, learn_from)
         else:
             channel.reject()
         for name, value in self._output_values(channel).items():

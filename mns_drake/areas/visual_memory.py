@@ -59,9 +59,17 @@ from mns_drake.learning.tgar_am import FAILED, TGARAM
 @dataclasses.dataclass(frozen=True)
 class Stream:
     """A stream a visual memory watches: its name (a view, or a noisy copy
-    of one) and the trained view whose STSp features it carries."""
+    of one) and the trained view whose STSp features it carries.
+
+    ``fallback``: the stream (of the same camera, other features: STSp's
+    view-tolerant ones) whose visual classes answer a primitive when this
+    stream's fail it. A stream that is only some stream's fallback
+    (``fallback_only``) learns in the association phase like any other but
+    recalls nothing by itself."""
     name: str
     feature_view: str
+    fallback: str | None = None
+    fallback_only: bool = False
 
 
 @dataclasses.dataclass
@@ -162,7 +170,8 @@ class VisualMemory(LeafSystem):
         self._motor = self.DeclareVectorInputPort("motor_segment", 4)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
         ticket = {self.abstract_state_ticket(self._state_index)}
-        for s in names:
+        self._by_name = {s.name: s for s in self.streams}
+        for s in [s.name for s in self.streams if not s.fallback_only]:
             self.DeclareVectorOutputPort(
                 f"recall_{s}", 4, lambda c, o, s=s: o.SetFromVector(
                     self._recall_output(self.state(c), s)),
@@ -216,7 +225,7 @@ class VisualMemory(LeafSystem):
                 segment = (int(first), int(last))
                 if self.learning:
                     st.pending[s].append(segment)
-                else:
+                elif not stream.fallback_only:
                     self._recall(st, stream, segment)
             if self.learning:
                 self._pair(st, stream, frame)
@@ -278,6 +287,15 @@ class VisualMemory(LeafSystem):
         V = self._frames(st, stream.name, first, last)
         label, score = st.memory.recall_auto(
             V, labels=self.labels_of(st.memory, stream.feature_view))
+        if label is FAILED and stream.fallback is not None:
+            # The view's own classes do not know it: its view-tolerant
+            # ones may (a view never trained).
+            other = self._by_name[stream.fallback]
+            W = self._frames(st, other.name, first, last)
+            fallback, fallback_score = st.memory.recall_auto(
+                W, labels=self.labels_of(st.memory, other.feature_view))
+            if fallback is not FAILED:
+                V, label, score = W, fallback, fallback_score
         response = -1
         if label is not FAILED:
             r = st.memory.recall_hetero(label)

@@ -256,15 +256,39 @@ class SlowFeatureSegmenter:
     Beside it runs the plain baseline: the same rule on raw frame
     differences.
 
+    With a ``tolerant_model`` (STSp's viewpoint variety), a second
+    estimator learns frames of a camera moving about this one's pose
+    (``step``'s ``learn_from``): its slow features of each frame,
+    ``tolerant_features_``, ignore small changes of viewpoint. The first
+    model, learned from the view's own frames as without it, is what
+    segments and gives ``features_``. (Learned from the moving camera's
+    frames alone, the segmentation of the profile views lost boundaries:
+    quick scenario, F1 0.76 from 0.96.)
+
     Parameters
     ----------
     model : an estimator of ``mns_drake.learning.inc_ksfa``.
+    tolerant_model : optional second estimator (see above).
     segmenter_params : keyword arguments of ``EpisodicSegmenter``.
 
     Copies share the model until one of them learns (copy on write): the
     systems framework copies a LeafSystem's state at every event, and the
     model changes only once a block.
     """
+
+    # STSp's framing (``mns_drake.framing``): the demonstrator at rest as
+    # this channel's camera framed it while it learned, as the current
+    # phase's camera frames it, and the warp between the two (False: none
+    # needed). Class attributes, so that a model saved before they existed
+    # loads without them.
+    framing_reference_ = None
+    framing_seen_ = None
+    framing_warp_ = None
+    # The view-tolerant features' estimator and its block under way (see
+    # the class); class attributes for the same reason.
+    tolerant_model = None
+    tolerant_pending_ = []
+    tolerant_features_ = None
 
     def __deepcopy__(self, memo):
         # The segmenters' lists are reassigned, never mutated, so a shallow
@@ -274,13 +298,15 @@ class SlowFeatureSegmenter:
         other.segmenter_ = _shallow_copy(self.segmenter_)
         other.baseline_ = _shallow_copy(self.baseline_)
         other.pending_ = list(self.pending_)
-        other._model_shared = True
-        self._model_shared = True
+        other._model_shared = other._tolerant_shared = True
+        self._model_shared = self._tolerant_shared = True
         return other
 
     def __init__(self, model, *, warm_up_frames=150, block_frames=10,
-                 **segmenter_params):
+                 tolerant_model=None, **segmenter_params):
         self.model = model
+        if tolerant_model is not None:
+            self.tolerant_model = tolerant_model
         self.warm_up_frames = warm_up_frames
         self.block_frames = block_frames
         self.segmenter_ = EpisodicSegmenter(**segmenter_params)
@@ -307,6 +333,8 @@ class SlowFeatureSegmenter:
         other.last_frame_ = other._last_z = other.features_ = None
         other.zeta_ = 0.0
         other.rejected_frames_ = 0
+        other.framing_seen_ = other.framing_warp_ = None
+        other.tolerant_pending_ = []
         return other
 
     def reject(self) -> None:
@@ -317,11 +345,20 @@ class SlowFeatureSegmenter:
         self.baseline_.skip()
         self.n_frames_ += 1
 
-    def step(self, x: np.ndarray) -> None:
-        """Learns and segments the next frame."""
+    def step(self, x: np.ndarray, learn_from: np.ndarray | None = None
+             ) -> None:
+        """Learns and segments the next frame; the tolerant model, if any,
+        learns ``learn_from`` (default ``x``)."""
         x = np.asarray(x, dtype=float).ravel()
-        if not np.all(np.isfinite(x)):
+        y = x if learn_from is None else np.asarray(
+            learn_from, dtype=float).ravel()
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
             raise ValueError("frame holds NaN or infinite values")
+        if y.shape != x.shape:
+            raise ValueError(f"learn_from has {y.size} values, the frame "
+                             f"{x.size}")
+        if learn_from is not None and self.tolerant_model is None:
+            raise ValueError("learn_from needs a tolerant_model")
         novel = self.learning and self.model.is_novel(x)
         if self.learning:
             self.pending_.append(x)
@@ -336,6 +373,8 @@ class SlowFeatureSegmenter:
                 self._model_shared = False
             self.model.partial_fit(np.array(self.pending_))
             self.pending_ = []
+        if self.tolerant_model is not None and self.learning:
+            self._learn_tolerant(y, block)
         # Each frame is expanded once; the previous frame's expansion is
         # reused unless the expansion has grown since.
         z = self.model.expand(x[None])[0]
@@ -351,5 +390,22 @@ class SlowFeatureSegmenter:
         self.zeta_ = self.segmenter_.update(delta)
         self.baseline_.update(raw)
         self.features_ = (z - self.model.mean_) @ self.model.W_
+        if self.tolerant_model is not None:
+            t = self.tolerant_model
+            self.tolerant_features_ = (t.expand(x[None])[0] - t.mean_) @ t.W_
         self.last_frame_, self._last_z = x, z
         self.n_frames_ += 1
+
+    def _learn_tolerant(self, y, block: int) -> None:
+        # The first model's schedule: blocks, and a novel frame at once.
+        # The block list is reassigned, never appended to, so copies share
+        # it safely.
+        novel = self.tolerant_model.is_novel(y)
+        pending = self.tolerant_pending_ + [y]
+        if len(pending) >= block or novel:
+            if getattr(self, "_tolerant_shared", False):
+                self.tolerant_model = copy.copy(self.tolerant_model)
+                self._tolerant_shared = False
+            self.tolerant_model.partial_fit(np.array(pending))
+            pending = []
+        self.tolerant_pending_ = pending

@@ -24,7 +24,7 @@ import xml.etree.ElementTree as ET
 import cv2
 import numpy as np
 from pydrake.common.value import Value
-from pydrake.geometry import SceneGraph
+from pydrake.geometry import FramePoseVector, GeometryFrame, SceneGraph
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (
@@ -232,6 +232,65 @@ def perspective_pose(*, target, azimuth_deg: float, elevation_deg: float,
     return RigidTransform(R, p)
 
 
+class MovingViewpoints(LeafSystem):
+    """Perspective cameras whose pose is drawn anew every camera frame.
+
+    Viewpoint variety while learning: each camera's azimuth, elevation,
+    distance and roll are drawn uniformly, every ``period``, within
+    ``variety``'s ranges about its own perspective (a
+    ``scenario.ViewpointVariety``); frame 0 is the perspective itself. The
+    pose changes faster than any action, so the slow features STSp learns
+    from these frames become invariant to it (slow feature analysis keeps
+    what changes slowly); poses that changed only between primitives would
+    be the slowest thing in the input, and what the features encode. Draws
+    come from ``seed`` and the frame number, so a run is repeatable.
+
+    A geometry source of ``scene_graph``: a frame per camera, which the
+    camera's ``RgbdSensor`` is mounted on; output ``geometry_pose``.
+    """
+
+    def __init__(self, scene_graph: SceneGraph, perspectives, *, target,
+                 variety, period: float, seed):
+        super().__init__()
+        self._source = scene_graph.RegisterSource("moving_viewpoints")
+        self.frames = {p.name: scene_graph.RegisterFrame(
+            self._source, GeometryFrame(f"viewpoint_{p.name}"))
+            for p in perspectives}
+        self._perspectives = list(perspectives)
+        self._target = np.asarray(target, float)
+        self._variety = variety
+        self._period = period
+        self._seed = list(np.atleast_1d(seed))
+        self.DeclareAbstractOutputPort(
+            "geometry_pose", lambda: Value(FramePoseVector()), self._calc)
+
+    def source_id(self):
+        return self._source
+
+    def pose(self, k: int, frame: int) -> RigidTransform:
+        """X_WC of perspective ``k`` at camera frame ``frame``."""
+        p, v = self._perspectives[k], self._variety
+        u = np.zeros(4) if frame == 0 else np.random.default_rng(
+            [*self._seed, k, frame]).uniform(-1.0, 1.0, 4)
+        lo, hi = v.distance_scale
+        scale = lo + (hi - lo) * (u[2] + 1) / 2
+        return perspective_pose(
+            target=self._target,
+            azimuth_deg=p.azimuth_deg + v.azimuth_deg * u[0],
+            elevation_deg=p.elevation_deg + v.elevation_deg * u[1],
+            distance_m=p.distance_m * scale,
+            roll_deg=p.roll_deg + v.roll_deg * u[3])
+
+    def _calc(self, context, output):
+        # The frame a render at this time belongs to (cameras render on
+        # the frame times; a hair's rounding must not skip one).
+        frame = int(np.floor(context.get_time() / self._period + 1e-6))
+        poses = output.get_mutable_value()
+        poses.clear()
+        for k, p in enumerate(self._perspectives):
+            poses.set_value(self.frames[p.name], self.pose(k, frame))
+
+
 def _make_sensor(config: CameraConfig, *, name: str, renderer: str,
                  parent_id, X_PB: RigidTransform) -> RgbdSensor:
     config = copy.copy(config)
@@ -262,6 +321,9 @@ class Scene:
     # View name -> label image OutputPort (each pixel the index of the body
     # it shows); only views rendered by a camera of their own.
     label_images: dict = dataclasses.field(default_factory=dict)
+    # View name -> rgba image OutputPort of its moving twin camera
+    # (MovingViewpoints), for the views given as ``moving``.
+    moving_cameras: dict = dataclasses.field(default_factory=dict)
 
     def SetPositions(self, root_context, name: str, q: np.ndarray) -> None:
         """Sets robot ``name``'s joint positions (ROBOTIS order, its own
@@ -342,7 +404,8 @@ def foreground_share(rgba: np.ndarray, background_rgb, tolerance=8) -> float:
 def AddMirrorScene(builder: DiagramBuilder, *, plant_config:
                    MultibodyPlantConfig, motion: str, kp: float, kd: float,
                    mirror_distance_m: float, demonstrator: str,
-                   camera: CameraConfig, perspectives, urdf=None) -> Scene:
+                   camera: CameraConfig, perspectives, urdf=None,
+                   moving=(), variety=None, seed=0) -> Scene:
     """Adds the plant, the observer, the demonstrator and every camera.
 
     ``demonstrator`` is "twin" (the mirror image, babbling phase) or
@@ -350,7 +413,9 @@ def AddMirrorScene(builder: DiagramBuilder, *, plant_config:
     (see ``AddDarwinOp``) and move the mirror of their command, so that a
     partner commanded with an action looks as the observer's mirror image
     did while it performed that action. ``perspectives`` are
-    ``scenario.Perspective`` records.
+    ``scenario.Perspective`` records; each named in ``moving`` also has a
+    camera whose pose changes every frame within ``variety``
+    (``MovingViewpoints``, drawn from ``seed``), in ``moving_cameras``.
     """
     if demonstrator not in ("twin", "partner"):
         raise ValueError(f"demonstrator must be 'twin' or 'partner', "
@@ -444,12 +509,13 @@ def AddMirrorScene(builder: DiagramBuilder, *, plant_config:
         builder.Connect(to_pose.get_output_port(),
                         scene_graph.get_source_pose_port(plant.get_source_id()))
 
-    cameras, label_images = _add_cameras(
+    cameras, label_images, moving_cameras = _add_cameras(
         builder, plant, scene_graph, camera, perspectives,
         observer=instances["observer"],
-        target=[2 * mirror_distance_m, 0, CHEST_HEIGHT_M])
+        target=[2 * mirror_distance_m, 0, CHEST_HEIGHT_M], moving=moving,
+        variety=variety, seed=seed)
     return Scene(plant, scene_graph, motion, instances, maps, desired_state,
-                 q_sensed, cameras, label_images)
+                 q_sensed, cameras, label_images, moving_cameras)
 
 
 def _position_start(plant, instance) -> int:
@@ -459,9 +525,11 @@ def _position_start(plant, instance) -> int:
 
 
 def _add_cameras(builder, plant, scene_graph, camera, perspectives, *,
-                 observer, target) -> tuple[dict, dict]:
+                 observer, target, moving=(), variety=None, seed=0
+                 ) -> tuple[dict, dict, dict]:
     """The head camera "v0" on the observer's head, then each perspective:
-    {view: colour image port}, {view: label image port}."""
+    {view: colour image port}, {view: label image port}, {view: colour
+    image port of its moving camera}."""
     cameras, labels = {}, {}
     head = plant.GetBodyByName("head", observer)
     mount = plant.GetJointByName("head_camera_mount", observer)
@@ -469,6 +537,16 @@ def _add_cameras(builder, plant, scene_graph, camera, perspectives, *,
     sensors = [("v0", SELF_RENDERER,
                 plant.GetBodyFrameIdOrThrow(head.index()), X_HC)]
     world_id = scene_graph.world_frame_id()
+    movers = [p for p in perspectives
+              if p.kind == "camera" and p.name in moving]
+    if movers:
+        viewpoints = builder.AddNamedSystem("moving_viewpoints",
+                                            MovingViewpoints(
+            scene_graph, movers, target=target, variety=variety,
+            period=1.0 / camera.fps, seed=seed))
+        builder.Connect(viewpoints.get_output_port(),
+                        scene_graph.get_source_pose_port(
+                            viewpoints.source_id()))
     for p in perspectives:
         if p.kind == "camera":
             X_WC = perspective_pose(target=target, azimuth_deg=p.azimuth_deg,
@@ -484,6 +562,14 @@ def _add_cameras(builder, plant, scene_graph, camera, perspectives, *,
                         sensor.query_object_input_port())
         cameras[name] = sensor.color_image_output_port()
         labels[name] = sensor.label_image_output_port()
+    moving_cameras = {}
+    for p in movers:
+        sensor = builder.AddSystem(_make_sensor(
+            camera, name=f"{p.name}_moving", renderer=PERSPECTIVE_RENDERER,
+            parent_id=viewpoints.frames[p.name], X_PB=RigidTransform()))
+        builder.Connect(scene_graph.get_query_output_port(),
+                        sensor.query_object_input_port())
+        moving_cameras[p.name] = sensor.color_image_output_port()
     for p in perspectives:
         if p.kind == "image_rotation":
             rotation = builder.AddNamedSystem(f"camera_{p.name}", ImageRotation(
@@ -492,4 +578,5 @@ def _add_cameras(builder, plant, scene_graph, camera, perspectives, *,
             builder.Connect(cameras["v0"], rotation.get_input_port())
             cameras[p.name] = rotation.get_output_port()
     return {name: cameras[name]
-            for name in ["v0"] + [p.name for p in perspectives]}, labels
+            for name in ["v0"] + [p.name for p in perspectives]}, labels, \
+        moving_cameras

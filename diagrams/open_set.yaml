@@ -1,5 +1,6 @@
-# Open set: the observer babbles (and associates) six of the twelve
-# raise-lower pairs, and the partner performs all 24 primitives. The
+# Open set: the observer babbles (and associates) five of the twelve
+# raise-lower pairs (LRAF90 is RRAF90's lower), and the partner performs
+# all 24 primitives. The
 # primitives never babbled must fail explicitly on every view
 # (report.json: recall.open_set, per view unknown_rejected_pct), while the
 # babbled ones are recalled as before. Lay it over a scenario:

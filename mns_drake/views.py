@@ -192,14 +192,14 @@ def view_tuning(*, model_path, scenario: Scenario, out_dir,
                      for sweep, value in (
                          ("elevation", centre.elevation_deg),
                          ("distance", 1.0), ("roll", centre.roll_deg))]
-    own.update({centre.name: centre.name})
+    own[centre.name] = centre.name
+    # The trained views a view may be read through (the head camera's v0
+    # looks from azimuth 0, elevation 0).
+    cameras = {q.name: q for q in trained}
+    cameras["v0"] = Perspective(name="v0", azimuth_deg=0.0,
+                                elevation_deg=0.0)
     for sweep, value, p in views:
         table = recall[own.get(p.name, p.name)]
-        # The trained view whose STSp read it (the head camera's v0 looks
-        # from azimuth 0, elevation 0).
-        cameras = {q.name: q for q in trained}
-        cameras["v0"] = Perspective(name="v0", azimuth_deg=0.0,
-                                    elevation_deg=0.0)
         nearest = cameras[table.get("seen_through", own.get(p.name,
                                                             p.name))]
         wrong = table["trials"] - table["correct"] - table["failed"]

@@ -18,7 +18,7 @@ import pathlib
 import sys
 import time
 
-from mns_drake import experiment
+from mns_drake import simulation
 from mns_drake.build import BuildMnsDiagram
 from mns_drake.scenario import load_scenario
 
@@ -36,13 +36,13 @@ def main() -> None:
                         help="profile the diagram of sinks instead")
     args = parser.parse_args()
     scenario = load_scenario([])
-    schedule = experiment.phase_schedule(scenario, "babbling")
+    schedule = simulation.phase_schedule(scenario, "babbling")
     if args.sinks:
         simulator = sinks_simulator(scenario, schedule)
     else:
-        simulator = experiment.make_simulator(BuildMnsDiagram(
+        simulator = simulation.make_simulator(BuildMnsDiagram(
             scenario=scenario, schedule=schedule))
-    with experiment.single_threaded_blas():
+    with simulation.single_threaded_blas():
         simulator.Initialize()
         simulator.AdvanceTo(args.start)
         profile = cProfile.Profile()

@@ -20,7 +20,7 @@ are noisy):
 - TGAR-HMM: a full Baum-Welch refit with hmmlearn (same number of states,
   all sequences) over one incremental update (reported).
 
-Everything runs with BLAS on one thread, as ``experiment.simulate`` does.
+Everything runs with BLAS on one thread, as ``simulation.simulate`` does.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
 from bench_inc_ksfa import frames  # noqa: E402
 
-from mns_drake import experiment  # noqa: E402
+from mns_drake import experiment, simulation  # noqa: E402
 from mns_drake.areas.stsp import make_channel  # noqa: E402
 from mns_drake.build import BuildMnsDiagram  # noqa: E402
 from mns_drake.learning.batch_sfa import batch_kernel_sfa  # noqa: E402
@@ -107,10 +107,10 @@ def babbling_wall_times(scenario, slice_s=5.0):
     turns of ``slice_s`` simulated seconds, so that a disturbance of the
     machine falls on both alike: on these machines one run of the sinks
     diagram alone took anywhere from 66 to 97 s."""
-    schedule = experiment.phase_schedule(scenario, "babbling")
+    schedule = simulation.phase_schedule(scenario, "babbling")
     simulators = {
         "sinks": sinks_simulator(scenario, schedule),
-        "full": experiment.make_simulator(BuildMnsDiagram(
+        "full": simulation.make_simulator(BuildMnsDiagram(
             scenario=scenario, schedule=schedule))}
     wall = dict.fromkeys(simulators, 0.0)
     for simulator in simulators.values():
@@ -145,8 +145,8 @@ def inc_ksfa_scaling(n_frames):
 
     config = STSp()
     t0 = time.perf_counter()
-    batch_kernel_sfa(np.array(kept), config.gamma, config.n_components,
-                     config.whiten_tol)
+    batch_kernel_sfa(np.array(kept), config.features.gamma,
+                     config.n_components, config.whiten_tol)
     batch = time.perf_counter() - t0
     return (around(1_000), 1e3 * times[-500:].mean(), around(5_000),
             sizes[1_000], sizes[n_frames], batch)
@@ -180,7 +180,7 @@ def tgar_hmm_against_hmmlearn(n_sequences=20):
 
 def main(argv=None):
     # Everything timed runs as a simulation does: BLAS on one thread.
-    with experiment.single_threaded_blas():
+    with simulation.single_threaded_blas():
         _main(argv)
 
 

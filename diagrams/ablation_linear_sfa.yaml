@@ -1,4 +1,4 @@
 # Ablation: STSp's slow features by incremental linear SFA instead of
 # Inc-KSFA (same whitening and derivative-covariance updates, no kernel).
 stsp:
-  features: linear_sfa
+  features: !LinearSfa {}

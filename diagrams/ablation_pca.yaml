@@ -1,4 +1,4 @@
 # Ablation: STSp's features are incremental PCA (the most variant, not the
 # slowest, directions), segmented by the same rule.
 stsp:
-  features: pca
+  features: !Pca {}

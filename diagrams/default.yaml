@@ -4,6 +4,9 @@
 # higher, one farther, one rolled), every Table 1 action babbled three
 # times, associated twice and recalled once.
 random_seed: 0
+plant:                  # Drake's MultibodyPlantConfig (the rest: its defaults)
+  time_step: 0.002
+  discrete_contact_approximation: sap
 robot:
   motion: pd            # pd | kinematic
   kp: 40.0
@@ -18,6 +21,9 @@ camera:
   fps: 30.0
   renderer_class: RenderEngineGl   # | RenderEngineVtk
   background: {rgba: [0.55, 0.60, 0.65, 1.0]}
+  clipping_near: 0.01
+  z_near: 0.05
+  z_far: 5.0
 perspectives:
   - {name: v1, azimuth_deg: 45.0}
   - {name: v2, azimuth_deg: 90.0, elevation_deg: 60.0}
@@ -30,6 +36,7 @@ perspectives:
   - {name: v9, azimuth_deg: 45.0, elevation_deg: 25.0, trained: false}
   - {name: v10, azimuth_deg: 180.0, distance_m: 1.0, trained: false}
   - {name: v11, azimuth_deg: 315.0, roll_deg: 10.0, trained: false}
+  # The paper's kind: - !ImageRotation {name: r1, roll_deg: 45.0}
 viewpoint_variety:      # moving cameras while babbling (0 = none)
   phases: [babbling]    # babbling | association
   azimuth_deg: 20.0
@@ -46,17 +53,16 @@ babbling:
   pause_range_s: [0.3, 1.0]
   fluid_probability: 0.25
 stsp:
-  features: inc_ksfa    # inc_ksfa | linear_sfa | pca
+  features: !IncKsfa    # | !LinearSfa {max_rank: 60} | !Pca {max_rank: 60}
+    gamma: 0.2
+    max_dictionary: 150
+    ald_threshold: 0.01
   image_width: 40
   image_height: 30
   median_filter: 0
   framing: body         # body | none
   framing_zoom: 1.0
   n_components: 16
-  gamma: 0.2
-  max_dictionary: 150
-  ald_threshold: 0.01
-  max_rank: 60
   whiten_tol: 0.001
   warm_up_frames: 150
   block_frames: 40
@@ -68,13 +74,12 @@ stsp:
   valley_frames: 3
   min_frames: 6
 f5:
-  model: tgar_hmm       # tgar_hmm | fixed_hmm
-  fixed_states: 10
+  model: !TgarHmm       # | !FixedHmm {n_states: 10, n_iter: 15, tol: 0.01}
+    pi0: 0.1
+    a0: 0.1
   vigilance: 0.85
   initial_covariance: 0.3
   covariance_floor: 0.01
-  pi0: 0.1
-  a0: 0.1
   class_match: 0.3
   sweep_vigilance: [0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95]
 association:            # babbling again, STSp and F5 frozen
@@ -106,3 +111,9 @@ recall:
 ground_truth:
   speed_threshold_rad_s: 0.1
   min_frames: 3
+log_signals: ["stsp_*.*", "f5.*", "pf.*", "stsa.*", "aip.*"]   # SYSTEM.PORT
+visualization:          # Drake's VisualizationConfig (Meshcat's replay)
+  publish_period: 0.03333333333333333
+  publish_proximity: false
+  publish_contacts: false
+  publish_inertia: false

@@ -19,19 +19,24 @@ from pydrake.systems.primitives import (
     LogVectorOutput, Multiplexer, VectorLogSink)
 
 from mns_drake.areas.aip import AIP
-from mns_drake.areas.f5 import F5
+from mns_drake.areas.f5 import F5, JointLayout
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
 from mns_drake.areas.stsp import STSp, make_channel
 from mns_drake.areas.visual_memory import Stream
 from mns_drake.learning.tgar_am import TGARAM
-from mns_drake.learning.tgar_hmm import MotorClasses
+from mns_drake.learning.motor_classes import MotorClasses
 from mns_drake.robot.actions import Schedule
-from mns_drake.robot.darwin_op import rest_pose
+from mns_drake.robot.darwin_op import (
+    ARM_INDICES, JOINT_NAMES, NUM_JOINTS, URDF_PATH, rest_pose)
+from mns_drake.robot.cameras import (
+    ForegroundShare, SaltPepperNoise, perspective_pose)
 from mns_drake.robot.scene import (
-    AddMirrorScene, ForegroundShare, MotorBabbling, SaltPepperNoise, Scene)
-from mns_drake.scenario import Perspective, Scenario
-from mns_drake.visualization import AreaMarkers
+    CHEST_HEIGHT_M, TORSO_HEIGHT_M, AddMirrorScene, MotorBabbling, Scene)
+from mns_drake.robot.urdf import joint_limits
+from mns_drake.scenario import Perspective, Scenario, ScenarioError
+from mns_drake.seeds import stream
+from mns_drake.visualization import AreaMarkers, stage_scene
 
 PHASES = ("babbling", "association", "recall")
 
@@ -135,6 +140,62 @@ class MnsDiagram:
         return log.sample_times().copy(), log.data()[signal.rows].T.copy()
 
 
+def joint_layout(urdf) -> JointLayout:
+    """F5's view of the DARwIn-OP of ``urdf``: its 20 joints in ROBOTIS
+    order, the arms' among them, and each joint's limits."""
+    lower, upper = joint_limits(urdf, JOINT_NAMES)
+    return JointLayout(n_joints=NUM_JOINTS, arm=np.asarray(ARM_INDICES),
+                       lower=lower, upper=upper)
+
+
+def _area_ports(areas) -> dict:
+    """SYSTEM.PORT -> port of every vector output of ``areas``."""
+    ports = {}
+    for area in areas:
+        for i in range(area.num_output_ports()):
+            port = area.get_output_port(i)
+            if port.get_data_type() == PortDataType.kVectorValued:
+                ports[f"{area.get_name()}.{port.get_name()}"] = port
+    return ports
+
+
+def preflight(scenario: Scenario) -> None:
+    """Builds every phase's diagram of ``scenario`` with untrained areas
+    (under a second for the default scenario) and checks what only built
+    diagrams show, so that it fails before anything is simulated: each
+    ``log_signals`` pattern whose SYSTEM names an area that is built (in
+    some phase) must match one of its ports.
+    Raises ``ScenarioError`` naming the pattern and the ports there are."""
+    from mns_drake.simulation import phase_schedule
+
+    ports, learned = {}, None
+    for phase in PHASES:
+        mns = BuildMnsDiagram(scenario=scenario,
+                              schedule=phase_schedule(scenario, phase),
+                              phase=phase, learned=learned)
+        ports.update(_area_ports(a for a in [
+            *mns.stsp.values(), mns.f5, mns.pf, mns.stsa, mns.aip]
+            if a is not None))
+        context = mns.diagram.CreateDefaultContext()
+        if phase == "babbling":
+            learned = mns.learned(context)
+        elif phase == "association":
+            learned = dataclasses.replace(mns.learned(context),
+                                          stsp=learned.stsp)
+    for i, pattern in enumerate(scenario.log_signals):
+        # A pattern for an area this scenario switches off (stsa.* without
+        # STSa) matches nothing and is no error; one for an area that is
+        # built must match one of its ports.
+        system = pattern.split(".")[0]
+        of_system = sorted(name for name in ports if fnmatch.fnmatchcase(
+            name.split(".")[0], system))
+        if of_system and not any(fnmatch.fnmatchcase(name, pattern)
+                                 for name in of_system):
+            raise ScenarioError(
+                f"scenario field 'log_signals[{i}]' = {pattern!r} matches "
+                f"no port (there are: {', '.join(of_system)})")
+
+
 def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                     phase: str = "babbling", learned: Learned | None = None,
                     meshcat: Meshcat | None = None) -> MnsDiagram:
@@ -171,7 +232,8 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                 if p.trained and p.kind == "camera"]
         if scenario.viewpoint_variety.active(phase) else (),
         variety=scenario.viewpoint_variety,
-        seed=[scenario.random_seed, 4, PHASES.index(phase)])
+        seed=stream(scenario.random_seed, "moving_viewpoints",
+                    PHASES.index(phase)))
 
     # Add the motor commands.
     babbling = builder.AddNamedSystem("motor_babbling",
@@ -237,7 +299,8 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                 noise = builder.AddNamedSystem(f"noise_{name}",
                                                SaltPepperNoise(
                     width=width, height=height, density=density,
-                    period=period, seed=[scenario.random_seed, 3, k]))
+                    period=period,
+                    seed=stream(scenario.random_seed, "salt_pepper", k)))
                 builder.Connect(image, noise.get_input_port())
                 image = noise.get_output_port()
             stsp[name] = add_stsp(name, image, "v0", dataclasses.replace(
@@ -246,7 +309,8 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     # Add F5: it learns (babbling) or classifies (association) the
     # primitives the self view's STSp finds, and plays what PF recalls.
     f5 = builder.AddNamedSystem("f5", F5(
-        scenario.f5, period=period, learning=phase == "babbling",
+        scenario.f5, joints=joint_layout(robot.urdf or URDF_PATH),
+        period=period, learning=phase == "babbling",
         repertoire=None if learned is None else learned.f5,
         hold=rest_pose(robot.head_tilt_rad)))
     builder.Connect(scene.q_sensed["observer"], f5.GetInputPort("q_sensed"))
@@ -338,21 +402,15 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     }
     # The areas' outputs the scenario asks for (the figures need STSp's
     # significance ratios).
-    for area in [*stsp.values(), f5, pf, stsa, aip]:
-        if area is None:
-            continue
-        for i in range(area.num_output_ports()):
-            port = area.get_output_port(i)
-            name = f"{area.get_name()}.{port.get_name()}"
-            if port.get_data_type() == PortDataType.kVectorValued and (
-                    any(fnmatch.fnmatchcase(name, pattern)
-                        for pattern in scenario.log_signals)
-                    or port.get_name() in ("significance_ratio",
-                                           "smoothed_significance_ratio")):
-                signals[name] = port
+    areas = [a for a in [*stsp.values(), f5, pf, stsa, aip] if a is not None]
+    for name, port in _area_ports(areas).items():
+        if any(fnmatch.fnmatchcase(name, pattern)
+               for pattern in scenario.log_signals) or port.get_name() in (
+                   "significance_ratio", "smoothed_significance_ratio"):
+            signals[name] = port
     # One logger per rate, its signals stacked by a multiplexer: a logger
     # is a system, and the simulator asks every system for its next event
-    # at every 1 ms plant step (the default run logs over 50 ports).
+    # at every plant step (the default run logs over 50 ports).
     rates = {}
     for name, port in signals.items():
         rates.setdefault(SHARE_PERIOD_S if name == "cameras.foreground_share"
@@ -385,6 +443,18 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                 scenario.visualization.delete_on_initialization_event))
         visualizer = MeshcatVisualizer.AddToBuilder(
             builder, scene.scene_graph, meshcat, params)
+        c = scenario.camera
+        d = 2 * robot.mirror_distance_m
+        stage_scene(
+            meshcat, observer_xyz=[0, 0, TORSO_HEIGHT_M],
+            demonstrator_xyz=[d, 0, TORSO_HEIGHT_M],
+            perspectives={p.name: perspective_pose(
+                target=[d, 0, CHEST_HEIGHT_M], azimuth_deg=p.azimuth_deg,
+                elevation_deg=p.elevation_deg, distance_m=p.distance_m,
+                roll_deg=p.roll_deg)
+                for p in perspectives if p.kind == "camera"},
+            fov_y_rad=2 * np.arctan(c.height / 2 / c.focal_y()),
+            aspect=c.width / c.height)
         # Over the demonstrator's head (it stands at twice the mirror
         # distance): STSp's segment state and PF's recalled class.
         markers = builder.AddNamedSystem("area_markers", AreaMarkers(

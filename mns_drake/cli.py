@@ -12,7 +12,8 @@ import argparse
 import json
 import sys
 
-from mns_drake.persistence import ModelFileError, load_model
+from mns_drake.persistence import (
+    ModelFileError, OutputError, check_out_dir, load_model)
 from mns_drake.scenario import ScenarioError, load_scenario
 
 
@@ -98,6 +99,19 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    try:
+        return _main(args)
+    except KeyboardInterrupt:
+        # Every file is written atomically: what an interrupted run leaves
+        # is whole, and a model file from before is as it was.
+        out = getattr(args, "out", None)
+        print("mns-drake: interrupted" + (
+            f"; '{out}' holds what was written before" if out else ""),
+            file=sys.stderr)
+        return 130
+
+
+def _main(args) -> int:
     if args.command == "diagrams":
         from mns_drake.diagrams import render_diagrams
         changed = render_diagrams(check=args.check)
@@ -123,35 +137,39 @@ def main(argv=None) -> int:
             return 2
         return 0
     try:
+        check_out_dir(args.out, make=False)
         base = None
         if args.command in ("recall", "views"):
             _, scenario_yaml = load_model(args.model)
-            base = (f"{args.model} (its scenario)", scenario_yaml)
+            base = (f"model file '{args.model}' (its scenario)",
+                    scenario_yaml)
         scenario = load_scenario(args.scenarios, overrides=args.overrides,
                                  base=base)
-    except (ScenarioError, ModelFileError) as e:
+        # Imported late: loading the scenario is enough to reject bad input.
+        from mns_drake import experiment, simulation
+        if args.command in ("recall", "views"):
+            experiment.load_learned(args.model)
+    except (ScenarioError, ModelFileError, OutputError) as e:
         print(f"mns-drake: error: {e}", file=sys.stderr)
         return 2
-    # Imported late: loading the scenario is enough to reject bad input.
-    from mns_drake import experiment
-    if args.command in ("recall", "views"):
-        try:
-            experiment.load_learned(args.model)
-        except ModelFileError as e:
-            print(f"mns-drake: error: {e}", file=sys.stderr)
-            return 2
     if args.command == "views":
         return _views(args, scenario)
-    meshcat = experiment.make_meshcat(args.meshcat_host, args.meshcat_port)
+    meshcat = simulation.make_meshcat(args.meshcat_host, args.meshcat_port)
     if args.meshcat:
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
     options = dict(scenario=scenario, out_dir=args.out, meshcat=meshcat,
                    realtime_rate=1.0 if args.meshcat else 0.0,
                    progress=not args.quiet)
-    if args.command == "run":
-        report = experiment.run(**options)
-    else:
-        report = experiment.recall_only(model_path=args.model, **options)
+    try:
+        if args.command == "run":
+            report = experiment.run(**options)
+        else:
+            report = experiment.recall_only(model_path=args.model, **options)
+    except (ScenarioError, OutputError) as e:
+        # Found while building a phase's diagram (a log_signals pattern
+        # that matches no port of an area), before it is simulated.
+        print(f"mns-drake: error: {e}", file=sys.stderr)
+        return 2
     print(json.dumps({"out": args.out, "timing": report["timing"]}))
     return 0
 

@@ -15,6 +15,7 @@ file raises ``ModelFileError`` naming the file and the problem.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import io
 import json
@@ -31,18 +32,24 @@ from mns_drake.learning.segmentation import (
     EpisodicSegmenter, SlowFeatureSegmenter)
 from mns_drake.learning.fixed_hmm import FixedHMM
 from mns_drake.learning.tgar_am import TGARAM
-from mns_drake.learning.tgar_hmm import MotorClasses, TGARHMM
+from mns_drake.learning.gaussians import GaussianNodes
+from mns_drake.learning.motor_classes import MotorClasses
+from mns_drake.learning.tgar_hmm import TGARHMM
 from mns_drake.learning.tgarm import TGARM
 
 MODEL_SCHEMA = 1
 _CLASSES = {cls.__name__: cls for cls in (
     IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA,
     EpisodicSegmenter, SlowFeatureSegmenter, TGARM, TGARHMM, MotorClasses,
-    TGARAM, FixedHMM)}
+    TGARAM, FixedHMM, GaussianNodes)}
 
 
 class ModelFileError(ValueError):
     """A model file that cannot be used."""
+
+
+class OutputError(ValueError):
+    """An output folder or file that cannot be written."""
 
 
 def _flatten(obj, key, arrays):
@@ -72,6 +79,50 @@ def _flatten(obj, key, arrays):
     raise TypeError(f"cannot save {key}: a {type(obj).__name__}")
 
 
+# Fields a class gained after model files were first written, with the
+# value an object from an older file takes: the one place loading fills
+# new fields (add a line when a learned class gains an attribute).
+ADDED_FIELDS = {
+    "SlowFeatureSegmenter": {
+        "tolerant_model": None, "tolerant_pending_": [],
+        "tolerant_features_": None, "framing_reference_": None,
+        "framing_seen_": None, "framing_warp_": None},
+    "MotorClasses": {"model": "tgar_hmm", "n_states": 10, "n_iter": 15,
+                     "tol": 1e-2},
+    # It ran every iteration: no tolerance.
+    "FixedHMM": {"tol": float("-inf"), "log_likelihoods_": [],
+                 "n_iter_": 0},
+}
+
+
+def _upgraded(name: str, state: dict) -> dict:
+    """An older file's state of class ``name`` in today's fields."""
+    if name == "FixedHMM" and "map_" in state:
+        # FixedHMM kept its states in a TGARM it never grew (map_).
+        old = state.pop("map_")
+        nodes = GaussianNodes(old.means_.shape[1], old.Y_)
+        nodes.set(old.means_, old.covariances_)
+        state["states_"] = nodes
+        for gone in ("pi0", "a0"):
+            state.pop(gone, None)
+    for field, value in ADDED_FIELDS.get(name, {}).items():
+        state.setdefault(field, copy.deepcopy(value))
+    return state
+
+
+def _rebuild(cls, state: dict):
+    if dataclasses.is_dataclass(cls):
+        # A dataclass starts from its defaults.
+        obj = cls()
+    else:
+        # The estimator's own constructor does not run: its learned state
+        # is what the file holds.
+        obj = cls.__new__(cls)
+    for k, v in state.items():
+        setattr(obj, k, v)
+    return obj
+
+
 def _unflatten(node, arrays):
     if isinstance(node, list):
         return [_unflatten(v, arrays) for v in node]
@@ -85,13 +136,9 @@ def _unflatten(node, arrays):
         return {_unflatten(k, arrays): _unflatten(v, arrays)
                 for k, v in node["__dict__"]}
     if "__object__" in node:
-        cls = _CLASSES[node["__object__"]]
-        # A dataclass starts from its defaults: a file saved before a field
-        # was added loads with that field's default.
-        obj = cls() if dataclasses.is_dataclass(cls) else cls.__new__(cls)
-        for k, v in node["state"].items():
-            setattr(obj, k, _unflatten(v, arrays))
-        return obj
+        name = node["__object__"]
+        state = {k: _unflatten(v, arrays) for k, v in node["state"].items()}
+        return _rebuild(_CLASSES[name], _upgraded(name, state))
     raise ValueError(f"unknown node {sorted(node)}")
 
 
@@ -132,6 +179,47 @@ def write_atomically(path, data: bytes) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def check_out_dir(path, *, option: str = "--out", make: bool = True
+                  ) -> pathlib.Path:
+    """The output folder ``path``, proven writable so that a run fails
+    before it simulates, not after: an existing folder by a file made and
+    removed in it; one that does not exist yet by its nearest existing
+    parent. With ``make``, the folder is made. Raises ``OutputError``
+    naming ``option`` and the problem."""
+    if not str(path).strip():
+        raise OutputError(f"{option} is empty: name a folder")
+    path = pathlib.Path(path)
+    where = f"{option} '{path}'"
+    if path.exists() and not path.is_dir():
+        raise OutputError(f"{where} is a file, not a folder")
+    parent = path
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise OutputError(f"{where} cannot be made: '{parent}' is a file")
+    try:
+        with tempfile.TemporaryFile(dir=parent):
+            pass
+        if make:
+            path.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise OutputError(f"{where} cannot be written: "
+                          f"{e.strerror or e}") from None
+    return path
+
+
+def check_out_file(path, *, option: str = "--out") -> pathlib.Path:
+    """An output file ``path``: not a folder, in a folder that exists (or
+    can be made, and is) and can be written."""
+    if not str(path).strip():
+        raise OutputError(f"{option} is empty: name a file")
+    path = pathlib.Path(path)
+    if path.is_dir():
+        raise OutputError(f"{option} '{path}' is a folder, not a file")
+    check_out_dir(path.parent, option=f"{option} '{path}': its folder")
+    return path
 
 
 def load_model(path) -> tuple[dict, str]:

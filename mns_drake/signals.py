@@ -14,7 +14,7 @@ import pathlib
 
 import numpy as np
 
-from mns_drake.persistence import write_atomically
+from mns_drake.persistence import check_out_file, write_atomically
 
 PHASE_ORDER = ("babbling", "association", "recall")
 
@@ -63,6 +63,8 @@ def plot_signals(run_dir, names, *, phase: str | None = None,
     import matplotlib.pyplot as plt
 
     run_dir = pathlib.Path(run_dir)
+    if out is not None:
+        out = check_out_file(out)
     signals, truth, fps = load_signals(run_dir / "signals.npz")
     if phase is not None and phase not in signals:
         raise KeyError(f"phase '{phase}' is not in this run (it has "
@@ -97,9 +99,9 @@ def plot_signals(run_dir, names, *, phase: str | None = None,
         ax.set_title(f"{p}: {name} (shaded: true primitives)", fontsize=9)
     axes[-1, 0].set_xlabel("time (s)")
     fig.tight_layout()
-    out = pathlib.Path(out) if out else \
-        run_dir / "figures" / f"plot_{chosen[0][0]}.png"
-    out.parent.mkdir(parents=True, exist_ok=True)
+    if out is None:
+        out = check_out_file(run_dir / "figures" / f"plot_{chosen[0][0]}.png",
+                             option="the plot")
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out

@@ -101,7 +101,7 @@ def tuning_views(scenario: Scenario, *, step_deg: float = 7.5,
     named = []
     for i, (sweep, value, p) in enumerate(views):
         named.append((sweep, value, dataclasses.replace(
-            p, name=f"t{i:03d}", kind="camera", trained=False)))
+            p, name=f"t{i:03d}", trained=False)))
     return named, centre, ring_el
 
 

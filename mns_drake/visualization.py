@@ -13,7 +13,7 @@ from __future__ import annotations
 import colorsys
 
 import numpy as np
-from pydrake.geometry import Box, Meshcat, Rgba, Sphere
+from pydrake.geometry import Box, Mesh, Meshcat, Rgba, Sphere
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem
 
@@ -85,3 +85,64 @@ class AreaMarkers(LeafSystem):
                 visible.add(f"{PREFIX}/recalled/failed" if failed or c < 0
                             else f"{PREFIX}/recalled/class_{int(c)}")
         self._show(context.get_time(), visible)
+
+
+# Where the replay's camera looks from and at, relative to the midpoint of
+# the observer's and the demonstrator's torsos: from the observer's right,
+# a little above, near enough that the two robots fill the picture.
+_VIEW_FROM = np.array([0.1, -0.75, 0.2])
+_VIEW_AT = np.array([0.0, 0.0, -0.12])
+# A perspective camera's frustum: drawn this deep (m).
+FRUSTUM_DEPTH_M = 0.10
+
+
+def _label_mesh(folder, name: str, width_m: float = 0.07) -> str:
+    """An OBJ quad (standing upright, facing -Y and +Y) textured with
+    ``name`` in dark letters on white; returns its path."""
+    import cv2
+
+    image = np.full((40, 160, 3), 255, np.uint8)
+    cv2.putText(image, name, (6, 30), cv2.FONT_HERSHEY_SIMPLEX, 1.0,
+                (30, 30, 30), 2, cv2.LINE_AA)
+    cv2.imwrite(str(folder / f"{name}.png"), image)
+    w, h = width_m / 2, width_m / 8
+    (folder / f"{name}.mtl").write_text(
+        f"newmtl label\nKa 1 1 1\nKd 1 1 1\nmap_Kd {name}.png\n")
+    (folder / f"{name}.obj").write_text(
+        f"mtllib {name}.mtl\n"
+        f"v {-w} 0 {-h}\nv {w} 0 {-h}\nv {w} 0 {h}\nv {-w} 0 {h}\n"
+        "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 -1 0\nvn 0 1 0\n"
+        "usemtl label\nf 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n"
+        "f 3/2/2 2/1/2 1/4/2\nf 4/2/2 3/3/2 1/4/2\n")
+    return str(folder / f"{name}.obj")
+
+
+def stage_scene(meshcat: Meshcat, *, observer_xyz, demonstrator_xyz,
+                perspectives: dict, fov_y_rad: float, aspect: float) -> None:
+    """Frames Meshcat's camera on the observer and the demonstrator (the
+    replay opens on them, not on an empty floor) and draws each
+    perspective camera as a frustum with its name over it, under
+    ``/perspectives/<name>``. ``perspectives``: name -> X_WC (Drake's
+    camera convention: +Z the view, +Y down)."""
+    import pathlib
+    import tempfile
+
+    middle = (np.asarray(observer_xyz, float)
+              + np.asarray(demonstrator_xyz, float)) / 2
+    meshcat.SetCameraPose(middle + _VIEW_FROM, middle + _VIEW_AT)
+    meshcat.SetProperty("/Grid", "visible", False)
+    d = FRUSTUM_DEPTH_M
+    y, x = d * np.tan(fov_y_rad / 2), d * np.tan(fov_y_rad / 2) * aspect
+    corners = np.array([[-x, -y, d], [x, -y, d], [x, y, d], [-x, y, d]])
+    folder = pathlib.Path(tempfile.mkdtemp(prefix="mns_labels_"))
+    for name, X_WC in perspectives.items():
+        apex = X_WC.translation()
+        ends = np.array([X_WC.multiply(c) for c in corners])
+        starts = np.vstack([np.repeat(apex[None], 4, axis=0), ends])
+        stops = np.vstack([ends, np.roll(ends, -1, axis=0)])
+        path = f"/perspectives/{name}"
+        meshcat.SetLineSegments(f"{path}/frustum", starts.T, stops.T, 2.0,
+                                Rgba(0.9, 0.5, 0.1, 1.0))
+        meshcat.SetObject(f"{path}/label", Mesh(_label_mesh(folder, name)))
+        meshcat.SetTransform(f"{path}/label",
+                             RigidTransform(apex + [0, 0, 0.05]))

@@ -3,7 +3,7 @@
 import unittest
 
 from mns_drake.build import feature_views
-from mns_drake.scenario import Perspective, Recall, Scenario
+from mns_drake.scenario import ImageRotation, Perspective, Recall, Scenario
 
 
 class TestFeatureViews(unittest.TestCase):
@@ -15,9 +15,8 @@ class TestFeatureViews(unittest.TestCase):
             Perspective(name="u2", azimuth_deg=-160.0, trained=False),
             Perspective(name="u3", azimuth_deg=10.0, elevation_deg=0.0,
                         trained=False),
-            Perspective(name="r1", kind="image_rotation", roll_deg=90.0),
-            Perspective(name="r2", kind="image_rotation", roll_deg=80.0,
-                        trained=False)])
+            ImageRotation(name="r1", roll_deg=90.0),
+            ImageRotation(name="r2", roll_deg=80.0, trained=False)])
         self.assertEqual(feature_views(s), {
             "v0": "v0", "v1": "v1", "v2": "v2", "u1": "v1", "u2": "v2",
             "u3": "v0", "r1": "r1", "r2": "r1"})

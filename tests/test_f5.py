@@ -7,12 +7,15 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from mns_drake.areas.f5 import F5
+from mns_drake.build import joint_layout
 from mns_drake.robot.actions import make_action, min_jerk
-from mns_drake.metrics import aligned_rms
-from mns_drake.robot.darwin_op import ARM_INDICES, NUM_JOINTS
+from mns_drake.scoring.metrics import aligned_rms
+from mns_drake.robot.darwin_op import (
+    ARM_INDICES, JOINT_NAMES, NUM_JOINTS, URDF_PATH)
 from mns_drake.scenario import F5 as F5Config
 
 FPS = 30.0
+JOINTS = joint_layout(URDF_PATH)
 # Frames of each primitive: RAR180 then its lower, then RAR180 again.
 PLAN = [("RAR180", 10, 50), ("RAL180", 70, 105), ("RAR180", 130, 160)]
 
@@ -45,6 +48,10 @@ class Demonstrator(LeafSystem):
         q = joint_angles(self.frame(context))
         if self.frame(context) in self._bad:
             q[2] = np.nan if self.frame(context) % 2 else 40.0
+        if self.frame(context) in self._bad and self.frame(context) > 100:
+            # Within 3.2 rad, but beyond head_tilt's own limit (0.94).
+            q[2] = joint_angles(self.frame(context))[2]
+            q[JOINT_NAMES.index("head_tilt")] = 1.5
         output.SetFromVector(q)
 
     def _segment(self, context, output):
@@ -57,7 +64,7 @@ class TestF5(unittest.TestCase):
         builder = DiagramBuilder()
         source = builder.AddSystem(Demonstrator(bad))
         self.f5 = builder.AddSystem(F5(F5Config(covariance_floor=1e-3),
-                                       period=1 / FPS))
+                                       joints=JOINTS, period=1 / FPS))
         builder.Connect(source.GetOutputPort("q"),
                         self.f5.GetInputPort("q_sensed"))
         builder.Connect(source.GetOutputPort("segment"),
@@ -93,12 +100,12 @@ class TestF5(unittest.TestCase):
         clean.AdvanceTo(170 / FPS)
         clean_state = self.f5.state(self.f5.GetMyContextFromRoot(
             clean.get_context()))
-        self.setUp(bad=(30, 31, 80))
+        self.setUp(bad=(30, 31, 80, 140))
         simulator = Simulator(self.diagram)
         simulator.AdvanceTo(170 / FPS)
         state = self.f5.state(self.f5.GetMyContextFromRoot(
             simulator.get_context()))
-        self.assertEqual(state.rejected_frames, 3)
+        self.assertEqual(state.rejected_frames, 4)
         self.assertEqual([c for _, _, c in state.learned],
                          [c for _, _, c in clean_state.learned])
         for model in state.repertoire.classes_:
@@ -113,7 +120,8 @@ class TestF5(unittest.TestCase):
         builder = DiagramBuilder()
         source = builder.AddSystem(Demonstrator())
         frozen = builder.AddSystem(F5(F5Config(covariance_floor=1e-3),
-                                      period=1 / FPS, learning=False,
+                                      joints=JOINTS, period=1 / FPS,
+                                      learning=False,
                                       repertoire=learned.repertoire))
         builder.Connect(source.GetOutputPort("q"),
                         frozen.GetInputPort("q_sensed"))
@@ -164,7 +172,7 @@ class TestImitation(unittest.TestCase):
         builder = DiagramBuilder()
         source = builder.AddSystem(Demonstrator())
         f5 = builder.AddSystem(F5(F5Config(covariance_floor=1e-2),
-                                  period=1 / FPS))
+                                  joints=JOINTS, period=1 / FPS))
         recall = builder.AddSystem(Recall(1, at=180))     # RAL180's class
         builder.Connect(source.GetOutputPort("q"), f5.GetInputPort("q_sensed"))
         builder.Connect(source.GetOutputPort("segment"),

@@ -12,7 +12,7 @@ from mns_drake.robot.darwin_op import JOINT_NAMES, NUM_JOINTS
 from mns_drake.robot.scene import AddDarwinOp, AddMirrorScene
 from mns_drake.scenario import Scenario
 
-# darwin_op_facts.md: (pitch_r, roll_r, elbow_r) -> hand tip in the torso
+# docs/robot.md: (pitch_r, roll_r, elbow_r) -> hand tip in the torso
 # frame, the tip taken 0.130 m along the forearm from the elbow axis.
 FACT_SHEET_FK = [
     ((0, 0, 0), (0.146, -0.124, -0.058)),

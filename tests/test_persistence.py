@@ -14,7 +14,7 @@ import numpy as np
 
 from mns_drake.areas.stsp import make_channel
 from mns_drake.learning.tgar_am import TGARAM
-from mns_drake.learning.tgar_hmm import MotorClasses
+from mns_drake.learning.motor_classes import MotorClasses
 from mns_drake.persistence import (
     MODEL_SCHEMA, ModelFileError, load_model, save_model)
 from mns_drake.scenario import STSp
@@ -125,6 +125,45 @@ class TestPersistence(unittest.TestCase):
         self.assertIsNone(old.framing_reference_)
         self.assertIsNone(old.tolerant_model)
         old.frozen_copy().step(rng.uniform(size=1200))
+
+    def test_a_model_file_written_before_the_typed_blocks_loads(self):
+        """tests/data/model_before_typed_blocks.npz was written by the code
+        of commit 639c543: its channel has no view-tolerant or framing
+        fields, its repertoires no Baum-Welch tolerance, its FixedHMMs
+        keep their states in a TGARM, and its scenario names the feature
+        block, the F5 model and each perspective's kind as strings.
+        Loading fills each in (persistence.ADDED_FIELDS), and each works."""
+        from mns_drake.learning.gaussians import GaussianNodes
+        from mns_drake.scenario import (
+            FixedHmm, ImageRotation, IncKsfa, load_scenario)
+        path = ROOT / "tests" / "data" / "model_before_typed_blocks.npz"
+        learned, scenario_yaml = load_model(path)
+        channel = learned["stsp"]["v0"]
+        self.assertIsNone(channel.tolerant_model)
+        self.assertIsNone(channel.framing_reference_)
+        self.assertEqual(channel.tolerant_pending_, [])
+        channel.frozen_copy().step(np.zeros(48))
+        t = np.linspace(0, 1, 30)[:, None]
+        O = np.hstack([np.sin(3 * t), np.cos(2 * t), t])
+        self.assertEqual(learned["f5"].tol, 1e-2)
+        self.assertEqual(learned["f5"].classify(O)[0], 0)
+        fixed = learned["fixed"]
+        self.assertEqual((fixed.model, fixed.n_iter), ("fixed_hmm", 15))
+        for model in fixed.classes_:
+            self.assertIsInstance(model.states_, GaussianNodes)
+            self.assertFalse(hasattr(model, "map_"))
+            path, log_p = model.decode(O)
+            self.assertTrue(np.isfinite(log_p))
+            self.assertTrue(np.all(np.diff(path) >= 0))     # left to right
+            self.assertTrue(np.all(np.isfinite(model.generate(10))))
+        # Learning goes on: a new segment re-trains with today's loop.
+        fixed.learn_segment(O[::-1])
+        scenario = load_scenario(base=(f"model file '{path}'",
+                                       scenario_yaml))
+        self.assertEqual(scenario.f5.model, FixedHmm(n_states=7))
+        self.assertEqual(scenario.stsp.features, IncKsfa(gamma=0.3))
+        self.assertEqual(scenario.perspectives[-1],
+                         ImageRotation(name="r1", roll_deg=30.0))
 
     def test_missing_truncated_corrupt_and_wrong_version_files(self):
         with self.assertRaisesRegex(ModelFileError, "does not exist"):

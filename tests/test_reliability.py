@@ -9,7 +9,7 @@ import sys
 import time
 import unittest
 
-from mns_drake.experiment import make_meshcat
+from mns_drake.simulation import make_meshcat
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "tests" / "artifacts"
@@ -64,10 +64,6 @@ class TestMeshcat(unittest.TestCase):
         self.assertTrue(addresses)
         loopback = {"0100007F", "00000000000000000000000001000000"}
         self.assertTrue(set(addresses) <= loopback, addresses)
-
-
-if __name__ == "__main__":
-    unittest.main()
 
 
 def listening_sockets_of(pid) -> set:
@@ -128,7 +124,7 @@ class TestNoForgetting(unittest.TestCase):
         import numpy as np
 
         from mns_drake.learning.tgar_am import TGARAM
-        from mns_drake.learning.tgar_hmm import MotorClasses
+        from mns_drake.learning.motor_classes import MotorClasses
 
         rng = np.random.default_rng(0)
 
@@ -162,3 +158,7 @@ class TestNoForgetting(unittest.TestCase):
                  for k, V in probes.items()}
         self.assertEqual(after, before)
         self.assertEqual([after[k][0][0] for k in probes], ["up", "down"])
+
+
+if __name__ == "__main__":
+    unittest.main()

@@ -15,7 +15,7 @@ import numpy as np
 
 from mns_drake.persistence import load_model
 from mns_drake.robot.actions import LOWER_OF, RAISE_OF
-from mns_drake.robot.scene import foreground_share
+from mns_drake.robot.cameras import foreground_share
 from mns_drake.scenario import load_scenario
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -193,9 +193,16 @@ class TestQuickRun(unittest.TestCase):
         # The median filter restores recall at density 0.2.
         self.assertGreaterEqual(noise[(0.2, True)], 95.0)
         self.assertGreater(noise[(0.2, True)], noise[(0.2, False)])
-        early = report["early_recognition_fraction"]
-        self.assertGreater(early, 0.0)
-        self.assertLessEqual(early, 1.0)
+        # Early recognition: one fraction per primitive the self view
+        # recalled right, and most are recognised long before they end (a
+        # prefix resonates with its own class first: partial recall).
+        early = report["early_recognition"]["fractions"]
+        self.assertEqual(len(early),
+                         report["recall"]["per_view"]["v0"]["correct"])
+        self.assertTrue(all(0.1 - 1e-9 <= f <= 1.0 for f in early))
+        self.assertLess(float(np.median(early)), 0.5)
+        self.assertAlmostEqual(report["early_recognition_fraction"],
+                               float(np.mean(early)))
         imitation = report["imitation"]
         self.assertEqual(len(imitation["primitives"]), 6)
         for m in imitation["primitives"]:
@@ -266,6 +273,27 @@ class TestQuickRun(unittest.TestCase):
              str(RECALL_OUT)], cwd=ROOT, capture_output=True, text=True)
         self.assertEqual(table.returncode, 0, table.stderr)
         self.assertIn("| recall %, v0 | 100.0 | 100.0 |", table.stdout)
+
+    def test_recall_without_stsa_reports_only_the_self_view(self):
+        """With STSa switched off only PF recalls: the other views have no
+        row, are listed as not recalled and stay out of every mean (no
+        made-up 0 % rows counted as trained)."""
+        out = ROOT / "tests" / "artifacts" / "quick_recall_no_stsa"
+        shutil.rmtree(out, ignore_errors=True)
+        result = subprocess.run(
+            [sys.executable, "-m", "mns_drake.cli", "recall", "--model",
+             str(OUT / "model.npz"), "--set", "{stsa: {enabled: false}}",
+             "--out", str(out), "--quiet"],
+            cwd=ROOT, capture_output=True, text=True, timeout=600)
+        self.assertEqual(result.returncode, 0, result.stderr)
+        recall = json.loads((out / "report.json").read_text())["recall"]
+        self.assertEqual(list(recall["per_view"]), ["v0"])
+        self.assertEqual(recall["not_recalled"], ["v1", "v2", "v3"])
+        self.assertEqual(recall["overall_pct"],
+                         recall["per_view"]["v0"]["recall_rate_pct"])
+        self.assertIsNone(recall["never_trained"])
+        self.assertIn("Not recalled (STSa disabled", (out / "report.md")
+                      .read_text())
 
 
 if __name__ == "__main__":

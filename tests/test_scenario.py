@@ -1,13 +1,18 @@
 """Scenario files: defaults, overrides, and one clear error for bad input."""
 
+import dataclasses
 import pathlib
 import subprocess
 import sys
+import tempfile
 import unittest
 
+import numpy as np
+import yaml
 from pydrake.common.yaml import yaml_dump_typed
 
 from mns_drake.scenario import Scenario, ScenarioError, load_scenario
+from mns_drake.scenario.loading import _TaggedLoader
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -18,10 +23,43 @@ def cli(*args, cwd=ROOT):
                           timeout=120)
 
 
+def unspelled(given, value=None, path="") -> list[str]:
+    """The fields of the built-in default scenario that ``given`` (YAML
+    data) leaves out: every field of mns-drake's blocks, and each field of
+    Drake's config structs that mns-drake sets to other than its default."""
+    value = Scenario() if value is None else value
+    missing = []
+    if dataclasses.is_dataclass(value):
+        for f in dataclasses.fields(value):
+            where = f"{path}.{f.name}" if path else f.name
+            if not isinstance(given, dict) or f.name not in given:
+                missing.append(where)
+            elif not isinstance(getattr(value, f.name), list):
+                missing += unspelled(given[f.name], getattr(value, f.name),
+                                     where)
+    elif hasattr(type(value), "__fields__"):
+        ours, theirs = (yaml.load(yaml_dump_typed(v), Loader=_TaggedLoader)
+                        for v in (value, type(value)()))
+        missing += [f"{path}.{k}" for k in ours
+                    if ours[k] != theirs.get(k) and k not in given]
+    return missing
+
+
 class TestScenario(unittest.TestCase):
     def test_default_yaml_spells_out_the_built_in_default(self):
         self.assertEqual(yaml_dump_typed(load_scenario(
             [ROOT / "diagrams/default.yaml"])), yaml_dump_typed(Scenario()))
+
+    def test_default_yaml_spells_out_every_field(self):
+        text = (ROOT / "diagrams/default.yaml").read_text()
+        self.assertEqual(unspelled(yaml.load(text, Loader=_TaggedLoader)),
+                         [])
+        # A section left out is found (loading alone would not: it starts
+        # from the built-in defaults).
+        data = yaml.load(text, Loader=_TaggedLoader)
+        del data["plant"], data["stsp"]["features"]["gamma"]
+        self.assertEqual(unspelled(data),
+                         ["plant", "stsp.features.gamma"])
 
     def test_later_files_override_earlier_ones(self):
         s = load_scenario([ROOT / "diagrams/default.yaml",
@@ -54,7 +92,9 @@ class TestScenario(unittest.TestCase):
             "ground_truth: {speed_threshold_rad_s: 0.5}":
                 "ground_truth.speed_threshold_rad_s",
             "robot: {motion: teleport}": "robot.motion",
-            "stsp: {features: sift}": "stsp.features",
+            "stsp: {features: !IncKsfa {gamma: -1.0}}":
+                "stsp.features.gamma",
+            "stsp: {features: !Pca {max_rank: 0}}": "stsp.features.max_rank",
             "stsp: {tau: -1.0}": "stsp.tau",
             "stsp: {tau: 0.01, tau_end: 0.001}": "stsp.tau_end",
             "stsp: {look_ahead: -1}": "stsp.look_ahead",
@@ -62,8 +102,10 @@ class TestScenario(unittest.TestCase):
             "camera: {renderer_class: RenderEngineOptix}":
                 "camera.renderer_class",
             "stsp: {image_width: 1000}": "stsp.image_width",
-            "f5: {model: lstm}": "f5.model",
-            "f5: {fixed_states: 1}": "f5.fixed_states",
+            "f5: {model: !FixedHmm {n_states: 1}}": "f5.model.n_states",
+            "f5: {model: !TgarHmm {a0: 1.5}}": "f5.model.a0",
+            "perspectives: [!ImageRotation {name: r, roll_deg: 999}]":
+                r"perspectives\[0\].roll_deg",
             "association: {repetitions: 0}": "association.repetitions",
             "association: {actions: [XYZ]}": r"association.actions\[0\]",
             "recall: {schedule: {pause_range_s: [1.0]}}":
@@ -82,9 +124,51 @@ class TestScenario(unittest.TestCase):
                                         f"'{field}'.*allowed", msg=text):
                 load_scenario(overrides=text)
 
-    def test_wrong_type_names_the_file(self):
-        with self.assertRaisesRegex(ScenarioError, "overrides"):
-            load_scenario(overrides="babbling: {repetitions: many}")
+    def test_wrong_type_names_the_source_the_field_and_the_type(self):
+        cases = {
+            "babbling: {repetitions: many}":
+                r"^--set: .*'babbling\.repetitions' = 'many' must be an "
+                "integer",
+            "stsp: {image_width: wide}": r"'stsp\.image_width'.*integer",
+            "camera: {fps: fast}": r"'camera\.fps'.*a number",
+            "camera: {focal: !FovDegrees {y: wide}}":
+                r"'camera\.focal\.y'.*a number",
+            "stsa: {enabled: 3}": r"'stsa\.enabled'.*true or false",
+            "babbling: {actions: RAR180}": r"'babbling\.actions'.*a list",
+            "perspectives: [{name: 3}]": r"'perspectives\[0\]\.name'.*string",
+            "stsp: 3": r"'stsp'.*a mapping",
+            "stsp: {features: !Sift {}}":
+                r"'stsp\.features'.*!Sift.*!IncKsfa, !LinearSfa, !Pca",
+            "stsp: {features: !Pca {gamma: 1}}":
+                r"unknown scenario field 'stsp\.features\.gamma'",
+            "f5: {model: !FixedHmm {n_states: 8.5}}":
+                r"'f5\.model\.n_states'.*integer",
+        }
+        for text, pattern in cases.items():
+            with self.assertRaisesRegex(ScenarioError, pattern, msg=text):
+                load_scenario(overrides=text)
+        # PyYAML reads 1e-3 as a string; Drake, and so the check, a number.
+        self.assertEqual(load_scenario(overrides="stsp: {tau: 1e-3}").stsp
+                         .tau, 1e-3)
+
+    def test_a_file_that_is_not_yaml_text_is_named(self):
+        d = pathlib.Path(tempfile.mkdtemp())
+        noise = d / "noise.yaml"
+        # Not UTF-8 at its first byte (0xff never is).
+        noise.write_bytes(b"\xff" + np.random.default_rng(0).bytes(500))
+        with self.assertRaisesRegex(ScenarioError,
+                                    r"noise\.yaml' is not UTF-8 text"):
+            load_scenario([noise])
+        with self.assertRaisesRegex(ScenarioError, "is a folder"):
+            load_scenario([d])
+        (d / "list.yaml").write_text("[1, 2]\n")
+        with self.assertRaisesRegex(ScenarioError, "list.yaml' must hold a "
+                                    "mapping"):
+            load_scenario([d / "list.yaml"])
+        (d / "empty.yaml").write_text("")
+        self.assertEqual(load_scenario([d / "empty.yaml"]).random_seed, 0)
+        with self.assertRaisesRegex(ScenarioError, r"^--set is not valid "):
+            load_scenario(overrides="{a: [1")
 
     def test_cli_bad_field_exits_2_with_one_line_and_no_output(self):
         out = ROOT / "tests" / "artifacts" / "bad_run"
@@ -101,10 +185,6 @@ class TestScenario(unittest.TestCase):
         result = cli("run", "no_such.yaml", "--out", "unused")
         self.assertEqual(result.returncode, 2)
         self.assertIn("no_such.yaml", result.stderr)
-
-
-if __name__ == "__main__":
-    unittest.main()
 
 
 class TestReplacementUrdf(unittest.TestCase):
@@ -161,3 +241,7 @@ class TestReplacementUrdf(unittest.TestCase):
         self.assertEqual(result.returncode, 2)
         self.assertIn("nowhere.urdf", result.stderr)
         self.assertFalse((self.dir / "out").exists())
+
+
+if __name__ == "__main__":
+    unittest.main()

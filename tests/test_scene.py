@@ -10,13 +10,13 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from mns_drake.build import BuildMnsDiagram
-from mns_drake.experiment import simulate
+from mns_drake.simulation import simulate
 from mns_drake.robot.actions import (
     RAISE_LABELS, joint_segments, make_action, make_schedule)
 from mns_drake.robot.darwin_op import ARM_INDICES, NUM_JOINTS, mirror_matrix
-from mns_drake.robot.scene import (
-    CHEST_HEIGHT_M, AddMirrorScene, ForegroundShare, ImageRotation,
-    SaltPepperNoise, foreground_share)
+from mns_drake.robot.cameras import (
+    ForegroundShare, ImageRotation, SaltPepperNoise, foreground_share)
+from mns_drake.robot.scene import CHEST_HEIGHT_M, AddMirrorScene
 from mns_drake.scenario import Perspective, Scenario, load_scenario
 
 ARTIFACTS = pathlib.Path(__file__).resolve().parent / "artifacts"

@@ -14,8 +14,8 @@ from mns_drake.areas.stsp import (
     STSp, make_channel, preprocess, stsp_input)
 from mns_drake.learning.segmentation import (
     EpisodicSegmenter, raw_frame_changes, segment_stream)
-from mns_drake.metrics import segmentation_scores
-from mns_drake.scenario import STSp as STSpConfig
+from mns_drake.scoring.metrics import segmentation_scores
+from mns_drake.scenario import IncKsfa, LinearSfa, Pca, STSp as STSpConfig
 
 W, H, FPS = 80, 60, 30.0
 MOVES = [(20, 40), (70, 95)]     # frames in which the square moves
@@ -62,7 +62,8 @@ def build(config, bad=()):
 class TestSTSpArea(unittest.TestCase):
     def setUp(self):
         self.config = STSpConfig(image_width=40, image_height=30,
-                                 warm_up_frames=30, gamma=0.5)
+                                 warm_up_frames=30,
+                                 features=IncKsfa(gamma=0.5))
 
     def test_finds_the_movements_of_a_synthetic_video(self):
         diagram, stsp = build(self.config)
@@ -149,7 +150,7 @@ class TestSTSpArea(unittest.TestCase):
         self.assertEqual(problem(faint), "all one colour")
 
     def test_every_feature_block_segments(self):
-        for block in ("linear_sfa", "pca"):
+        for block in (LinearSfa(), Pca()):
             config = STSpConfig(image_width=40, image_height=30,
                                 features=block, warm_up_frames=30)
             diagram, stsp = build(config)
@@ -295,10 +296,12 @@ class TestFrozenChannel(unittest.TestCase):
         # camera sees (here: the square, higher up); the view's own frames
         # are segmented by features learned from them, as without it.
         config = STSpConfig(image_width=40, image_height=30,
-                            warm_up_frames=30, gamma=0.5, framing="none")
+                            warm_up_frames=30, features=IncKsfa(gamma=0.5),
+                            framing="none")
         channel = make_channel(config, tolerant_dictionary=40)
         own, other = make_channel(config), make_channel(
-            dataclasses.replace(config, max_dictionary=40))
+            dataclasses.replace(config, features=IncKsfa(gamma=0.5,
+                                                         max_dictionary=40)))
         features = []
         for frame in range(130):
             images = []
@@ -335,7 +338,7 @@ class TestFrozenChannel(unittest.TestCase):
 
     def test_a_frozen_channel_segments_but_learns_nothing(self):
         config = STSpConfig(image_width=40, image_height=30,
-                            warm_up_frames=30, gamma=0.5)
+                            warm_up_frames=30, features=IncKsfa(gamma=0.5))
         channel = make_channel(config)
         frames = []
         for frame in range(130):

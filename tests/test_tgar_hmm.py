@@ -11,9 +11,10 @@ from hypothesis.extra.numpy import arrays
 
 from mns_drake.learning.fixed_hmm import FixedHMM
 from mns_drake.learning.hmm import baum_welch_step, forward_backward, viterbi
-from mns_drake.learning.tgar_hmm import MotorClasses, TGARHMM
+from mns_drake.learning.motor_classes import MotorClasses
+from mns_drake.learning.tgar_hmm import TGARHMM
 from mns_drake.learning.tgarm import TGARM
-from mns_drake.metrics import aligned_rms
+from mns_drake.scoring.metrics import aligned_rms
 from mns_drake.robot.actions import LABELS, make_action, min_jerk
 from mns_drake.robot.darwin_op import ARM_INDICES
 
@@ -249,12 +250,34 @@ class TestFixedHMMAblation(unittest.TestCase):
         with self.assertRaisesRegex(ValueError, "model must be"):
             MotorClasses(model="lstm")
 
+    def test_baum_welch_climbs_and_stops_when_it_converges(self):
+        rng = np.random.default_rng(5)
+        demos = [demonstration("RAR180", int(rng.integers(30, 61)), rng,
+                               0.003) for _ in range(3)]
+        models = {}
+        for tol in (-np.inf, 1e-2):
+            # A floor far below the data's variance: adding it after each
+            # M step would otherwise cost likelihood.
+            models[tol] = FixedHMM(n_states=6, n_iter=30, tol=tol,
+                                   covariance_floor=1e-6)
+            for O in demos:
+                models[tol].partial_fit(O)
+        # EM never lowers the likelihood (up to rounding)...
+        path = np.array(models[-np.inf].log_likelihoods_)
+        self.assertEqual(len(path), 30)
+        self.assertTrue(np.all(np.diff(path) > -1e-6 * np.abs(path[1:])))
+        # ... and a tolerance stops it once the gain falls below it.
+        converged = models[1e-2]
+        self.assertLess(converged.n_iter_, 30)
+        np.testing.assert_allclose(converged.log_likelihoods_,
+                                   path[:converged.n_iter_])
+
 
 class TestProperties(unittest.TestCase):
     def assert_valid(self, model, O):
         model.partial_fit(O)
         model.partial_fit(O[::-1])
-        for C in model.map_.covariances_:
+        for C in model.gaussians.covariances_:
             self.assertTrue(np.all(np.isfinite(C)))
             self.assertGreater(np.linalg.eigvalsh(C).min(), 0)
         self.assertTrue(np.all(np.isfinite(model.transmat_)))

@@ -3,7 +3,7 @@
 import unittest
 
 from mns_drake.robot.actions import LOWER_OF
-from mns_drake.scenario import Perspective, load_scenario
+from mns_drake.scenario import ImageRotation, Perspective, load_scenario
 from mns_drake.visibility import measure_visibility
 
 
@@ -13,8 +13,7 @@ class VisibilityTest(unittest.TestCase):
         scenario = load_scenario([])
         scenario.perspectives = [
             Perspective(name="side", azimuth_deg=90.0, elevation_deg=60.0),
-            Perspective(name="rotated", kind="image_rotation",
-                        roll_deg=30.0)]
+            ImageRotation(name="rotated", roll_deg=30.0)]
         cls.visibility = measure_visibility(scenario)
 
     def test_the_far_arm_at_rest_is_hidden_from_the_side(self):

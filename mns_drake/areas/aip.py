@@ -21,6 +21,7 @@ import copy
 from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem
 
+from mns_drake.areas.events import LearnedPair, Recall, pack, read, size
 from mns_drake.learning.tgar_am import FAILED, TGARAM
 
 
@@ -34,16 +35,19 @@ class AIP(LeafSystem):
         self.learning = learning
         self._state_index = self.DeclareAbstractState(
             Value([memory if memory is not None else TGARAM(), 0]))
-        self._units = {s: self.DeclareVectorInputPort(f"unit_{s}", 4)
+        self._units = {s: self.DeclareVectorInputPort(f"unit_{s}",
+                                                      size(Recall))
                        for s in self.streams}
-        self._pairs = self.DeclareVectorInputPort("learned_pair", 3)
+        self._pairs = self.DeclareVectorInputPort("learned_pair",
+                                                  size(LearnedPair))
         if learning:
             self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0,
                                                         self._update)
         ticket = {self.abstract_state_ticket(self._state_index)}
         for s in self.streams:
             self.DeclareVectorOutputPort(
-                f"recall_{s}", 4, lambda c, o, s=s: o.SetFromVector(
+                f"recall_{s}", size(Recall),
+                lambda c, o, s=s: o.SetFromVector(
                     self._recall(c, s)),
                 prerequisites_of_calc=ticket | {
                     self._units[s].ticket()})
@@ -55,16 +59,17 @@ class AIP(LeafSystem):
     def _update(self, context, state):
         value = state.get_mutable_abstract_state(self._state_index) \
             .get_mutable_value()
-        count, unit, c = self._pairs.Eval(context)
-        if int(count) > value[1]:
-            value[1] = int(count)
+        pair = read(LearnedPair, self._pairs, context)
+        if int(pair.count) > value[1]:
+            value[1] = int(pair.count)
             value[0] = copy.deepcopy(value[0])
-            value[0].associate(int(unit), int(c))
+            value[0].associate(int(pair.unit), int(pair.motor_class))
 
     def _recall(self, context, s):
-        count, unit, confidence, failed = self._units[s].Eval(context)
-        c = FAILED if failed or unit < 0 else \
-            self.memory(context).recall_hetero(int(unit))
-        if c is FAILED:
-            return [count, -1, confidence, 1 if count else 0]
-        return [count, c, confidence, 0]
+        unit = read(Recall, self._units[s], context)
+        c = FAILED if unit.failed or unit.response < 0 else \
+            self.memory(context).recall_hetero(int(unit.response))
+        return pack(Recall, count=unit.count,
+                    response=-1 if c is FAILED else c,
+                    confidence=unit.confidence,
+                    failed=c is FAILED and unit.count > 0)

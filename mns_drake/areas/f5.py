@@ -27,8 +27,11 @@ With ``learning=False`` (the phases after babbling) F5 classifies each
 primitive (``MotorClasses.classify``, -1 when no class resonates) and learns
 nothing.
 
-Joint angles that are NaN or beyond any joint's limits are skipped and
-counted (``F5State.rejected_frames``), never learned.
+F5 knows the body only through its ``JointLayout`` (given by
+``build.py``): how many joints ``q_sensed`` has, which are the arms', and
+each joint's limits. A frame with a NaN or a joint beyond its own limits
+(by more than ``LIMIT_MARGIN_RAD``) is skipped and counted
+(``F5State.rejected_frames``), never learned.
 """
 
 from __future__ import annotations
@@ -40,9 +43,32 @@ import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem
 
-from mns_drake.learning.tgar_hmm import MotorClasses
-from mns_drake.learning.tgarm import gaussian_log_likelihoods
-from mns_drake.robot.darwin_op import ARM_INDICES, NUM_JOINTS
+from mns_drake.areas.events import (
+    MotorSegment, Recall, Segment, pack, read, size)
+from mns_drake.learning.gaussians import gaussian_log_likelihoods
+from mns_drake.learning.motor_classes import MotorClasses
+from mns_drake.scenario.schema import FixedHmm
+
+# A PD-tracked joint may overshoot its limit by a little under the plant's
+# limit constraint: that is not a fault.
+LIMIT_MARGIN_RAD = 0.05
+
+
+@dataclasses.dataclass(frozen=True)
+class JointLayout:
+    """The body as F5 sees it: ``n_joints`` sensed joints, the rows
+    ``arm`` of them that primitives move (and F5 learns and plays), and
+    every joint's ``lower`` and ``upper`` limits (rad)."""
+    n_joints: int
+    arm: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+
+    def valid(self, q) -> bool:
+        """Finite and within every joint's limits (and the margin)."""
+        return bool(np.all(np.isfinite(q))
+                    and np.all(q >= self.lower - LIMIT_MARGIN_RAD)
+                    and np.all(q <= self.upper + LIMIT_MARGIN_RAD))
 
 
 @dataclasses.dataclass
@@ -65,8 +91,7 @@ class F5State:
     learned: list = dataclasses.field(default_factory=list)
     # Imitation: the pose held (ROBOTIS order), the recalled class being
     # played, the first frame of its playback and its arm trajectory.
-    hold: np.ndarray = dataclasses.field(
-        default_factory=lambda: np.zeros(NUM_JOINTS))
+    hold: np.ndarray | None = None
     last_recalled: int = -1
     playback_start: int = -1
     playback: np.ndarray | None = None
@@ -92,56 +117,57 @@ class F5State:
 
     def stacked_nodes(self) -> tuple:
         if self.stacked is None:
-            maps = [m.map_ for m in self.repertoire.classes_]
+            maps = [m.gaussians for m in self.repertoire.classes_]
             self.stacked = (
                 np.concatenate([m.means_ for m in maps]),
-                np.concatenate([m._cholesky_inv() for m in maps]),
-                np.concatenate([m._half_logdet() for m in maps]))
+                np.concatenate([m.cholesky_inv() for m in maps]),
+                np.concatenate([m.half_logdet() for m in maps]))
         return self.stacked
 
 
 def make_repertoire(config) -> MotorClasses:
     """F5's estimator from an ``F5`` scenario record."""
-    return MotorClasses(vigilance=config.vigilance,
-                        initial_covariance=config.initial_covariance,
-                        covariance_floor=config.covariance_floor,
-                        pi0=config.pi0, a0=config.a0,
-                        class_match=config.class_match, model=config.model,
-                        n_states=config.fixed_states)
-
-
-# No DARwIn-OP joint reaches beyond this (rad): a larger angle is a fault.
-_Q_MAX = 3.2
+    common = dict(vigilance=config.vigilance,
+                  initial_covariance=config.initial_covariance,
+                  covariance_floor=config.covariance_floor,
+                  class_match=config.class_match)
+    m = config.model
+    if isinstance(m, FixedHmm):
+        return MotorClasses(model="fixed_hmm", n_states=m.n_states,
+                            n_iter=m.n_iter, tol=m.tol, **common)
+    return MotorClasses(model="tgar_hmm", pi0=m.pi0, a0=m.a0, **common)
 
 
 class F5(LeafSystem):
     """F5 (see the module docstring)."""
 
-    def __init__(self, config, *, period: float, memory_s: float = 10.0,
-                 learning: bool = True,
+    def __init__(self, config, *, joints: JointLayout, period: float,
+                 memory_s: float = 10.0, learning: bool = True,
                  repertoire: MotorClasses | None = None,
                  hold: np.ndarray | None = None):
-        """``repertoire``: learned motor classes to start from (a later
-        phase's); default none. ``hold``: the pose to hold until a
-        recall (ROBOTIS order; default: the sensed pose, frame by frame)."""
+        """``joints``: the body's layout and limits. ``repertoire``: learned
+        motor classes to start from (a later phase's); default none.
+        ``hold``: the pose to hold until a recall (default: the sensed
+        pose, frame by frame)."""
         super().__init__()
         self._config = copy.deepcopy(config)
+        self._joints = joints
+        n, arm = joints.n_joints, joints.arm
         self.learning = learning
         # Without a pose to hold, hold the sensed one until a recall.
         self._track_pose = hold is None
         self._period = period
         self._memory = int(round(memory_s / period))
-        self.DeclareVectorInputPort("q_sensed", NUM_JOINTS)
-        self.DeclareVectorInputPort("segment", 3)
+        self.DeclareVectorInputPort("q_sensed", n)
+        self.DeclareVectorInputPort("segment", size(Segment))
         # Optional (the recall phase): the motor class to imitate, -1 none.
-        self.DeclareVectorInputPort("recalled_class", 4)
+        self.DeclareVectorInputPort("recalled_class", size(Recall))
         self._state_index = self.DeclareAbstractState(Value(F5State(
             repertoire if repertoire is not None
             else make_repertoire(self._config),
-            np.zeros((self._memory, len(ARM_INDICES))),
+            np.zeros((self._memory, len(arm))),
             np.full(self._memory, -1),
-            hold=np.zeros(NUM_JOINTS) if hold is None
-            else np.array(hold, float))))
+            hold=np.zeros(n) if hold is None else np.array(hold, float))))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
         ticket = {self.abstract_state_ticket(self._state_index)}
         for name, value in (
@@ -153,11 +179,12 @@ class F5(LeafSystem):
                 name, 1, lambda c, o, value=value: o.SetAtIndex(
                     0, value(self.state(c))), prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort(
-            "motor_segment", 4, lambda c, o: o.SetFromVector(
+            "motor_segment", size(MotorSegment),
+            lambda c, o: o.SetFromVector(
                 self._motor_segment(self.state(c))),
             prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort(
-            "desired_state", 2 * NUM_JOINTS, self._calc_desired_state,
+            "desired_state", 2 * n, self._calc_desired_state,
             prerequisites_of_calc=ticket | {self.time_ticket()})
 
     def state(self, context) -> F5State:
@@ -167,17 +194,19 @@ class F5(LeafSystem):
     @staticmethod
     def _motor_segment(s: F5State):
         if not s.learned:
-            return [0, -1, -1, -1]
+            return pack(MotorSegment, count=0, first=-1, last=-1,
+                        motor_class=-1)
         first, last, c = s.learned[-1]
-        return [len(s.learned), first, last, c]
+        return pack(MotorSegment, count=len(s.learned), first=first,
+                    last=last, motor_class=c)
 
     def _update(self, context, state):
         s = state.get_mutable_abstract_state(self._state_index) \
             .get_mutable_value()
         frame = int(round(context.get_time() / self._period))
         q_all = self.get_input_port(0).Eval(context)
-        q = q_all[ARM_INDICES]
-        if np.all(np.isfinite(q_all)) and np.all(np.abs(q_all) <= _Q_MAX):
+        q = q_all[self._joints.arm]
+        if self._joints.valid(q_all):
             s.recent[frame % self._memory] = q
             s.recent_frames[frame % self._memory] = frame
         else:
@@ -185,11 +214,10 @@ class F5(LeafSystem):
             s.rejected_frames += 1
             s.recent_frames[frame % self._memory] = -1
             q = None
-        segment = self.get_input_port(1)
-        completed, first, last = segment.Eval(context) \
-            if segment.HasValue(context) else (0, -1, -1)
-        if int(completed) > s.segments_seen:
-            s.segments_seen = int(completed)
+        segment = read(Segment, self.get_input_port(1), context)
+        if segment is not None and int(segment.count) > s.segments_seen:
+            s.segments_seen = int(segment.count)
+            first, last = segment.first, segment.last
             rows = np.flatnonzero((s.recent_frames >= first)
                                   & (s.recent_frames <= last))
             rows = rows[np.argsort(s.recent_frames[rows])]
@@ -202,12 +230,10 @@ class F5(LeafSystem):
             s.active_node = self._active_node(s, q)
         if self._track_pose and s.playback is None and q is not None:
             s.hold = np.array(q_all)
-        recalled = self.get_input_port(2)
-        if recalled.HasValue(context):
-            count, c = recalled.Eval(context)[:2]
-            if int(count) > s.recalls_seen:
-                s.recalls_seen = int(count)
-                self._start_playback(s, int(c), frame)
+        recalled = read(Recall, self.get_input_port(2), context)
+        if recalled is not None and int(recalled.count) > s.recalls_seen:
+            s.recalls_seen = int(recalled.count)
+            self._start_playback(s, int(recalled.response), frame)
 
     def _start_playback(self, s, c, frame):
         """A newly recalled class starts its generated primitive at the
@@ -216,7 +242,8 @@ class F5(LeafSystem):
         s.last_recalled = c
         if not 0 <= c < len(s.repertoire.classes_):
             return
-        s.hold[ARM_INDICES] = self._commanded(s, frame)[0][ARM_INDICES]
+        arm = self._joints.arm
+        s.hold[arm] = self._commanded(s, frame)[0][arm]
         model = s.repertoire.classes_[c]
         n = max(2, int(round(model.n_samples_seen_ / model.n_sequences_)))
         s.playback = model.generate(n)
@@ -229,14 +256,14 @@ class F5(LeafSystem):
         output.SetFromVector(np.concatenate([q, v]))
 
     def _commanded(self, s, frame):
-        q, v = s.hold.copy(), np.zeros(NUM_JOINTS)
+        q, v = s.hold.copy(), np.zeros(self._joints.n_joints)
         if s.playback is not None:
-            k = frame - s.playback_start
+            arm, k = self._joints.arm, frame - s.playback_start
             if k >= 0:
                 T = len(s.playback)
-                q[ARM_INDICES] = s.playback[min(k, T - 1)]
+                q[arm] = s.playback[min(k, T - 1)]
                 if k < T - 1:
-                    v[ARM_INDICES] = (s.playback[k + 1] - s.playback[k]) / \
+                    v[arm] = (s.playback[k + 1] - s.playback[k]) / \
                         self._period
         return q, v
 

@@ -37,10 +37,12 @@ from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.sensors import ImageRgba8U
 
+from mns_drake.areas.events import Segment, pack
 from mns_drake.framing import apply_warp, frame_warp, measure_framing
 from mns_drake.learning.inc_ksfa import (
     IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA)
 from mns_drake.learning.segmentation import ZETA_CAP, SlowFeatureSegmenter
+from mns_drake.scenario.schema import IncKsfa, LinearSfa, Pca
 
 # Neighbours of its own value an impulse may have (see preprocess).
 _IMPULSE_NEIGHBOURS = 2
@@ -52,27 +54,31 @@ _IMPULSE_NEIGHBOURS = 2
 cv2.setNumThreads(1)
 
 
-def make_feature_model(config):
-    """The feature block named by ``config.features`` (an ``STSp``
-    scenario record)."""
-    if config.features == "inc_ksfa":
+def make_feature_model(config, features=None):
+    """The feature block of an ``STSp`` scenario record (``features``: its
+    ``features`` block, or another in its place)."""
+    f = config.features if features is None else features
+    if isinstance(f, IncKsfa):
         return IncrementalKernelSFA(
-            n_components=config.n_components, gamma=config.gamma,
-            max_dictionary=config.max_dictionary,
-            ald_threshold=config.ald_threshold, whiten_tol=config.whiten_tol)
-    cls = {"linear_sfa": IncrementalLinearSFA, "pca": IncrementalPCA}[
-        config.features]
+            n_components=config.n_components, gamma=f.gamma,
+            max_dictionary=f.max_dictionary, ald_threshold=f.ald_threshold,
+            whiten_tol=config.whiten_tol)
+    cls = {LinearSfa: IncrementalLinearSFA, Pca: IncrementalPCA}[type(f)]
     return cls(n_components=config.n_components, whiten_tol=config.whiten_tol,
-               max_rank=config.max_rank)
+               max_rank=f.max_rank)
 
 
 def make_channel(config, tolerant_dictionary: int | None = None
                  ) -> SlowFeatureSegmenter:
     """A new channel; with ``tolerant_dictionary``, also view-tolerant
-    features of that dictionary budget (learned from a moving camera:
-    ``SlowFeatureSegmenter``)."""
-    tolerant = None if tolerant_dictionary is None else make_feature_model(
-        dataclasses.replace(config, max_dictionary=tolerant_dictionary))
+    features (learned from a moving camera: ``SlowFeatureSegmenter``), of
+    that kernel dictionary budget when the features are Inc-KSFA."""
+    tolerant = None
+    if tolerant_dictionary is not None:
+        f = config.features
+        if isinstance(f, IncKsfa):
+            f = dataclasses.replace(f, max_dictionary=tolerant_dictionary)
+        tolerant = make_feature_model(config, f)
     return SlowFeatureSegmenter(
         make_feature_model(config), tolerant_model=tolerant,
         warm_up_frames=config.warm_up_frames,
@@ -224,7 +230,8 @@ class STSp(LeafSystem):
                 "smoothed_significance_ratio": [segmenter.smoothed_],
                 "segment_state": [segmenter.state_],
                 "segment_index": [segmenter.segment_index],
-                "last_segment": [len(segments), start, end]}
+                "last_segment": pack(Segment, count=len(segments),
+                                     first=start, last=end)}
 
     def _channel(self, context) -> SlowFeatureSegmenter:
         return context.get_abstract_state(self._state_index).get_value()

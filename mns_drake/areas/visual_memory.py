@@ -53,6 +53,9 @@ import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem
 
+from mns_drake.areas.events import (
+    LearnedPair, MotorSegment, Recall, Segment, pack, read, size)
+from mns_drake.intervals import frames, overlap
 from mns_drake.learning.tgar_am import FAILED, TGARAM
 
 
@@ -132,7 +135,7 @@ def make_memory(config) -> TGARAM:
 
 def _overlap(a, b) -> float:
     """Frames shared by [a0, a1] and [b0, b1] over the shorter's length."""
-    shared = min(a[1], b[1]) - max(a[0], b[0]) + 1
+    shared = overlap(frames(a[0], a[1]), frames(b[0], b[1]))
     return shared / max(1, min(a[1] - a[0], b[1] - b[0]) + 1)
 
 
@@ -166,18 +169,21 @@ class VisualMemory(LeafSystem):
         for s in names:
             self._inputs[s] = (
                 self.DeclareVectorInputPort(f"slow_features_{s}", n_features),
-                self.DeclareVectorInputPort(f"segment_{s}", 3))
-        self._motor = self.DeclareVectorInputPort("motor_segment", 4)
+                self.DeclareVectorInputPort(f"segment_{s}", size(Segment)))
+        self._motor = self.DeclareVectorInputPort("motor_segment",
+                                                  size(MotorSegment))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
         ticket = {self.abstract_state_ticket(self._state_index)}
         self._by_name = {s.name: s for s in self.streams}
         for s in [s.name for s in self.streams if not s.fallback_only]:
             self.DeclareVectorOutputPort(
-                f"recall_{s}", 4, lambda c, o, s=s: o.SetFromVector(
+                f"recall_{s}", size(Recall),
+                lambda c, o, s=s: o.SetFromVector(
                     self._recall_output(self.state(c), s)),
                 prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort(
-            "learned_pair", 3, lambda c, o: o.SetFromVector(
+            "learned_pair", size(LearnedPair),
+            lambda c, o: o.SetFromVector(
                 self._learned_output(self.state(c))),
             prerequisites_of_calc=ticket)
 
@@ -192,26 +198,30 @@ class VisualMemory(LeafSystem):
     def _recall_output(state, s):
         records = state.recalls[s]
         if not records:
-            return [0, -1, 0.0, 0]
+            return pack(Recall, count=0, response=-1, confidence=0.0,
+                        failed=0)
         r = records[-1]
-        return [len(records), r.response, r.score, int(r.label is FAILED)]
+        return pack(Recall, count=len(records), response=r.response,
+                    confidence=r.score, failed=r.label is FAILED)
 
     @staticmethod
     def _learned_output(state):
         if not state.learned:
-            return [0, -1, -1]
+            return pack(LearnedPair, count=0, unit=-1, motor_class=-1)
         *_, c, response = state.learned[-1]
-        return [len(state.learned), response, c]
+        return pack(LearnedPair, count=len(state.learned), unit=response,
+                    motor_class=c)
 
     def _update(self, context, state):
         st = state.get_mutable_abstract_state(self._state_index) \
             .get_mutable_value()
         frame = int(round(context.get_time() / self._period))
         if self.learning:
-            count, first, last, c = self._motor.Eval(context)
-            if int(count) > st.motor_seen:
-                st.motor_seen = int(count)
-                st.motor = (st.motor + [(int(first), int(last), int(c))])[-8:]
+            m = read(MotorSegment, self._motor, context)
+            if int(m.count) > st.motor_seen:
+                st.motor_seen = int(m.count)
+                st.motor = (st.motor + [(int(m.first), int(m.last),
+                                         int(m.motor_class))])[-8:]
         for stream in self.streams:
             s = stream.name
             features_port, segment_port = self._inputs[s]
@@ -219,10 +229,10 @@ class VisualMemory(LeafSystem):
             row = frame % len(ring)
             ring[row] = features_port.Eval(context)
             st.ring_frames[s][row] = frame
-            count, first, last = segment_port.Eval(context)
-            if int(count) > st.segments_seen[s]:
-                st.segments_seen[s] = int(count)
-                segment = (int(first), int(last))
+            seg = read(Segment, segment_port, context)
+            if int(seg.count) > st.segments_seen[s]:
+                st.segments_seen[s] = int(seg.count)
+                segment = (int(seg.first), int(seg.last))
                 if self.learning:
                     st.pending[s].append(segment)
                 elif not stream.fallback_only:

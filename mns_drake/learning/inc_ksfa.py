@@ -27,6 +27,8 @@ import copy
 import numpy as np
 import scipy.linalg
 
+from mns_drake.learning.base import Estimator
+
 # Singular values below this (relative) are numerically zero and dropped.
 _RANK_EPS = 1e-10
 # The same for squared singular values from an eigen-decomposition (about
@@ -104,7 +106,7 @@ def merge_scatter(mean_A, scatter_A, n_A, Z):
     return (n_A * mean_A + n_B * mean_B) / (n_A + n_B), scatter, n_A + n_B
 
 
-class _IncrementalWhitening:
+class _IncrementalWhitening(Estimator):
     """The shared machinery: expansion, incremental whitening, derivatives.
 
     Subclasses define ``_expand`` (frames -> expanded vectors z, Eq 7's
@@ -118,9 +120,6 @@ class _IncrementalWhitening:
         self.n_components = n_components
         self.whiten_tol = whiten_tol
         self.max_rank = max_rank
-
-    def get_params(self):
-        return {k: v for k, v in vars(self).items() if not k.endswith("_")}
 
     # -- learning ----------------------------------------------------------
 
@@ -277,7 +276,7 @@ class IncrementalKernelSFA(_IncrementalWhitening):
     is represented on the span of a dictionary D of at most
     ``max_dictionary`` frames: a frame x maps to its coordinates in an
     orthonormal basis of span phi(D), z(x) = L^-1 k_D(x) with K_DD = L L^T
-    (the Nystrom map, paper_notes.md; with D = all frames this is batch
+    (the Nystrom map, docs/paper_readings.md; with D = all frames this is batch
     kernel SFA). Incremental whitening (Eq 10) and the derivative
     covariance (Eq 11) run on z.
 

@@ -12,7 +12,7 @@ image changes only when an edge crosses enough of a pixel, so a slow arm
 gives runs like 0.2, 0.02, 0.001, 0.1, and one threshold either cuts a
 movement in two or joins a raise to the lower that follows it without a
 pause. So the rule here, measured on the logged zeta of the default and
-quick scenarios (three phases, every view; the sweep is in the issue note):
+quick scenarios (three phases, every view; docs/scenario.md, "STSp"):
 
 - zeta is smoothed over the ``2 look_ahead + 1`` frames centred on the
   frame decided, by a weighted geometric mean (triangular weights
@@ -276,20 +276,6 @@ class SlowFeatureSegmenter:
     model changes only once a block.
     """
 
-    # STSp's framing (``mns_drake.framing``): the demonstrator at rest as
-    # this channel's camera framed it while it learned, as the current
-    # phase's camera frames it, and the warp between the two (False: none
-    # needed). Class attributes, so that a model saved before they existed
-    # loads without them.
-    framing_reference_ = None
-    framing_seen_ = None
-    framing_warp_ = None
-    # The view-tolerant features' estimator and its block under way (see
-    # the class); class attributes for the same reason.
-    tolerant_model = None
-    tolerant_pending_ = []
-    tolerant_features_ = None
-
     def __deepcopy__(self, memo):
         # The segmenters' lists are reassigned, never mutated, so a shallow
         # copy of each is a snapshot (the framework copies this state twice
@@ -305,8 +291,18 @@ class SlowFeatureSegmenter:
     def __init__(self, model, *, warm_up_frames=150, block_frames=10,
                  tolerant_model=None, **segmenter_params):
         self.model = model
-        if tolerant_model is not None:
-            self.tolerant_model = tolerant_model
+        # The view-tolerant features' estimator (see the class), its block
+        # under way and its latest features.
+        self.tolerant_model = tolerant_model
+        self.tolerant_pending_ = []
+        self.tolerant_features_ = None
+        # STSp's framing (``mns_drake.framing``): the demonstrator at rest
+        # as this channel's camera framed it while it learned, as the
+        # current phase's camera frames it, and the warp between the two
+        # (False: none needed).
+        self.framing_reference_ = None
+        self.framing_seen_ = None
+        self.framing_warp_ = None
         self.warm_up_frames = warm_up_frames
         self.block_frames = block_frames
         self.segmenter_ = EpisodicSegmenter(**segmenter_params)

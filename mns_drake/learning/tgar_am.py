@@ -15,7 +15,7 @@ Auto-associative recall (Algorithm 2). As printed, step 7 compares
 |V|^2 - 2 G_k(V) = |V - N_k|^2, a squared distance, with the vigilance
 rho of Eq 23, a number in (0, 1): different units, and the sentence
 before Eq 23 says the opposite of step 7. The sound reading used here
-(paper_notes.md): a frame is recalled by a node when it passes that node's
+(docs/paper_readings.md): a frame is recalled by a node when it passes that node's
 vigilance test, exp(-1/2 d_M^2) >= rho, i.e. d_M^2 <= -2 ln rho (the
 threshold of Eq 23 derived from vigilance; Mahalanobis under Y). A
 *sequence* is recalled by the sub-network under which its frames, aligned
@@ -33,12 +33,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from mns_drake.learning.tgar_hmm import TGARHMM, best_resonance
+from mns_drake.learning.base import Estimator
+from mns_drake.learning.hmm import best_resonance
+from mns_drake.learning.tgar_hmm import TGARHMM
 
 FAILED = None
 
 
-class TGARAM:
+class TGARAM(Estimator):
     """Memory layer (a sub-network per label) and association layer.
 
     Parameters

@@ -1,16 +1,15 @@
 """TGARM: the Topological Gaussian Adaptive Resonance Map (Eqs 14-18).
 
-Each node is a Gaussian (mean xi, covariance Gamma, count n). An
-observation's candidates are the nodes in order of likelihood (Eq 14,
-compared in log space through each node's Cholesky factor, since the
-densities over- and underflow in more than a few dimensions). The first
+Each node is a Gaussian (mean xi, covariance Gamma, count n;
+``gaussians.GaussianNodes`` evaluates Eqs 14-15). An observation's
+candidates are the nodes in order of likelihood (Eq 14). The first
 candidate whose match function passes the vigilance test (Eq 15)
 resonates and learns the observation (Eqs 16-18); if none passes, a new
 node is added. An edge links the previous winner to the current one.
 
 Algorithm 1 as printed is inconsistent: step 10 updates the winner after a
 new node was added, and steps 13-15 reset a node that passed. This
-implements the evident intent described above (paper_notes.md).
+implements the evident intent described above (docs/paper_readings.md).
 
 Also as printed, a new node starts with n = 0 and is then updated by
 Eqs 16-18, which gives Gamma = 0 (singular). Here a new node starts with
@@ -23,20 +22,11 @@ from __future__ import annotations
 
 import numpy as np
 
-
-def gaussian_log_likelihoods(O, means, cholesky_inv, half_logdet):
-    """log N(o_t; mu_j, Gamma_j) of Eq 14 for every row o_t of O and node j
-    (T x n), from the nodes' means, inverse Cholesky factors L_j^-1 and
-    1/2 log |Gamma_j|. Through the inverse factors (covariances are
-    floored, so they are well conditioned): 6x faster than a solve per
-    frame, equal to 1e-13."""
-    diff = O[:, None, :] - means[None]
-    y = np.matmul(cholesky_inv[None], diff[..., None])[..., 0]
-    return (-0.5 * np.sum(y * y, axis=2) - half_logdet
-            - 0.5 * means.shape[1] * np.log(2 * np.pi))
+from mns_drake.learning.base import Estimator
+from mns_drake.learning.gaussians import GaussianNodes
 
 
-class TGARM:
+class TGARM(Estimator, GaussianNodes):
     """A topological map of Gaussian nodes grown by adaptive resonance.
 
     Parameters
@@ -61,9 +51,6 @@ class TGARM:
         self.initial_covariance = initial_covariance
         self.covariance_floor = covariance_floor
 
-    def get_params(self):
-        return {k: v for k, v in vars(self).items() if not k.endswith("_")}
-
     # -- state ---------------------------------------------------------------
 
     @property
@@ -71,19 +58,8 @@ class TGARM:
         return len(self.counts_) if hasattr(self, "counts_") else 0
 
     def _init(self, dim):
+        GaussianNodes.__init__(self, dim, self.initial_covariance)
         self.dim_ = dim
-        Y = np.asarray(self.initial_covariance, float)
-        if Y.ndim == 0:
-            Y = Y * np.eye(dim)
-        elif Y.ndim == 1:
-            Y = np.diag(Y)
-        if Y.shape != (dim, dim):
-            raise ValueError(f"initial_covariance must be a scalar, a {dim}"
-                             f"-vector or {dim}x{dim}, not {Y.shape}")
-        self.Y_ = Y
-        self.means_ = np.zeros((0, dim))
-        self.covariances_ = np.zeros((0, dim, dim))
-        self.cholesky_ = np.zeros((0, dim, dim))
         self.counts_ = np.zeros(0, int)
         self.edges_ = np.zeros((0, 0), int)
         self.n_samples_seen_ = 0
@@ -110,41 +86,6 @@ class TGARM:
         self.covariances_[j] = G
         self.cholesky_[j] = np.linalg.cholesky(G)
 
-    # -- Eqs 14-15 -----------------------------------------------------------
-
-    def mahalanobis2(self, o) -> np.ndarray:
-        """Squared Mahalanobis distance of o to every node."""
-        diff = o[None] - self.means_
-        # Solve L y = diff for every node at once.
-        y = np.linalg.solve(self.cholesky_, diff[..., None])[..., 0]
-        return np.sum(y * y, axis=1)
-
-    def _half_logdet(self) -> np.ndarray:
-        """1/2 log |Gamma_j| of every node, from its Cholesky factor."""
-        return np.sum(np.log(np.diagonal(self.cholesky_, axis1=1, axis2=2)),
-                      axis=1)
-
-    def _cholesky_inv(self) -> np.ndarray:
-        """L_j^-1 of every node's Cholesky factor (Eq 14 through products,
-        see ``gaussian_log_likelihoods``)."""
-        return np.linalg.inv(self.cholesky_)
-
-    def log_likelihood(self, o) -> np.ndarray:
-        """log p(o | j) of Eq 14 for every node."""
-        return self.log_likelihoods(np.asarray(o, float)[None])[0]
-
-    def log_likelihoods(self, O) -> np.ndarray:
-        """log p(o_t | j) of Eq 14 for every frame (rows of O) and node
-        (T x n) at once: F5 classifies each segment against every node of
-        every class."""
-        return gaussian_log_likelihoods(
-            np.asarray(O, float), self.means_, self._cholesky_inv(),
-            self._half_logdet())
-
-    def match(self, o) -> np.ndarray:
-        """The match function of Eq 15 for every node."""
-        return np.exp(-0.5 * self.mahalanobis2(o))
-
     # -- learning ------------------------------------------------------------
 
     def learn_one(self, o) -> int:
@@ -158,7 +99,7 @@ class TGARM:
         winner = -1
         if self.n_nodes_:
             d2 = self.mahalanobis2(o)
-            ll = -0.5 * d2 - self._half_logdet()
+            ll = -0.5 * d2 - self.half_logdet()
             # Candidates by likelihood; the first that passes resonates.
             passes = np.exp(-0.5 * d2) >= self.vigilance
             for j in np.argsort(-ll):
@@ -192,8 +133,3 @@ class TGARM:
         winners = np.array([self.learn_one(o) for o in O], int)
         self.previous_winner_ = -1
         return winners
-
-    def predict(self, O) -> np.ndarray:
-        """The most likely node of each observation (no learning)."""
-        O = np.atleast_2d(np.asarray(O, float))
-        return np.argmax(self.log_likelihoods(O), axis=1)

@@ -3,7 +3,7 @@
 A primitive is a start and an end pose in joint space joined by a
 minimum-jerk profile. Twelve raise from rest (arms hanging) and twelve lower
 back, so a babbling schedule is a random sequence of raise-lower pairs
-(design.md, "Actions"). The ground-truth start and end of every primitive
+(docs/design.md, "Metrics"). The ground-truth start and end of every primitive
 are recovered from the *sensed* joint angles by one joint-speed threshold,
 the paper's joint-based segmentation. Pure numpy: no pydrake here.
 """
@@ -14,6 +14,7 @@ import dataclasses
 
 import numpy as np
 
+from mns_drake.intervals import most_overlapping
 from mns_drake.robot.darwin_op import (
     ARM_INDICES, ARM_POSES_R, HEAD_TILT_DEFAULT, rest_pose, set_arm)
 
@@ -194,12 +195,8 @@ def joint_segments(times: np.ndarray, q: np.ndarray, schedule: Schedule, *,
     for start, stop in zip(edges[::2], edges[1::2]):
         if stop - start < min_frames:
             continue
-        t_lo, t_hi = times[start], times[stop - 1]
-        overlaps = [min(t_hi, p.t1) - max(t_lo, p.t0)
-                    for p in schedule.primitives]
-        best = int(np.argmax(overlaps)) if overlaps else -1
-        if best < 0 or overlaps[best] <= 0:
-            continue
-        segments.append(Segment(schedule.primitives[best].label,
-                                int(start), int(stop - 1)))
+        p = most_overlapping((times[start], times[stop - 1]),
+                             schedule.primitives, lambda p: (p.t0, p.t1))
+        if p is not None:
+            segments.append(Segment(p.label, int(start), int(stop - 1)))
     return segments

@@ -61,7 +61,7 @@ def mirror_matrix() -> np.ndarray:
 
     The twin facing the observer shows its mirror image when its left joint
     takes minus the observer's right joint (and vice versa), head_pan takes
-    minus the observer's and head_tilt the same (darwin_op_facts.md).
+    minus the observer's and head_tilt the same (docs/robot.md).
     """
     M = np.zeros((NUM_JOINTS, NUM_JOINTS))
     for i, name in enumerate(JOINT_NAMES):

@@ -1,4 +1,4 @@
-"""The paper's metrics, made precise (design.md, "Metrics").
+"""The paper's metrics, made precise (docs/design.md, "Metrics").
 
 Pure numpy. Segments are (start, end) frame pairs, inclusive.
 """

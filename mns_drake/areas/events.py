@@ -1,0 +1,43 @@
+"""The event vectors the areas send each other, by field name.
+
+An area reports a completed event (a primitive segmented, a motor segment
+classified, a sequence recalled, a pair learned) on a vector port whose
+first field counts the events so far: a reader acts when the count grows.
+Each vector is a Drake ``namedview``, so code reads ``segment.first``, not
+``segment[1]``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.containers import namedview
+
+# STSp's ``last_segment``: the latest primitive found, frames first..last.
+Segment = namedview("Segment", ["count", "first", "last"])
+# F5's ``motor_segment``: the latest primitive and its motor class.
+MotorSegment = namedview("MotorSegment",
+                         ["count", "first", "last", "motor_class"])
+# PF's, STSa's and AIP's ``recall_<view>``: the latest recall, its
+# response (a motor class or STSa unit, -1 none), its resonance and
+# whether it failed explicitly (1) .
+Recall = namedview("Recall", ["count", "response", "confidence", "failed"])
+# STSa's ``learned_pair``: the latest unit and the motor class it goes with.
+LearnedPair = namedview("LearnedPair", ["count", "unit", "motor_class"])
+
+
+def size(view) -> int:
+    """The port size of an event vector."""
+    return len(view.get_fields())
+
+
+def pack(view, **values) -> np.ndarray:
+    """The vector of an event, its fields given by name."""
+    return np.array([float(values[f]) for f in view.get_fields()])
+
+
+def read(view, port, context):
+    """The event on ``port`` (a view of a copy), or None if the port is
+    unconnected."""
+    if not port.HasValue(context):
+        return None
+    return view(np.array(port.Eval(context), float))

@@ -1,0 +1,451 @@
+"""The scenario's schema: every field a run of mns-drake is configured by.
+
+One dataclass schema in Drake's pattern (``examples/hardware_sim``): fields
+are plain values or Drake's own config structs (``CameraConfig``,
+``MultibodyPlantConfig``, ``VisualizationConfig``). The defaults of
+``Scenario`` are the built-in default scenario (``diagrams/default.yaml``
+spells them out). Why each default is what it is: docs/scenario.md.
+
+(No ``from __future__ import annotations`` here: ``yaml_load_typed`` reads
+the dataclass field types, which must stay types, not strings.)
+"""
+
+
+import dataclasses
+import typing
+
+from pydrake.geometry import Rgba
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.sensors import CameraConfig
+from pydrake.visualization import VisualizationConfig
+
+from mns_drake.robot.actions import LABELS
+from mns_drake.robot.darwin_op import HEAD_TILT_DEFAULT
+from mns_drake.scenario.errors import finite, require
+
+
+@dataclasses.dataclass
+class Perspective:
+    """A camera on the demonstrator besides the observer's own head camera:
+    a 3-D RgbdSensor at ``azimuth_deg`` around the demonstrator (0 = the
+    observer's side, counterclockwise seen from above), ``elevation_deg``
+    above its chest height, ``distance_m`` from it, looking at it, rolled
+    by ``roll_deg`` about the view axis. (Untagged in YAML; the paper's
+    kind is ``!ImageRotation``.)"""
+    kind: typing.ClassVar[str] = "camera"
+    name: str = "v1"
+    azimuth_deg: float = 0.0
+    elevation_deg: float = 10.0
+    distance_m: float = 0.8
+    roll_deg: float = 0.0
+    # Whether the brain learns from this view (views never trained test
+    # STSa's view invariance in the recall phase).
+    trained: bool = True
+
+    def check(self, field: str) -> None:
+        require(finite(self.azimuth_deg) and -360 <= self.azimuth_deg <= 360,
+                f"{field}.azimuth_deg", self.azimuth_deg, "[-360, 360] deg")
+        require(finite(self.elevation_deg)
+                and -60 <= self.elevation_deg <= 80,
+                f"{field}.elevation_deg", self.elevation_deg,
+                "[-60, 80] deg")
+        require(finite(self.distance_m) and 0.4 <= self.distance_m <= 5.0,
+                f"{field}.distance_m", self.distance_m, "[0.4, 5.0] m")
+        _check_roll(self, field)
+
+
+def _check_roll(p, field: str) -> None:
+    require(finite(p.roll_deg) and -360 <= p.roll_deg <= 360,
+            f"{field}.roll_deg", p.roll_deg, "[-360, 360] deg")
+
+
+@dataclasses.dataclass
+class ImageRotation:
+    """The paper's perspective: the head camera's image rotated in its
+    plane by ``roll_deg`` (``!ImageRotation`` in YAML)."""
+    kind: typing.ClassVar[str] = "image_rotation"
+    name: str = "v1"
+    roll_deg: float = 0.0
+    trained: bool = True
+
+    def check(self, field: str) -> None:
+        _check_roll(self, field)
+
+
+def _default_perspectives() -> list[typing.Union[Perspective, ImageRotation]]:
+    # The profiles (90, 270) look from above the shoulder, where both arms
+    # show (docs/scenario.md, "Perspectives").
+    elevation = {90.0: 60.0, 270.0: 60.0}
+    trained = [Perspective(name=f"v{i + 1}", azimuth_deg=az,
+                           elevation_deg=elevation.get(az, 10.0))
+               for i, az in enumerate((45.0, 90.0, 135.0, 180.0, 270.0,
+                                       315.0))]
+    # Views never trained, seen only in the recall phase: two between
+    # trained cameras, one higher, one farther and one rolled.
+    return trained + [
+        Perspective(name="v7", azimuth_deg=67.5, trained=False),
+        Perspective(name="v8", azimuth_deg=292.5, trained=False),
+        Perspective(name="v9", azimuth_deg=45.0, elevation_deg=25.0,
+                    trained=False),
+        Perspective(name="v10", azimuth_deg=180.0, distance_m=1.0,
+                    trained=False),
+        Perspective(name="v11", azimuth_deg=315.0, roll_deg=10.0,
+                    trained=False)]
+
+
+@dataclasses.dataclass
+class ViewpointVariety:
+    """Viewpoint variety while babbling: beside each trained perspective
+    camera, a camera whose pose is drawn anew every frame, uniformly within
+    these ranges about the perspective's own (robot/scene.py,
+    MovingViewpoints). That view's STSp learns view-tolerant slow features
+    from the moving camera's frames, which are what STSa memorizes and
+    recalls, and segments the fixed camera's frames with features learned
+    from them as without it (learning/segmentation.py). All ranges 0: no
+    moving cameras. With "association" in ``phases`` as well, each view's moving
+    camera is also what STSa memorizes from, over the segments of the
+    fixed camera."""
+    # Phases with moving cameras: "babbling", and optionally "association".
+    phases: list[str] = dataclasses.field(
+        default_factory=lambda: ["babbling"])
+    # Half-widths of the azimuth, elevation and roll ranges (deg).
+    azimuth_deg: float = 20.0
+    elevation_deg: float = 12.0
+    roll_deg: float = 0.0
+    # [min, max] factor of the perspective's distance.
+    distance_scale: list[float] = dataclasses.field(
+        default_factory=lambda: [1.0, 1.0])
+    # The kernel dictionary budget of the view-tolerant features: a
+    # sector's frames need more atoms than one pose's (docs/
+    # view_invariance.md).
+    max_dictionary: int = 500
+
+    def active(self, phase: str) -> bool:
+        return phase in self.phases and (
+            self.azimuth_deg > 0 or self.elevation_deg > 0
+            or self.roll_deg > 0 or self.distance_scale != [1.0, 1.0])
+
+
+@dataclasses.dataclass
+class Robot:
+    """The robots and how they move."""
+    # "pd": a discrete plant whose PD-controlled actuators track the
+    # commanded trajectory (the sensed angles come from the dynamics);
+    # "kinematic": the commanded positions are drawn directly (faster).
+    motion: str = "pd"
+    # PD gains of every actuator (N m/rad, N m s/rad).
+    kp: float = 40.0
+    kd: float = 0.5
+    # The observer's head tilt while babbling (rad; the camera is level at
+    # about 0.7).
+    head_tilt_rad: float = HEAD_TILT_DEFAULT
+    # Distance from the observer's torso to the mirror plane (m); the twin
+    # (and the partner in the recall phase) stands at twice this.
+    mirror_distance_m: float = 0.4
+    # A URDF to use instead of models/darwin_op.urdf ("" = the built-in).
+    # It must have the DARwIn-OP's 20 revolute joints, named as ROBOTIS
+    # names them, and a head_camera link.
+    urdf: str = ""
+
+
+@dataclasses.dataclass
+class Babbling:
+    """The body-babbling schedule (all randomness from the scenario seed)."""
+    # Table 1 labels to babble; a lower brings in its raise and vice versa.
+    actions: list[str] = dataclasses.field(
+        default_factory=lambda: list(LABELS))
+    # How often each raise-lower pair occurs.
+    repetitions: int = 3
+    # Each primitive's duration is drawn uniformly from this range (s).
+    duration_range_s: list[float] = dataclasses.field(
+        default_factory=lambda: [1.0, 2.0])
+    # Pause between primitives, drawn uniformly from this range (s).
+    pause_range_s: list[float] = dataclasses.field(
+        default_factory=lambda: [0.3, 1.0])
+    # Probability that a primitive follows the previous with no pause.
+    fluid_probability: float = 0.25
+
+
+@dataclasses.dataclass
+class GroundTruth:
+    """The joint-based segmentation that segmentation is scored against."""
+    # A frame is moving when some arm joint's sensed speed exceeds this
+    # (rad/s); one threshold for every view.
+    speed_threshold_rad_s: float = 0.1
+    # Moving runs shorter than this many frames are dropped.
+    min_frames: int = 3
+
+
+@dataclasses.dataclass
+class IncKsfa:
+    """STSp's features as the paper's: Incremental Kernel SFA (Eqs 1-12)."""
+    # RBF width (1 / squared distance of [0, 1] images), the kernel
+    # dictionary's budget and the residual a frame needs to join it.
+    gamma: float = 0.2
+    max_dictionary: int = 150
+    ald_threshold: float = 0.01
+
+    def check(self, field: str) -> None:
+        require(finite(self.gamma) and self.gamma > 0, f"{field}.gamma",
+                self.gamma, "> 0")
+        require(isinstance(self.max_dictionary, int)
+                and 2 <= self.max_dictionary <= 2000,
+                f"{field}.max_dictionary", self.max_dictionary, "2..2000")
+        require(finite(self.ald_threshold) and 0 < self.ald_threshold < 1,
+                f"{field}.ald_threshold", self.ald_threshold, "(0, 1)")
+
+
+@dataclasses.dataclass
+class LinearSfa:
+    """Ablation: linear incremental SFA on the pixels."""
+    # Principal directions tracked by the incremental whitening.
+    max_rank: int = 60
+
+    def check(self, field: str) -> None:
+        require(isinstance(self.max_rank, int)
+                and 1 <= self.max_rank <= 2000, f"{field}.max_rank",
+                self.max_rank, "1..2000")
+
+
+@dataclasses.dataclass
+class Pca:
+    """Ablation: incremental PCA (whitened, no slowness)."""
+    max_rank: int = 60
+
+    check = LinearSfa.check
+
+
+@dataclasses.dataclass
+class STSp:
+    """STSp, one channel per view: slow features and episodic segmentation.
+
+    The defaults were measured on the default and quick scenarios
+    (docs/scenario.md, "STSp").
+    """
+    # The feature block: !IncKsfa (the paper, the default), !LinearSfa or
+    # !Pca, each with its own settings.
+    features: typing.Union[IncKsfa, LinearSfa, Pca] = dataclasses.field(
+        default_factory=lambda: IncKsfa())
+    # Preprocessing: grey, then (optionally) a switching median filter of
+    # this odd size (0 = none: pure black or white pixels take their
+    # neighbourhood's median), then area-downsampled to this size, scaled
+    # to [0, 1].
+    image_width: int = 40
+    image_height: int = 30
+    median_filter: int = 0
+    # Framing before downsampling: "none" (the camera's frame as it is) or
+    # "body" (each phase's frames zoomed and turned so the demonstrator at
+    # rest appears at the size and roll the channel learned it at: a camera
+    # farther away or rolled; mns_drake/framing.py).
+    framing: str = "body"
+    # With "body": the frame STSp reads, zoomed by this about the centre
+    # (at 1.3 the demonstrator with both arms overhead still fits, and a
+    # camera up to 1.3x nearer than the one learned from shows no part of
+    # the frame it did not see).
+    framing_zoom: float = 1.0
+    # Slow features used for the change delta (l of Eq 12).
+    n_components: int = 16
+    # Whitening floor, relative to the largest singular value.
+    whiten_tol: float = 1e-3
+    # Learning schedule: frame by frame at first, then in blocks (a novel
+    # frame is learned at once): the SVD update dominates STSp's cost.
+    warm_up_frames: int = 150
+    block_frames: int = 40
+    # Segmentation (Eq 13; the rule is in learning/segmentation.py): a
+    # primitive starts where zeta, smoothed over 2 look_ahead + 1 frames,
+    # rises above tau, and ends where it falls below tau_end (two
+    # thresholds: the paper's one, 0.0125, starts primitives late).
+    tau: float = 0.002
+    tau_end: float = 0.006
+    look_ahead: int = 2
+    # A primitive is split at a valley of the smoothed zeta below
+    # valley_ratio of its peak that rises valley_rise-fold within
+    # valley_frames frames: a raise turning into its lower without a pause
+    # (0 frames turns it off).
+    valley_ratio: float = 0.05
+    valley_rise: float = 8.0
+    valley_frames: int = 3
+    min_frames: int = 6
+
+
+@dataclasses.dataclass
+class TgarHmm:
+    """F5's classes as the paper's: TGAR-HMM (Eqs 14-22)."""
+    # New states' prior and new edges' transition probability.
+    pi0: float = 0.1
+    a0: float = 0.1
+
+    def check(self, field: str) -> None:
+        for name in ("pi0", "a0"):
+            value = getattr(self, name)
+            require(finite(value) and 0 < value < 1, f"{field}.{name}",
+                    value, "(0, 1)")
+
+
+@dataclasses.dataclass
+class FixedHmm:
+    """Ablation: a left-to-right HMM of ``n_states`` Gaussian states per
+    class, re-trained by batch Baum-Welch on every segment of its class
+    until the log-likelihood gains less than ``tol`` (at most ``n_iter``
+    iterations)."""
+    n_states: int = 10
+    n_iter: int = 15
+    tol: float = 0.01
+
+    def check(self, field: str) -> None:
+        require(isinstance(self.n_states, int) and 2 <= self.n_states <= 100,
+                f"{field}.n_states", self.n_states, "2..100")
+        require(isinstance(self.n_iter, int) and 1 <= self.n_iter <= 1000,
+                f"{field}.n_iter", self.n_iter, "1..1000")
+        require(finite(self.tol) and self.tol >= 0, f"{field}.tol",
+                self.tol, ">= 0")
+
+
+@dataclasses.dataclass
+class F5:
+    """F5: motor classes by TGAR-HMM on the sensed arm joint angles."""
+    # Each class's model: !TgarHmm (the paper, the default) or !FixedHmm
+    # (the ablation), each with its own settings.
+    model: typing.Union[TgarHmm, FixedHmm] = dataclasses.field(
+        default_factory=lambda: TgarHmm())
+    # TGARM: vigilance rho (Eq 15), initial covariance Y (rad^2, times the
+    # identity; the paper: diag(0.3)) and the covariance floor (rad^2).
+    vigilance: float = 0.85
+    initial_covariance: float = 0.3
+    covariance_floor: float = 0.01
+    # The resonance (Eq 15, geometric mean over a segment's frames) a
+    # segment needs to join a motor class; below it founds a new class.
+    class_match: float = 0.3
+    # Vigilance values of the compression/error sweep (Fig 13).
+    sweep_vigilance: list[float] = dataclasses.field(
+        default_factory=lambda: [0.5, 0.6, 0.7, 0.8, 0.85, 0.9, 0.95])
+
+
+@dataclasses.dataclass
+class PF:
+    """PF's TGAR-AM over the self view's slow features (Algorithm 2)."""
+    # TGARM of each visual sub-network: vigilance, initial covariance Y
+    # (times the identity) and floor. Y is wide because where a view cuts
+    # a primitive moves its end frames by several units (docs/scenario.md,
+    # "PF and STSa").
+    vigilance: float = 0.85
+    initial_covariance: float = 30.0
+    covariance_floor: float = 0.01
+    # The resonance (Eq 15, geometric mean over frames) a sequence needs to
+    # be recalled; below it, recall fails.
+    recall_match: float = 0.01
+
+
+@dataclasses.dataclass
+class STSa(PF):
+    """STSa's TGAR-AM over every trained view (``enabled: false`` is the
+    ablation without STSa and the AIP pathway: only the self view is
+    recalled)."""
+    enabled: bool = True
+
+
+@dataclasses.dataclass
+class Recall:
+    """The recall phase: a partner performs primitives before the cameras.
+
+    Its schedule draws a new order and new speeds from the seed;
+    ``schedule.actions: []`` means the babbling's actions.
+    """
+    schedule: Babbling = dataclasses.field(default_factory=lambda: Babbling(
+        actions=[], repetitions=1, duration_range_s=[1.0, 2.0],
+        pause_range_s=[0.6, 1.0], fluid_probability=0.0))
+    # Salt-and-pepper noise densities added to the self view's images
+    # (Fig 15), each recalled with and without a median filter of size
+    # ``denoise_median``. Noisy primitives are delimited by the clean self
+    # view's segmentation (raw noisy frames never stop changing).
+    salt_pepper: list[float] = dataclasses.field(
+        default_factory=lambda: [0.0, 0.1, 0.2, 0.3, 0.4])
+    denoise_median: int = 3
+
+
+def _default_association() -> Babbling:
+    # After babbling, the observer babbles each pair twice more with its
+    # slow features frozen: what PF and STSa memorize must be in the
+    # features recall will use (docs/scenario.md, "Association").
+    return Babbling(actions=[], repetitions=2, duration_range_s=[1.0, 2.0],
+                    pause_range_s=[0.6, 1.0], fluid_probability=0.0)
+
+
+def _default_camera() -> CameraConfig:
+    # 320 x 240, the DARwIn-OP camera's own resolution; RenderEngineGl, the
+    # faster engine here (docs/scenario.md, "Camera").
+    return CameraConfig(width=320, height=240, renderer_class="RenderEngineGl",
+                        focal=CameraConfig.FovDegrees(y=46.0), fps=30.0,
+                        background=Rgba(0.55, 0.60, 0.65, 1.0),
+                        clipping_near=0.01, z_near=0.05, z_far=5.0)
+
+
+def _default_plant() -> MultibodyPlantConfig:
+    # SAP treats the PD gains implicitly, so 2 ms tracks as 1 ms did at
+    # half the cost (docs/scenario.md, "Plant").
+    return MultibodyPlantConfig(time_step=0.002,
+                                discrete_contact_approximation="sap")
+
+
+def _default_visualization() -> VisualizationConfig:
+    return VisualizationConfig(publish_period=1 / 30, publish_proximity=False,
+                               publish_contacts=False, publish_inertia=False)
+
+
+@dataclasses.dataclass
+class Scenario:
+    """One run of mns-drake: the robots, the cameras, the schedule."""
+    # The one seed every random choice flows from.
+    random_seed: int = 0
+    plant: MultibodyPlantConfig = dataclasses.field(
+        default_factory=_default_plant)
+    robot: Robot = dataclasses.field(default_factory=Robot)
+    # Intrinsics and rate of every camera: the observer's head camera "v0"
+    # and each 3-D perspective. Its pose fields are ignored (poses come from
+    # the head mount and from `perspectives`).
+    camera: CameraConfig = dataclasses.field(default_factory=_default_camera)
+    # Cameras (untagged) and the paper's image rotations
+    # (!ImageRotation).
+    perspectives: list[typing.Union[Perspective, ImageRotation]] = \
+        dataclasses.field(default_factory=_default_perspectives)
+    viewpoint_variety: ViewpointVariety = dataclasses.field(
+        default_factory=ViewpointVariety)
+    babbling: Babbling = dataclasses.field(default_factory=Babbling)
+    stsp: STSp = dataclasses.field(default_factory=STSp)
+    f5: F5 = dataclasses.field(default_factory=F5)
+    association: Babbling = dataclasses.field(
+        default_factory=_default_association)
+    pf: PF = dataclasses.field(default_factory=PF)
+    stsa: STSa = dataclasses.field(default_factory=STSa)
+    recall: Recall = dataclasses.field(default_factory=Recall)
+    ground_truth: GroundTruth = dataclasses.field(default_factory=GroundTruth)
+    # The areas' output ports to log in every phase and save in
+    # signals.npz, as SYSTEM.PORT patterns (shell-style wildcards): systems
+    # stsp_<view>, f5, pf, stsa, aip (`mns-drake plot` draws them).
+    log_signals: list[str] = dataclasses.field(default_factory=lambda: [
+        "stsp_*.*", "f5.*", "pf.*", "stsa.*", "aip.*"])
+    # Meshcat: its publish_period sets the replay's frame rate; the LCM
+    # fields are unused (Meshcat is driven directly).
+    visualization: VisualizationConfig = dataclasses.field(
+        default_factory=_default_visualization)
+
+    def view_names(self, *, trained_only: bool = False) -> list[str]:
+        return ["v0"] + [p.name for p in self.perspectives
+                         if p.trained or not trained_only]
+
+    def noise_streams(self) -> dict:
+        """Name -> (density, median filter size) of each noisy copy of the
+        self view recalled in the recall phase (the clean one is v0)."""
+        r = self.recall
+        streams = {}
+        for d in r.salt_pepper:
+            for median in (0, r.denoise_median):
+                if d > 0 or median:
+                    name = f"v0_sp{round(100 * d):02d}"
+                    streams[name + (f"_median{median}" if median else "")] = \
+                        (d, median)
+        return streams
+
+    def actions_of(self, schedule: Babbling) -> list[str]:
+        """A later phase's actions (empty: the babbling's)."""
+        return list(schedule.actions) or list(self.babbling.actions)

@@ -1,0 +1,189 @@
+"""Every scenario value against its allowed range (after loading; the
+types were checked by ``loading``)."""
+
+
+import fnmatch
+
+from mns_drake.robot.actions import LABELS
+from mns_drake.robot.rendering import RENDERERS
+from mns_drake.robot.urdf import check_urdf
+from mns_drake.scenario.errors import ScenarioError, finite, require
+from mns_drake.scenario.schema import Scenario
+
+
+def _check_range_pair(value, field: str, lo: float, hi: float) -> None:
+    require(isinstance(value, list) and len(value) == 2
+             and all(finite(v) for v in value)
+             and lo <= value[0] <= value[1] <= hi,
+             field, value, f"[min, max] with {lo} <= min <= max <= {hi}")
+
+
+def _check_schedule(s: Scenario, name: str) -> None:
+    b = s
+    for part in name.split("."):
+        b = getattr(b, part)
+    require(len(b.actions) > 0 or name != "babbling", f"{name}.actions",
+             b.actions, "a non-empty list of Table 1 labels")
+    for i, label in enumerate(b.actions):
+        require(label in LABELS, f"{name}.actions[{i}]", label,
+                 ", ".join(LABELS))
+    require(isinstance(b.repetitions, int) and 1 <= b.repetitions <= 100,
+             f"{name}.repetitions", b.repetitions, "1..100")
+    _check_range_pair(b.duration_range_s, f"{name}.duration_range_s",
+                      0.3, 10.0)
+    _check_range_pair(b.pause_range_s, f"{name}.pause_range_s", 0.0, 10.0)
+    require(finite(b.fluid_probability) and 0 <= b.fluid_probability <= 1,
+             f"{name}.fluid_probability", b.fluid_probability, "[0, 1]")
+
+
+def _check_tgarm(m, name: str, unit: str = "") -> None:
+    """A TGARM's vigilance, initial covariance Y and covariance floor."""
+    require(finite(m.vigilance) and 0 < m.vigilance < 1,
+             f"{name}.vigilance", m.vigilance, "(0, 1)")
+    require(finite(m.initial_covariance) and m.initial_covariance > 0,
+             f"{name}.initial_covariance", m.initial_covariance,
+             f"> 0{unit}")
+    require(finite(m.covariance_floor)
+             and 0 < m.covariance_floor <= m.initial_covariance,
+             f"{name}.covariance_floor", m.covariance_floor,
+             f"(0, {name}.initial_covariance]")
+
+
+def _check_memory(m, name: str) -> None:
+    _check_tgarm(m, name)
+    require(finite(m.recall_match) and 0 <= m.recall_match < 1,
+             f"{name}.recall_match", m.recall_match, "[0, 1)")
+
+
+def validate(s: Scenario) -> None:
+    """Checks every field against its allowed range."""
+    require(isinstance(s.random_seed, int) and 0 <= s.random_seed < 2**32,
+             "random_seed", s.random_seed, "an integer in [0, 2^32)")
+    require(finite(s.plant.time_step) and 0 < s.plant.time_step <= 0.01,
+             "plant.time_step", s.plant.time_step, "(0, 0.01] s")
+    r = s.robot
+    require(r.motion in ("pd", "kinematic"), "robot.motion", r.motion,
+             "'pd' or 'kinematic'")
+    require(finite(r.kp) and 0 < r.kp <= 1e4, "robot.kp", r.kp,
+             "(0, 1e4] N m/rad")
+    require(finite(r.kd) and 0 <= r.kd <= 1e3, "robot.kd", r.kd,
+             "[0, 1e3] N m s/rad")
+    require(finite(r.head_tilt_rad) and -0.36 <= r.head_tilt_rad <= 0.94,
+             "robot.head_tilt_rad", r.head_tilt_rad,
+             "[-0.36, 0.94] rad (the joint limits)")
+    require(finite(r.mirror_distance_m)
+             and 0.2 <= r.mirror_distance_m <= 3.0,
+             "robot.mirror_distance_m", r.mirror_distance_m, "[0.2, 3.0] m "
+             "(closer and the robots' arms collide)")
+    if r.urdf:
+        try:
+            check_urdf(r.urdf)
+        except ValueError as e:
+            raise ScenarioError(f"scenario field 'robot.urdf': {e}") from None
+    c = s.camera
+    require(isinstance(c.width, int) and 16 <= c.width <= 1280,
+             "camera.width", c.width, "16..1280 pixels")
+    require(isinstance(c.height, int) and 12 <= c.height <= 960,
+             "camera.height", c.height, "12..960 pixels")
+    require(finite(c.fps) and 1 <= c.fps <= 120, "camera.fps", c.fps,
+             "[1, 120] Hz")
+    require(c.renderer_class in RENDERERS, "camera.renderer_class",
+             c.renderer_class, " | ".join(RENDERERS))
+    names = set()
+    for i, p in enumerate(s.perspectives):
+        f = f"perspectives[{i}]"
+        require(isinstance(p.name, str) and p.name.isidentifier()
+                 and p.name != "v0" and p.name not in names,
+                 f"{f}.name", p.name,
+                 "a unique identifier other than 'v0' (the head camera)")
+        names.add(p.name)
+        p.check(f)
+    v = s.viewpoint_variety
+    for i, phase in enumerate(v.phases):
+        require(phase in ("babbling", "association"),
+                 f"viewpoint_variety.phases[{i}]", phase,
+                 "'babbling' or 'association'")
+    for name, hi in (("azimuth_deg", 90), ("elevation_deg", 45),
+                     ("roll_deg", 45)):
+        value = getattr(v, name)
+        require(finite(value) and 0 <= value <= hi,
+                 f"viewpoint_variety.{name}", value, f"[0, {hi}] deg")
+    _check_range_pair(v.distance_scale, "viewpoint_variety.distance_scale",
+                      0.5, 2.0)
+    require(isinstance(v.max_dictionary, int)
+             and 2 <= v.max_dictionary <= 2000,
+             "viewpoint_variety.max_dictionary", v.max_dictionary, "2..2000")
+    for name in ("babbling", "association", "recall.schedule"):
+        _check_schedule(s, name)
+    g = s.ground_truth
+    require(finite(g.speed_threshold_rad_s)
+             and 0 < g.speed_threshold_rad_s <= 0.1,
+             "ground_truth.speed_threshold_rad_s", g.speed_threshold_rad_s,
+             "(0, 0.1] rad/s")
+    require(isinstance(g.min_frames, int) and 1 <= g.min_frames <= 30,
+             "ground_truth.min_frames", g.min_frames, "1..30")
+    a = s.stsp
+    a.features.check("stsp.features")
+    require(isinstance(a.image_width, int) and 4 <= a.image_width
+             <= c.width, "stsp.image_width", a.image_width,
+             f"4..camera.width ({c.width})")
+    require(isinstance(a.image_height, int) and 3 <= a.image_height
+             <= c.height, "stsp.image_height", a.image_height,
+             f"3..camera.height ({c.height})")
+    require(a.framing in ("none", "body"), "stsp.framing", a.framing,
+             "'none' or 'body'")
+    require(finite(a.framing_zoom) and 0.5 <= a.framing_zoom <= 2.0,
+             "stsp.framing_zoom", a.framing_zoom, "[0.5, 2.0]")
+    require(a.median_filter in (0, 3, 5, 7), "stsp.median_filter",
+             a.median_filter, "0 (none), 3, 5 or 7")
+    require(isinstance(a.n_components, int) and 1 <= a.n_components <= 200,
+             "stsp.n_components", a.n_components, "1..200")
+    require(finite(a.whiten_tol) and 0 < a.whiten_tol < 1,
+             "stsp.whiten_tol", a.whiten_tol, "(0, 1)")
+    require(isinstance(a.warm_up_frames, int) and a.warm_up_frames >= 0,
+             "stsp.warm_up_frames", a.warm_up_frames, ">= 0")
+    require(isinstance(a.block_frames, int) and 1 <= a.block_frames <= 100,
+             "stsp.block_frames", a.block_frames, "1..100")
+    require(finite(a.tau) and a.tau > 0, "stsp.tau", a.tau, "> 0")
+    require(finite(a.tau_end) and a.tau_end >= a.tau, "stsp.tau_end",
+             a.tau_end, ">= stsp.tau")
+    require(isinstance(a.look_ahead, int) and 0 <= a.look_ahead <= 10,
+             "stsp.look_ahead", a.look_ahead, "0..10")
+    require(finite(a.valley_ratio) and 0 < a.valley_ratio < 1,
+             "stsp.valley_ratio", a.valley_ratio, "(0, 1)")
+    require(finite(a.valley_rise) and a.valley_rise > 1,
+             "stsp.valley_rise", a.valley_rise, "> 1")
+    require(isinstance(a.valley_frames, int) and 0 <= a.valley_frames <= 10,
+             "stsp.valley_frames", a.valley_frames, "0..10")
+    require(isinstance(a.min_frames, int) and 1 <= a.min_frames <= 60,
+             "stsp.min_frames", a.min_frames, "1..60")
+    f = s.f5
+    f.model.check("f5.model")
+    _check_tgarm(f, "f5", " rad^2")
+    require(finite(f.class_match) and 0 < f.class_match < 1,
+            "f5.class_match", f.class_match, "(0, 1)")
+    require(len(f.sweep_vigilance) >= 2 and all(
+        finite(v) and 0 < v < 1 for v in f.sweep_vigilance),
+        "f5.sweep_vigilance", f.sweep_vigilance,
+        "two or more values in (0, 1)")
+    _check_memory(s.pf, "pf")
+    _check_memory(s.stsa, "stsa")
+    require(isinstance(s.stsa.enabled, bool), "stsa.enabled",
+             s.stsa.enabled, "true or false")
+    r = s.recall
+    require(len(r.salt_pepper) > 0 and all(
+        finite(d) and 0 <= d < 1 for d in r.salt_pepper),
+        "recall.salt_pepper", r.salt_pepper, "densities in [0, 1)")
+    require(r.denoise_median in (3, 5, 7), "recall.denoise_median",
+             r.denoise_median, "3, 5 or 7")
+    areas = ["f5", "pf", "stsa", "aip"] + [
+        f"stsp_{v}" for v in s.view_names() + list(s.noise_streams())]
+    for i, pattern in enumerate(s.log_signals):
+        require(isinstance(pattern, str) and pattern.count(".") == 1
+                 and any(fnmatch.fnmatchcase(area, pattern.split(".")[0])
+                         for area in areas), f"log_signals[{i}]", pattern,
+                 "SYSTEM.PORT, SYSTEM matching one of " + ", ".join(areas))
+    require(finite(s.visualization.publish_period)
+             and 1e-3 <= s.visualization.publish_period <= 1.0,
+             "visualization.publish_period", s.visualization.publish_period,
+             "[0.001, 1] s")

@@ -1,0 +1,83 @@
+"""F5's motor classes (Figs 13-14) and what the association phase
+memorized (PF, STSa)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from mns_drake.areas.f5 import make_repertoire
+from mns_drake.build import MnsDiagram
+from mns_drake.robot.darwin_op import ARM_INDICES
+from mns_drake.scoring.metrics import aligned_rms
+from mns_drake.scoring.truth import mean, true_label
+
+
+def score_f5(mns: MnsDiagram, context, truth, q_sensed, scenario) -> dict:
+    """F5's motor classes against the true actions, regeneration error,
+    and the compression/error sweep over vigilance (Figs 13-14)."""
+    state = mns.f5.state(mns.f5.GetMyContextFromRoot(context))
+    repertoire = state.repertoire
+    segments = [(first, last, c, true_label(first, last, truth))
+                for first, last, c in state.learned]
+    names = {}
+    for c in range(len(repertoire.classes_)):
+        labels = [lab for _, _, k, lab in segments if k == c and lab]
+        names[c] = max(set(labels), key=labels.count) if labels else None
+    labelled = [(c, lab) for _, _, c, lab in segments if lab]
+    purity = (sum(names[c] == lab for c, lab in labelled) / len(labelled)
+              if labelled else 0.0)
+    arm = q_sensed[:, ARM_INDICES]
+    rms = []
+    for first, last, c, _ in segments:
+        O = arm[first:last + 1]
+        rms.append(aligned_rms(repertoire.classes_[c].generate(len(O)), O))
+    sweep = []
+    for rho in scenario.f5.sweep_vigilance:
+        config = dataclasses.replace(scenario.f5, vigilance=rho)
+        model = make_repertoire(config)
+        for first, last, _, _ in segments:
+            model.learn_segment(arm[first:last + 1])
+        sweep.append({"vigilance": rho, "nodes": model.n_nodes_,
+                      "motor_classes": len(model.classes_),
+                      "compression_ratio": model.compression_ratio(),
+                      "generalization_error": model.generalization_error()})
+    true_actions = {g.label for g in truth}
+    return {
+        "nodes": repertoire.n_nodes_,
+        "motor_classes": len(repertoire.classes_),
+        "true_actions": len(true_actions),
+        "segments_learned": len(segments),
+        "class_purity": purity,
+        "class_names": {str(c): n for c, n in names.items()},
+        "compression_ratio": repertoire.compression_ratio(),
+        "generalization_error": repertoire.generalization_error(),
+        "regeneration_rms_rad": {
+            "mean": mean(rms),
+            "median": float(np.median(rms)) if rms else 0.0,
+            "max": float(max(rms)) if rms else 0.0,
+            "share_below_0_05": mean([r < 0.05 for r in rms])},
+        "vigilance_sweep": sweep,
+    }
+
+
+def score_association(mns: MnsDiagram, context) -> dict:
+    """What PF and STSa memorized in the association phase."""
+    def summary(area):
+        state = area.state(area.GetMyContextFromRoot(context))
+        per_stream = {}
+        for stream, *_ in state.learned:
+            per_stream[stream] = per_stream.get(stream, 0) + 1
+        return {"pairs_learned": len(state.learned),
+                "per_stream": per_stream, "unpaired": state.unpaired,
+                "episodes_joined": state.joined,
+                "visual_classes": len(state.memory.memory_)}
+
+    result = {"primitives": len(mns.schedule.primitives),
+              "pf": summary(mns.pf)}
+    if mns.stsa is not None:
+        result["stsa"] = summary(mns.stsa)
+        result["stsa"]["units"] = len(
+            mns.stsa.state(mns.stsa.GetMyContextFromRoot(context)).responses)
+    return result

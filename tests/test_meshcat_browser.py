@@ -1,0 +1,102 @@
+"""The Meshcat replay as a person sees it: recording.html loaded in a real
+(headless) Chromium, its first picture taken, and the robots found in it.
+The replay opens framed on the observer and its twin (not on an empty
+floor with both robots a few pixels tall), with every perspective camera
+drawn as a labelled frustum."""
+
+import pathlib
+import shutil
+import subprocess
+import tempfile
+import unittest
+
+import cv2
+import numpy as np
+
+from mns_drake.build import BuildMnsDiagram
+from mns_drake.scenario import load_scenario
+from mns_drake.simulation import make_meshcat, phase_schedule, simulate
+
+WIDTH, HEIGHT = 1280, 720
+# Each robot is at least this share of the picture's height, the two
+# together at least this share of its pixels.
+ROBOT_HEIGHT_SHARE = 0.3
+ROBOTS_AREA_SHARE = 0.02
+
+
+def screenshot(html: pathlib.Path, png: pathlib.Path) -> np.ndarray:
+    chromium = shutil.which("chromium")
+    if chromium is None:
+        raise AssertionError("Debian's chromium is not installed: run "
+                             "bash scripts/setup.sh")
+    subprocess.run(
+        [chromium, "--headless=new", "--no-sandbox", "--use-gl=swiftshader",
+         "--enable-unsafe-swiftshader", f"--window-size={WIDTH},{HEIGHT}",
+         "--virtual-time-budget=8000", f"--screenshot={png}",
+         html.as_uri()], capture_output=True, timeout=180, check=True)
+    return cv2.imread(str(png))
+
+
+def robots(image: np.ndarray) -> list:
+    """Bounding boxes (x, y, w, h, area) of the two largest things that
+    stand out from the background, largest first. The background (a smooth
+    gradient) is a wide median of the picture; thin lines (frustums, axes)
+    are opened away."""
+    small = cv2.resize(image, (WIDTH // 4, HEIGHT // 4),
+                       interpolation=cv2.INTER_AREA)
+    background = cv2.resize(cv2.medianBlur(small, 61), (WIDTH, HEIGHT))
+    mask = np.abs(image.astype(int) - background.astype(int)).max(axis=2) > 30
+    mask[:30] = False                   # Meshcat's "Open Controls" bar
+    mask = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN,
+                            np.ones((5, 5), np.uint8))
+    _, _, stats, _ = cv2.connectedComponentsWithStats(mask)
+    stats = sorted(stats[1:].tolist(), key=lambda s: -s[4])
+    return stats[:2]
+
+
+class TestReplayInABrowser(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.dir = pathlib.Path(tempfile.mkdtemp())
+        scenario = load_scenario(overrides=(
+            "{babbling: {actions: [RAR180], repetitions: 1}, "
+            "viewpoint_variety: {azimuth_deg: 0.0, elevation_deg: 0.0}}"))
+        # Babbling renders the trained perspectives (recall, every one).
+        cls.views = [p.name for p in scenario.perspectives if p.trained]
+        meshcat = make_meshcat()
+        mns = BuildMnsDiagram(scenario=scenario,
+                              schedule=phase_schedule(scenario, "babbling"),
+                              phase="babbling", meshcat=meshcat)
+        simulate(mns)
+        cls.meshcat = meshcat
+        cls.html = cls.dir / "recording.html"
+        cls.html.write_text(meshcat.StaticHtml())
+        cls.image = screenshot(cls.html, cls.dir / "replay.png")
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.dir, ignore_errors=True)
+
+    def test_the_robots_fill_the_picture(self):
+        self.assertEqual(self.image.shape, (HEIGHT, WIDTH, 3))
+        found = robots(self.image)
+        self.assertEqual(len(found), 2)
+        for x, y, w, h, area in found:
+            self.assertGreaterEqual(h / HEIGHT, ROBOT_HEIGHT_SHARE,
+                                    found)
+        self.assertGreaterEqual(sum(s[4] for s in found) / (WIDTH * HEIGHT),
+                                ROBOTS_AREA_SHARE, found)
+        # The observer on the left half, its twin on the right.
+        centres = sorted(x + w / 2 for x, _, w, _, _ in found)
+        self.assertLess(centres[0], WIDTH / 2)
+        self.assertGreater(centres[1], WIDTH / 2)
+
+    def test_every_perspective_camera_is_a_labelled_frustum(self):
+        for view in self.views:
+            for part in ("frustum", "label"):
+                self.assertTrue(self.meshcat.HasPath(
+                    f"/perspectives/{view}/{part}"), (view, part))
+
+
+if __name__ == "__main__":
+    unittest.main()

@@ -76,8 +76,31 @@ def _parser() -> argparse.ArgumentParser:
     views.add_argument("--quiet", action="store_true",
                        help="no progress lines")
     compare = commands.add_parser(
-        "compare", help="the headline numbers of runs side by side")
-    compare.add_argument("runs", nargs="+", metavar="RUN_DIR")
+        "compare", help="the headline numbers of runs (or of sweeps: each "
+                        "variant's means over seeds) side by side")
+    compare.add_argument("runs", nargs="+", metavar="RUN_OR_SWEEP_DIR")
+    sweep = commands.add_parser(
+        "sweep", help="every variant of a sweep file at every seed, as "
+                      "tasks on Dask; means and intervals over seeds")
+    tune = commands.add_parser(
+        "tune", help="Optuna over scenario fields, its trials as tasks on "
+                     "Dask; resumes the study kept in --out")
+    for command, what in ((sweep, "SWEEP.yaml"), (tune, "TUNE.yaml")):
+        command.add_argument("file", metavar=what)
+        command.add_argument("--out", required=True, metavar="DIR",
+                             help="output folder (its runs are kept: a "
+                                  "rerun skips the complete ones)")
+        command.add_argument("--workers", type=int, metavar="N",
+                             help="local worker processes (default: one "
+                                  "per core)")
+        command.add_argument("--scheduler", metavar="ADDRESS",
+                             help="an existing Dask scheduler, e.g. "
+                                  "tcp://HOST:8786, instead of a local "
+                                  "cluster")
+        command.add_argument("--quiet", action="store_true",
+                             help="no progress bar")
+    tune.add_argument("--trials", type=int, metavar="N",
+                      help="trials in all (default: the tune file's)")
     diagrams = commands.add_parser(
         "diagrams", help="write the block diagram of every scenario in "
                          "diagrams/ beside it")
@@ -136,6 +159,8 @@ def _main(args) -> int:
             print(f"mns-drake: error: {e}", file=sys.stderr)
             return 2
         return 0
+    if args.command in ("sweep", "tune"):
+        return _sweep_or_tune(args)
     try:
         check_out_dir(args.out, make=False)
         base = None
@@ -196,6 +221,47 @@ def _views(args, scenario) -> int:
     print(json.dumps({"out": args.out,
                       "half_max_width_deg": result["half_max_width_deg"],
                       "wall_s": round(result["wall_s"], 1)}))
+    return 0
+
+
+
+def _sweep_or_tune(args) -> int:
+    from mns_drake.sweeps.schema import load_sweep, load_tune
+    try:
+        check_out_dir(args.out, make=False)
+        if args.workers is not None and args.workers < 1:
+            raise ScenarioError(f"--workers {args.workers} must be >= 1")
+        if getattr(args, "trials", None) is not None and args.trials < 1:
+            raise ScenarioError(f"--trials {args.trials} must be >= 1")
+        spec = (load_sweep if args.command == "sweep" else load_tune)(
+            args.file)
+    except (ScenarioError, OutputError) as e:
+        print(f"mns-drake: error: {e}", file=sys.stderr)
+        return 2
+    options = dict(workers=args.workers, scheduler=args.scheduler,
+                   progress=not args.quiet)
+    from mns_drake.sweeps.sweep import run_sweep
+    from mns_drake.sweeps.tune import ObjectiveError, run_tune
+    try:
+        if args.command == "sweep":
+            body = run_sweep(spec, args.out, **options)
+            print(json.dumps({"out": args.out, **body["counts"],
+                              "wall_s": round(body["wall_s"], 1)}))
+            return 1 if body["counts"]["failed"] else 0
+        body = run_tune(spec, args.out, trials=args.trials, **options)
+    except ObjectiveError as e:
+        print(f"mns-drake: error: tune file '{args.file}': {e}",
+              file=sys.stderr)
+        return 2
+    except (OSError, TimeoutError) as e:
+        # An unreachable scheduler, most often.
+        where = f"--scheduler {args.scheduler}" if args.scheduler else \
+            "the local cluster"
+        print(f"mns-drake: error: {where}: {e}", file=sys.stderr)
+        return 2
+    print(json.dumps({"out": args.out, "best_value": body["best_value"],
+                      "trials": body["complete_trials"],
+                      "wall_s": round(body["wall_s"], 1)}))
     return 0
 
 

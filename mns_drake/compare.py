@@ -1,68 +1,57 @@
-"""``mns-drake compare RUN_DIR ...``: the headline numbers of runs side by
-side (a Markdown table), e.g. the full model against its ablations."""
+"""``mns-drake compare DIR ...``: the headline numbers side by side (a
+Markdown table), e.g. the full model against its ablations. A run folder
+is a column; a sweep folder (``sweep.json``) is a column per variant, each
+cell the mean over seeds with its 95 % interval."""
 
 from __future__ import annotations
 
 import json
 import pathlib
 
-
-def _headline(report: dict) -> dict:
-    """Row name -> value (a string) of one run's report."""
-    rows = {}
-    seg = report.get("segmentation", {}).get("per_view", {})
-    if seg:
-        f1 = [v["boundary_f1"] for v in seg.values()]
-        rows["segmentation F1, self view"] = f"{seg['v0']['boundary_f1']:.3f}"
-        rows["segmentation F1, mean of views"] = f"{sum(f1) / len(f1):.3f}"
-        acc = [(v["start_accuracy_pct"] + v["end_accuracy_pct"]) / 2
-               for v in seg.values()]
-        rows["segmentation accuracy %, mean"] = f"{sum(acc) / len(acc):.1f}"
-    f5 = report.get("f5")
-    if f5:
-        rows["F5 motor classes / actions"] = \
-            f"{f5['motor_classes']} / {f5['true_actions']}"
-    recall = report.get("recall")
-    if recall:
-        for view, v in recall["per_view"].items():
-            mark = "" if v["trained"] else " (untrained)"
-            rows[f"recall %, {view}{mark}"] = f"{v['recall_rate_pct']:.1f}"
-        rows["recall %, trained views"] = f"{recall['overall_pct']:.1f}"
-        if recall.get("never_trained"):
-            n = recall["never_trained"]
-            rows["recall %, views never trained (wrong %)"] = \
-                f"{n['recall_pct']:.1f} ({n['wrong_pct']:.1f})"
-        if recall.get("open_set"):
-            rows["never babbled, rejected %"] = \
-                f"{recall['open_set']['rejected_pct']:.1f}"
-        for row in report.get("noise", []):
-            if row["salt_pepper"] == 0.2:
-                name = "median" if row["denoise"] else "raw"
-                rows[f"recall % at noise 0.2, {name}"] = \
-                    f"{row['recall_rate_pct']:.1f}"
-        rows["imitation joint RMS (rad)"] = \
-            f"{report['imitation']['joint_rmse_rad']:.4f}"
-        rows["early recognition (share seen)"] = \
-            f"{report['early_recognition_fraction']:.2f}"
-    rows["wall time (s)"] = f"{report['timing']['wall_s']:.0f}"
-    return rows
+from mns_drake.headline import headline_numbers
+from mns_drake.sweeps.aggregate import summary_cell
 
 
-def compare_runs(run_dirs) -> str:
-    """The Markdown table of the runs' headline numbers (a column a run).
-    Raises FileNotFoundError / ValueError naming a run without a readable
-    report.json."""
+def _read_json(path: pathlib.Path, what: str) -> dict:
+    if not path.is_file():
+        raise FileNotFoundError(f"'{path.parent}' is not a {what} folder "
+                                f"(no {path.name})")
+    try:
+        return json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise ValueError(f"'{path}' is not readable ({type(e).__name__}: "
+                         f"{e})") from None
+
+
+def _run_column(folder: pathlib.Path) -> dict:
+    report = _read_json(folder / "report.json", "run")
+    try:
+        return {name: format(value, fmt) for name, (value, fmt)
+                in headline_numbers(report).items()}
+    except (KeyError, TypeError) as e:
+        raise ValueError(f"'{folder / 'report.json'}' is not a readable "
+                         f"report ({type(e).__name__}: {e})") from None
+
+
+def _sweep_columns(folder: pathlib.Path) -> dict:
+    sweep = _read_json(folder / "sweep.json", "sweep")
     columns = {}
-    for run in run_dirs:
-        path = pathlib.Path(run) / "report.json"
-        if not path.is_file():
-            raise FileNotFoundError(f"'{path}' does not exist (not a run "
-                                    "folder)")
-        try:
-            columns[str(run)] = _headline(json.loads(path.read_text()))
-        except (json.JSONDecodeError, KeyError, TypeError) as e:
-            raise ValueError(f"'{path}' is not a readable report "
-                             f"({type(e).__name__}: {e})") from None
+    for name, variant in sweep["variants"].items():
+        columns[f"{folder}: {name}"] = {
+            row: summary_cell(s) for row, s in variant["numbers"].items()}
+    return columns
+
+
+def compare_runs(folders) -> str:
+    """The Markdown table of the folders' headline numbers. Raises
+    FileNotFoundError / ValueError naming a folder that is neither a run
+    nor a sweep, or whose report cannot be read."""
+    columns = {}
+    for folder in map(pathlib.Path, folders):
+        if (folder / "sweep.json").is_file():
+            columns.update(_sweep_columns(folder))
+        else:
+            columns[str(folder)] = _run_column(folder)
     names = []
     for rows in columns.values():
         names += [n for n in rows if n not in names]

@@ -24,7 +24,7 @@ _WANTED = {bool: "true or false", int: "an integer", float: "a number",
            str: "a string"}
 
 
-def _schema_fields(schema) -> dict[str, typing.Any] | None:
+def schema_fields(schema) -> dict[str, typing.Any] | None:
     if dataclasses.is_dataclass(schema):
         hints = typing.get_type_hints(schema)
         return {f.name: hints[f.name] for f in dataclasses.fields(schema)}
@@ -55,14 +55,15 @@ def _type_ok(value, schema) -> bool:
     return isinstance(value, str)
 
 
-def _check(data, schema, path: str, where: str) -> None:
+def check_fields(data, schema, where: str, path: str = "", *,
+                 kind: str = "scenario") -> None:
     """Raises ``ScenarioError`` for the first unknown key or wrongly typed
     value of ``data`` (YAML) against ``schema``."""
     def fail(wanted):
-        raise ScenarioError(f"{where}: scenario field '{path}' = {data!r} "
+        raise ScenarioError(f"{where}: {kind} field '{path}' = {data!r} "
                             f"must be {wanted}")
 
-    fields = _schema_fields(schema)
+    fields = schema_fields(schema)
     if fields is not None:
         if not isinstance(data, dict):
             fail("a mapping of field names to values")
@@ -72,9 +73,9 @@ def _check(data, schema, path: str, where: str) -> None:
                 near = difflib.get_close_matches(str(key), fields, n=1)
                 hint = f"; did you mean '{near[0]}'?" if near else ""
                 raise ScenarioError(
-                    f"{where}: unknown scenario field '{name}'{hint} "
+                    f"{where}: unknown {kind} field '{name}'{hint} "
                     f"(allowed: {', '.join(fields)})")
-            _check(value, fields[key], name, where)
+            check_fields(value, fields[key], where, name, kind=kind)
         return
     origin = typing.get_origin(schema)
     if origin is list:
@@ -82,25 +83,26 @@ def _check(data, schema, path: str, where: str) -> None:
             fail("a list")
         (item,) = typing.get_args(schema)
         for i, value in enumerate(data):
-            _check(value, item, f"{path}[{i}]", where)
+            check_fields(value, item, where, f"{path}[{i}]", kind=kind)
     elif origin is typing.Union:
         # A variant: the alternative its YAML tag names, untagged the first
         # (Drake's rule), or one of its plain types.
         options = [a for a in typing.get_args(schema) if a is not type(None)]
         if data is None and len(options) < len(typing.get_args(schema)):
             return
-        structs = [o for o in options if _schema_fields(o) is not None]
+        structs = [o for o in options if schema_fields(o) is not None]
         tag = getattr(data, "tag", None)
         if tag is not None:
             named = [o for o in structs if o.__name__ == tag]
             if not named:
                 raise ScenarioError(
-                    f"{where}: scenario field '{path}' has the tag !{tag} "
+                    f"{where}: {kind} field '{path}' has the tag !{tag} "
                     "(allowed: " + ", ".join(f"!{o.__name__}"
                                              for o in structs) + ")")
-            return _check(dict(data), named[0], path, where)
+            return check_fields(dict(data), named[0], where, path,
+                                kind=kind)
         if isinstance(data, dict) and structs:
-            return _check(data, structs[0], path, where)
+            return check_fields(data, structs[0], where, path, kind=kind)
         plain = [o for o in options if o in _WANTED]
         if plain and not any(_type_ok(data, o) for o in plain):
             fail(" or ".join(_WANTED[o] for o in plain))
@@ -131,9 +133,10 @@ def _tagged(loader, suffix, node):
 _TaggedLoader.add_multi_constructor("!", _tagged)
 
 
-def _read(name: str) -> str:
+def read_text_file(name: str, *, kind: str = "scenario") -> str:
+    """The UTF-8 text of a YAML file, or ``ScenarioError`` naming it."""
     path = pathlib.Path(name)
-    where = f"scenario file '{name}'"
+    where = f"{kind} file '{name}'"
     if path.is_dir():
         raise ScenarioError(f"{where} is a folder, not a file")
     if not path.is_file():
@@ -197,13 +200,39 @@ _TaggedDumper.add_representer(
         f"!{value.tag}", dict(value)))
 
 
+def load_typed(schema, text: str, where: str, *, defaults=None,
+               kind: str = "scenario"):
+    """``text`` (YAML) as a ``schema`` object laid over ``defaults``: every
+    field name and type checked first (``check_fields``), then read by
+    Drake's ``yaml_load_typed``. Empty text gives ``defaults``. Raises
+    ``ScenarioError`` naming ``where``."""
+    defaults = schema() if defaults is None else defaults
+    try:
+        data = yaml.load(text, Loader=_TaggedLoader)
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"{where} is not valid YAML: "
+                            f"{str(e).splitlines()[0]}") from None
+    if data is None:
+        return defaults
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{where} must hold a mapping of field names "
+                            "to values")
+    check_fields(data, schema, where, kind=kind)
+    try:
+        return yaml_load_typed(schema=schema, data=text, defaults=defaults)
+    except (RuntimeError, ValueError, TypeError) as e:
+        raise ScenarioError(f"{where}: {str(e).splitlines()[0]}") from None
+
+
 def load_scenario(paths=(), *, overrides: str | None = None,
-                  base: tuple[str, str] | None = None) -> Scenario:
+                  base: tuple[str, str] | None = None,
+                  extra=()) -> Scenario:
     """Loads scenario files in order, each laid over the ones before.
 
     No path gives the built-in default scenario. ``overrides`` is YAML text
     laid over everything (the command line's ``--set``); ``base`` (what it
-    is, YAML text) is laid first (a model file's scenario).
+    is, YAML text) is laid first (a model file's scenario); ``extra``
+    ((what it is, YAML text), ...) is laid last (a sweep's settings).
     """
     scenario = Scenario()
     if base:
@@ -212,26 +241,11 @@ def load_scenario(paths=(), *, overrides: str | None = None,
             base = (base[0], yaml.dump(upgrade_model_scenario(data),
                                        Dumper=_TaggedDumper))
     sources = ([base] if base else []) + [
-        (f"scenario file '{p}'", _read(str(p))) for p in paths]
+        (f"scenario file '{p}'", read_text_file(str(p))) for p in paths]
     if overrides is not None:
         sources.append(("--set", overrides))
+    sources += list(extra)
     for where, text in sources:
-        try:
-            data = yaml.load(text, Loader=_TaggedLoader)
-        except yaml.YAMLError as e:
-            raise ScenarioError(f"{where} is not valid YAML: "
-                                f"{str(e).splitlines()[0]}") from None
-        if data is None:
-            continue
-        if not isinstance(data, dict):
-            raise ScenarioError(f"{where} must hold a mapping of field "
-                                "names to values")
-        _check(data, Scenario, "", where)
-        try:
-            scenario = yaml_load_typed(schema=Scenario, data=text,
-                                       defaults=scenario)
-        except (RuntimeError, ValueError, TypeError) as e:
-            raise ScenarioError(f"{where}: {str(e).splitlines()[0]}"
-                                ) from None
+        scenario = load_typed(Scenario, text, where, defaults=scenario)
     validate(scenario)
     return scenario

@@ -1,0 +1,140 @@
+"""The sweep file and the tune file: dataclasses loaded like a scenario
+(``scenario.loading.load_typed``: unknown fields named with the nearest,
+wrong types named with the type wanted), then checked for range.
+
+(No ``from __future__ import annotations``: ``yaml_load_typed`` reads the
+field types.)
+"""
+
+import dataclasses
+import typing
+
+from mns_drake.scenario import Scenario, ScenarioError
+from mns_drake.scenario.errors import finite
+from mns_drake.scenario.loading import (
+    schema_fields, load_typed, read_text_file)
+
+
+@dataclasses.dataclass
+class Variant:
+    """One column of a sweep: scenario files laid over the sweep's, then
+    YAML text laid over those."""
+    name: str = "full"
+    overlays: typing.List[str] = dataclasses.field(default_factory=list)
+    set: str = ""
+
+
+@dataclasses.dataclass
+class Sweep:
+    """Every variant at every seed, each a whole run."""
+    # Scenario files laid first, in order (paths from the current folder).
+    scenarios: typing.List[str] = dataclasses.field(default_factory=list)
+    # YAML text laid over every run's scenario.
+    set: str = ""
+    variants: typing.List[Variant] = dataclasses.field(
+        default_factory=lambda: [Variant()])
+    seeds: typing.List[int] = dataclasses.field(default_factory=lambda: [0])
+
+
+@dataclasses.dataclass
+class Parameter:
+    """A scenario field Optuna chooses, within [low, high]."""
+    field: str = "stsp.tau"
+    low: float = 0.0
+    high: float = 1.0
+    # Sampled on a log scale (low > 0), or as an integer.
+    log: bool = False
+    integer: bool = False
+
+
+@dataclasses.dataclass
+class Term:
+    """A number of report.json (a dotted path), times its weight."""
+    path: str = "recall.overall_pct"
+    weight: float = 1.0
+
+
+@dataclasses.dataclass
+class Tune:
+    """Optuna over ``parameters``: each trial runs the scenario at every
+    seed; its value is the weighted sum of the ``objective`` terms,
+    averaged over the seeds."""
+    scenarios: typing.List[str] = dataclasses.field(default_factory=list)
+    set: str = ""
+    seeds: typing.List[int] = dataclasses.field(default_factory=lambda: [0])
+    parameters: typing.List[Parameter] = dataclasses.field(
+        default_factory=list)
+    objective: typing.List[Term] = dataclasses.field(
+        default_factory=lambda: [Term()])
+    direction: str = "maximize"
+    # Trials in all (a rerun resumes the study up to this many).
+    trials: int = 20
+    # The TPE sampler's seed.
+    sampler_seed: int = 0
+
+
+def _require(ok: bool, where: str, field: str, value, allowed: str):
+    if not ok:
+        raise ScenarioError(f"{where}: field '{field}' = {value!r} is out "
+                            f"of range (allowed: {allowed})")
+
+
+def _check_seeds(seeds, where):
+    _require(len(seeds) > 0 and all(0 <= s < 2**32 for s in seeds)
+             and len(set(seeds)) == len(seeds), where, "seeds", seeds,
+             "distinct integers in [0, 2^32), at least one")
+
+
+def scenario_field(path: str):
+    """The type of the scenario field at dotted ``path`` (``stsp.tau``),
+    or None if there is no such plain field."""
+    schema = Scenario
+    for part in path.split("."):
+        fields = schema_fields(schema)
+        if fields is None or part not in fields:
+            return None
+        schema = fields[part]
+    return schema
+
+
+def load_sweep(path) -> Sweep:
+    where = f"sweep file '{path}'"
+    sweep = load_typed(Sweep, read_text_file(str(path), kind="sweep"),
+                       where, kind="sweep")
+    _require(len(sweep.variants) > 0, where, "variants", sweep.variants,
+             "at least one")
+    names = [v.name for v in sweep.variants]
+    for i, name in enumerate(names):
+        _require(name.isidentifier() and name not in names[:i], where,
+                 f"variants[{i}].name", name,
+                 "a unique name of letters, digits and _")
+    _check_seeds(sweep.seeds, where)
+    return sweep
+
+
+def load_tune(path) -> Tune:
+    where = f"tune file '{path}'"
+    tune = load_typed(Tune, read_text_file(str(path), kind="tune"), where,
+                      kind="tune")
+    _check_seeds(tune.seeds, where)
+    _require(len(tune.parameters) > 0, where, "parameters", [],
+             "at least one")
+    for i, p in enumerate(tune.parameters):
+        kind = scenario_field(p.field)
+        _require(kind in (int, float), where, f"parameters[{i}].field",
+                 p.field, "a number field of the scenario, e.g. stsp.tau")
+        _require(finite(p.low) and finite(p.high) and p.low < p.high,
+                 where, f"parameters[{i}].high", p.high,
+                 f"> low ({p.low})")
+        _require(not p.log or p.low > 0, where, f"parameters[{i}].low",
+                 p.low, "> 0 on a log scale")
+        _require(kind is float or p.integer, where,
+                 f"parameters[{i}].integer", p.integer,
+                 f"true: {p.field} is an integer field")
+    _require(len(tune.objective) > 0, where, "objective", [],
+             "at least one term")
+    _require(tune.direction in ("maximize", "minimize"), where,
+             "direction", tune.direction, "maximize | minimize")
+    _require(1 <= tune.trials <= 10_000, where, "trials", tune.trials,
+             "1..10000")
+    return tune

@@ -1,0 +1,234 @@
+"""Sweeps and tuning on a real Dask LocalCluster (2 worker processes), on
+the tiny scenario (tests/sweeps/tiny.yaml, about 10 s a run)."""
+
+import json
+import math
+import os
+import pathlib
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import unittest
+
+import numpy as np
+from scipy import stats
+
+from mns_drake.compare import compare_runs
+from mns_drake.scenario import load_scenario
+from mns_drake.sweeps.cluster import worker_pids
+from mns_drake.sweeps.schema import load_sweep, load_tune
+from mns_drake.sweeps.sweep import run_sweep
+from mns_drake.sweeps.tune import run_tune
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+SWEEP = """
+scenarios: [tests/sweeps/tiny.yaml]
+set: "{recall: {salt_pepper: [0.0]}}"
+variants:
+  - {name: full}
+  - {name: pca, overlays: [diagrams/ablation_pca.yaml]}
+  - {name: bad, overlays: [diagrams/no_such_ablation.yaml]}
+seeds: [0, 1]
+"""
+
+
+def cli(*args):
+    return subprocess.run([sys.executable, "-m", "mns_drake.cli", *args],
+                          cwd=ROOT, capture_output=True, text=True,
+                          timeout=300)
+
+
+class TestSweep(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.dir = pathlib.Path(tempfile.mkdtemp())
+        (cls.dir / "sweep.yaml").write_text(SWEEP)
+        cls.sweep = load_sweep(cls.dir / "sweep.yaml")
+        cls.out = cls.dir / "out"
+        cwd = os.getcwd()
+        os.chdir(ROOT)          # the sweep's paths are the repository's
+        try:
+            cls.body = run_sweep(cls.sweep, cls.out, workers=2)
+        finally:
+            os.chdir(cwd)
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.dir, ignore_errors=True)
+
+    def reports(self, variant):
+        return [json.loads((self.out / "runs" / variant / f"seed_{s}"
+                            / "report.json").read_text()) for s in (0, 1)]
+
+    def test_the_aggregate_is_the_per_run_reports_over_seeds(self):
+        self.assertEqual(self.body["counts"], {"runs": 6, "ran": 4,
+                                               "skipped": 0, "failed": 2})
+        written = json.loads((self.out / "sweep.json").read_text())
+        for variant in ("full", "pca"):
+            reports = self.reports(variant)
+            self.assertEqual([r["seed"] for r in reports], [0, 1])
+            numbers = written["variants"][variant]["numbers"]
+            for row, value in (
+                    ("recall %, trained views",
+                     lambda r: r["recall"]["overall_pct"]),
+                    ("segmentation F1, v1", lambda r: r["segmentation"]
+                     ["per_view"]["v1"]["boundary_f1"]),
+                    ("imitation joint RMS (rad)",
+                     lambda r: r["imitation"]["joint_rmse_rad"])):
+                x = np.array([value(r) for r in reports])
+                s = numbers[row]
+                self.assertEqual(s["n"], 2)
+                self.assertAlmostEqual(s["mean"], x.mean())
+                self.assertAlmostEqual(s["std"], x.std(ddof=1))
+                self.assertAlmostEqual(s["ci95"], stats.t.ppf(0.975, 1)
+                                       * x.std(ddof=1) / math.sqrt(2))
+        # The two variants differ in what they ran: PCA features.
+        self.assertIn("Pca", self.reports("pca")[0]["scenario"])
+        self.assertTrue((self.out / "figures" / "sweep.png").is_file())
+        table = compare_runs([self.out])
+        self.assertIn(f"{self.out}: full", table)
+
+    def test_a_bad_variant_is_reported_and_the_others_run(self):
+        bad = json.loads((self.out / "sweep.json").read_text())[
+            "variants"]["bad"]
+        self.assertEqual([r["ok"] for r in bad["runs"]], [False, False])
+        self.assertIn("no_such_ablation.yaml' does not exist",
+                      bad["runs"][0]["error"])
+        self.assertEqual(bad["numbers"], {})
+        self.assertIn("no_such_ablation.yaml' does not exist",
+                      (self.out / "sweep.md").read_text())
+
+    def test_a_rerun_repeats_no_complete_run(self):
+        reports = list((self.out / "runs").glob("*/seed_*/report.json"))
+        before = {p: p.stat().st_mtime_ns for p in reports}
+        cwd = os.getcwd()
+        os.chdir(ROOT)
+        try:
+            body = run_sweep(self.sweep, self.out, workers=2)
+        finally:
+            os.chdir(cwd)
+        self.assertEqual(body["counts"]["ran"], 0)
+        self.assertEqual(body["counts"]["skipped"], 4)
+        self.assertEqual({p: p.stat().st_mtime_ns for p in reports}, before)
+        # A run whose scenario changed is no longer complete.
+        (self.dir / "other.yaml").write_text(SWEEP.replace(
+            "salt_pepper: [0.0]", "salt_pepper: [0.0, 0.1]"))
+        from mns_drake.sweeps.runs import plan_sweep
+        os.chdir(ROOT)
+        try:
+            runs = plan_sweep(load_sweep(self.dir / "other.yaml"), self.out)
+        finally:
+            os.chdir(cwd)
+        self.assertFalse(any(r.complete() for r in runs))
+
+    def test_a_killed_worker_has_its_run_done_again(self):
+        out = self.dir / "killed"
+        sweep = load_sweep(self.dir / "sweep.yaml")
+        sweep.variants = sweep.variants[:1]
+        killed = []
+
+        def kill_one(client):
+            def later():
+                time.sleep(4.0)         # both runs are under way
+                pid = worker_pids(client)[0]
+                os.kill(pid, signal.SIGKILL)
+                killed.append(pid)
+            threading.Thread(target=later, daemon=True).start()
+
+        cwd = os.getcwd()
+        os.chdir(ROOT)
+        try:
+            body = run_sweep(sweep, out, workers=2, on_submitted=kill_one)
+        finally:
+            os.chdir(cwd)
+        self.assertEqual(len(killed), 1)
+        self.assertEqual(body["counts"]["ran"], 2, body)
+        for seed in (0, 1):
+            self.assertTrue((out / "runs" / "full" / f"seed_{seed}"
+                             / "report.json").is_file())
+        # Nothing half-written is left beside the runs.
+        self.assertEqual(list(out.glob("runs/**/.*partial*")), [])
+
+
+class TestTune(unittest.TestCase):
+    def test_tune_runs_resumes_and_its_best_overlay_loads(self):
+        out = pathlib.Path(tempfile.mkdtemp())
+        self.addCleanup(shutil.rmtree, out, True)
+        cwd = os.getcwd()
+        os.chdir(ROOT)
+        try:
+            tune = load_tune("tests/sweeps/tiny_tune.yaml")
+            first = run_tune(tune, out, trials=4, workers=2)
+            self.assertEqual(first["complete_trials"], 4)
+            numbers = [t["number"] for t in first["trials"]]
+            resumed = run_tune(tune, out, trials=6, workers=2)
+            scenario = load_scenario(["tests/sweeps/tiny.yaml",
+                                      out / "best.yaml"])
+        finally:
+            os.chdir(cwd)
+        self.assertEqual(resumed["complete_trials"], 6)
+        # The first four trials are kept, not run again.
+        self.assertEqual([t["number"] for t in resumed["trials"]][:4],
+                         numbers)
+        self.assertEqual(len(list(out.glob("trials/*/seed_0/report.json"))),
+                         6)
+        best = resumed["best_params"]
+        self.assertEqual(scenario.stsp.tau, best["stsp.tau"])
+        self.assertEqual(scenario.f5.vigilance, best["f5.vigilance"])
+        values = [t["value"] for t in resumed["trials"]]
+        self.assertEqual(resumed["best_value"], max(values))
+        for figure in ("optimization_history.png", "param_importances.png"):
+            self.assertTrue((out / "figures" / figure).is_file())
+
+
+class TestSweepInput(unittest.TestCase):
+    def test_the_checked_in_sweep_and_tune_files_load_and_plan(self):
+        from mns_drake.sweeps.runs import plan_sweep
+        cwd = os.getcwd()
+        os.chdir(ROOT)
+        try:
+            for path in sorted(pathlib.Path("diagrams/sweeps").glob("*.yaml")):
+                if path.name.startswith("tune"):
+                    load_tune(path)
+                    continue
+                runs = plan_sweep(load_sweep(path), "/nonexistent")
+                self.assertTrue(runs, path)
+                self.assertEqual([r.error for r in runs if r.error], [],
+                                 path)
+        finally:
+            os.chdir(cwd)
+
+    def test_bad_sweep_and_tune_files_are_one_line_exit_2(self):
+        d = pathlib.Path(tempfile.mkdtemp())
+        self.addCleanup(shutil.rmtree, d, True)
+        cases = {
+            "variants: [{name: a, overlay: [x.yaml]}]":
+                "unknown sweep field 'variants[0].overlay'",
+            "seeds: [0, 0]": "'seeds'",
+            "variants: [{name: a}, {name: a}]": "'variants[1].name'",
+            "seeds: one": "'seeds' = 'one' must be a list",
+        }
+        for text, needle in cases.items():
+            (d / "s.yaml").write_text(text)
+            result = cli("sweep", str(d / "s.yaml"), "--out", str(d / "o"))
+            self.assertEqual(result.returncode, 2, (text, result.stderr))
+            self.assertEqual(len(result.stderr.strip().splitlines()), 1)
+            self.assertIn(needle, result.stderr)
+            self.assertFalse((d / "o").exists())
+        (d / "t.yaml").write_text(
+            "parameters: [{field: stsp.no_such, low: 0, high: 1}]")
+        result = cli("tune", str(d / "t.yaml"), "--out", str(d / "o"))
+        self.assertEqual(result.returncode, 2)
+        self.assertIn("'parameters[0].field'", result.stderr)
+        result = cli("sweep", str(d / "s.yaml"), "--out", str(d / "o"),
+                     "--workers", "0")
+        self.assertEqual(result.returncode, 2)
+        self.assertIn("--workers 0", result.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main()

@@ -154,6 +154,39 @@ class TestSweep(unittest.TestCase):
         self.assertEqual(list(out.glob("runs/**/.*partial*")), [])
 
 
+class TestInterruptedSweep(unittest.TestCase):
+    def test_ctrl_c_keeps_the_completed_runs_and_a_rerun_skips_them(self):
+        d = pathlib.Path(tempfile.mkdtemp())
+        self.addCleanup(shutil.rmtree, d, True)
+        (d / "s.yaml").write_text("scenarios: [tests/sweeps/tiny.yaml]\n"
+                                  "seeds: [0, 1, 2, 3]\n")
+        out = d / "out"
+        process = subprocess.Popen(
+            [sys.executable, "-m", "mns_drake.cli", "sweep",
+             str(d / "s.yaml"), "--out", str(out), "--workers", "1",
+             "--quiet"], cwd=ROOT, stderr=subprocess.PIPE, text=True)
+        first = out / "runs" / "full" / "seed_0" / "report.json"
+        deadline = time.monotonic() + 240
+        while not first.is_file() and time.monotonic() < deadline:
+            time.sleep(0.5)
+        process.send_signal(signal.SIGINT)
+        _, stderr = process.communicate(timeout=120)
+        self.assertEqual(process.returncode, 130, stderr)
+        self.assertIn("mns-drake: interrupted", stderr)
+        done = sorted(p.parent.name for p in
+                      out.glob("runs/full/seed_*/scenario.sha256"))
+        self.assertIn("seed_0", done)
+        self.assertLess(len(done), 4)
+        cwd = os.getcwd()
+        os.chdir(ROOT)
+        try:
+            body = run_sweep(load_sweep(d / "s.yaml"), out, workers=2)
+        finally:
+            os.chdir(cwd)
+        self.assertEqual(body["counts"]["skipped"], len(done))
+        self.assertEqual(body["counts"]["ran"], 4 - len(done))
+
+
 class TestTune(unittest.TestCase):
     def test_tune_runs_resumes_and_its_best_overlay_loads(self):
         out = pathlib.Path(tempfile.mkdtemp())

@@ -12,9 +12,17 @@ import argparse
 import json
 import sys
 
+from mns_drake.blocks import BlockError, load_plugins
 from mns_drake.persistence import (
     ModelFileError, OutputError, check_out_dir, load_model)
 from mns_drake.scenario import ScenarioError, load_scenario
+
+
+def _plugin_option(command) -> None:
+    command.add_argument(
+        "--plugin", action="append", default=[], metavar="MODULE",
+        help="a module (a .py file or a module name) that registers "
+             "blocks (mns_drake.blocks); repeatable")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -50,6 +58,7 @@ def _parser() -> argparse.ArgumentParser:
         command.add_argument("--meshcat-port", type=int, default=None)
         command.add_argument("--quiet", action="store_true",
                              help="no progress bar")
+        _plugin_option(command)
     views = commands.add_parser(
         "views", help="the view-tuning curve of a saved model: recall from "
                       "cameras all round the demonstrator, and sweeps of "
@@ -75,6 +84,7 @@ def _parser() -> argparse.ArgumentParser:
                             "%(default)s)")
     views.add_argument("--quiet", action="store_true",
                        help="no progress lines")
+    _plugin_option(views)
     compare = commands.add_parser(
         "compare", help="the headline numbers of runs (or of sweeps: each "
                         "variant's means over seeds) side by side")
@@ -99,6 +109,7 @@ def _parser() -> argparse.ArgumentParser:
                                   "cluster")
         command.add_argument("--quiet", action="store_true",
                              help="no progress bar")
+        _plugin_option(command)
     tune.add_argument("--trials", type=int, metavar="N",
                       help="trials in all (default: the tune file's)")
     diagrams = commands.add_parser(
@@ -162,6 +173,7 @@ def _main(args) -> int:
     if args.command in ("sweep", "tune"):
         return _sweep_or_tune(args)
     try:
+        load_plugins(args.plugin)
         check_out_dir(args.out, make=False)
         base = None
         if args.command in ("recall", "views"):
@@ -174,7 +186,7 @@ def _main(args) -> int:
         from mns_drake import experiment, simulation
         if args.command in ("recall", "views"):
             experiment.load_learned(args.model)
-    except (ScenarioError, ModelFileError, OutputError) as e:
+    except (ScenarioError, ModelFileError, OutputError, BlockError) as e:
         print(f"mns-drake: error: {e}", file=sys.stderr)
         return 2
     if args.command == "views":
@@ -190,9 +202,10 @@ def _main(args) -> int:
             report = experiment.run(**options)
         else:
             report = experiment.recall_only(model_path=args.model, **options)
-    except (ScenarioError, OutputError) as e:
+    except (ScenarioError, OutputError, BlockError) as e:
         # Found while building a phase's diagram (a log_signals pattern
-        # that matches no port of an area), before it is simulated.
+        # that matches no port of an area, a plugin block that breaks its
+        # contract), before it is simulated.
         print(f"mns-drake: error: {e}", file=sys.stderr)
         return 2
     print(json.dumps({"out": args.out, "timing": report["timing"]}))
@@ -228,6 +241,7 @@ def _views(args, scenario) -> int:
 def _sweep_or_tune(args) -> int:
     from mns_drake.sweeps.schema import load_sweep, load_tune
     try:
+        load_plugins(args.plugin)
         check_out_dir(args.out, make=False)
         if args.workers is not None and args.workers < 1:
             raise ScenarioError(f"--workers {args.workers} must be >= 1")
@@ -235,11 +249,11 @@ def _sweep_or_tune(args) -> int:
             raise ScenarioError(f"--trials {args.trials} must be >= 1")
         spec = (load_sweep if args.command == "sweep" else load_tune)(
             args.file)
-    except (ScenarioError, OutputError) as e:
+    except (ScenarioError, OutputError, BlockError) as e:
         print(f"mns-drake: error: {e}", file=sys.stderr)
         return 2
     options = dict(workers=args.workers, scheduler=args.scheduler,
-                   progress=not args.quiet)
+                   progress=not args.quiet, plugins=args.plugin)
     from mns_drake.sweeps.sweep import run_sweep
     from mns_drake.sweeps.tune import ObjectiveError, run_tune
     try:

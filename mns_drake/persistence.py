@@ -44,6 +44,17 @@ _CLASSES = {cls.__name__: cls for cls in (
     TGARAM, FixedHMM, GaussianNodes)}
 
 
+class _UnknownClass(Exception):
+    """An estimator class no module loaded defines (a plugin's)."""
+
+
+def _known_classes() -> dict:
+    """The classes a model file may hold: mns-drake's estimators and those
+    of the plugin blocks registered (``mns_drake.blocks``)."""
+    from mns_drake.blocks import model_classes
+    return {**model_classes(), **_CLASSES}
+
+
 class ModelFileError(ValueError):
     """A model file that cannot be used."""
 
@@ -70,7 +81,7 @@ def _flatten(obj, key, arrays):
                               _flatten(v, f"{key}/v{i}", arrays)]
                              for i, (k, v) in enumerate(obj.items())]}
     name = type(obj).__name__
-    if _CLASSES.get(name) is type(obj):
+    if _known_classes().get(name) is type(obj):
         transient = getattr(obj, "_transient", ())
         return {"__object__": name,
                 "state": {k: _flatten(v, f"{key}/{k}", arrays)
@@ -138,7 +149,10 @@ def _unflatten(node, arrays):
     if "__object__" in node:
         name = node["__object__"]
         state = {k: _unflatten(v, arrays) for k, v in node["state"].items()}
-        return _rebuild(_CLASSES[name], _upgraded(name, state))
+        known = _known_classes()
+        if name not in known:
+            raise _UnknownClass(name)
+        return _rebuild(known[name], _upgraded(name, state))
     raise ValueError(f"unknown node {sorted(node)}")
 
 
@@ -243,6 +257,11 @@ def load_model(path) -> tuple[dict, str]:
                        for name, node in metadata["learned"].items()}
     except ModelFileError:
         raise
+    except _UnknownClass as e:
+        raise ModelFileError(
+            f"model file '{path}' holds a {e.args[0]}, which neither "
+            "mns-drake nor a plugin loaded defines (--plugin MODULE loads "
+            "the block that made it)") from None
     except (zipfile.BadZipFile, EOFError, OSError, KeyError, ValueError,
             TypeError, UnicodeDecodeError) as e:
         raise ModelFileError(f"model file '{path}' is truncated or corrupt "

@@ -42,7 +42,8 @@ from mns_drake.framing import apply_warp, frame_warp, measure_framing
 from mns_drake.learning.inc_ksfa import (
     IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA)
 from mns_drake.learning.segmentation import ZETA_CAP, SlowFeatureSegmenter
-from mns_drake.scenario.schema import IncKsfa, LinearSfa, Pca
+from mns_drake.blocks import check_feature_block, make_feature_block
+from mns_drake.scenario.schema import IncKsfa, LinearSfa, Pca, Plugin
 
 # Neighbours of its own value an impulse may have (see preprocess).
 _IMPULSE_NEIGHBOURS = 2
@@ -58,6 +59,15 @@ def make_feature_model(config, features=None):
     """The feature block of an ``STSp`` scenario record (``features``: its
     ``features`` block, or another in its place)."""
     f = config.features if features is None else features
+    if isinstance(f, Plugin):
+        # A block from outside: held to its contract on a copy first.
+        def make():
+            return make_feature_block(f.name, f.settings,
+                                      n_components=config.n_components,
+                                      whiten_tol=config.whiten_tol)
+        check_feature_block(f.name, make(),
+                            config.image_width * config.image_height)
+        return make()
     if isinstance(f, IncKsfa):
         return IncrementalKernelSFA(
             n_components=config.n_components, gamma=f.gamma,

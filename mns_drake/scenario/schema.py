@@ -216,16 +216,29 @@ class Pca:
 
 
 @dataclasses.dataclass
+class Plugin:
+    """A feature block registered from outside the package
+    (``mns_drake.blocks``, ``--plugin``): its name, and its own settings
+    as YAML text (read into the block's settings dataclass)."""
+    name: str = ""
+    settings: str = ""
+
+    def check(self, field: str) -> None:
+        require(self.name.isidentifier(), f"{field}.name", self.name,
+                "the name a plugin registered")
+
+
+@dataclasses.dataclass
 class STSp:
     """STSp, one channel per view: slow features and episodic segmentation.
 
     The defaults were measured on the default and quick scenarios
     (docs/scenario.md, "STSp").
     """
-    # The feature block: !IncKsfa (the paper, the default), !LinearSfa or
-    # !Pca, each with its own settings.
-    features: typing.Union[IncKsfa, LinearSfa, Pca] = dataclasses.field(
-        default_factory=lambda: IncKsfa())
+    # The feature block: !IncKsfa (the paper, the default), !LinearSfa,
+    # !Pca, each with its own settings, or a registered !Plugin.
+    features: typing.Union[IncKsfa, LinearSfa, Pca, Plugin] = \
+        dataclasses.field(default_factory=lambda: IncKsfa())
     # Preprocessing: grey, then (optionally) a switching median filter of
     # this odd size (0 = none: pure black or white pixels take their
     # neighbourhood's median), then area-downsampled to this size, scaled

@@ -84,14 +84,24 @@ def remove_partial(out_dir) -> None:
         shutil.rmtree(partial, ignore_errors=True)
 
 
-def execute(folder: str, scenario_yaml: str, digest: str) -> dict:
-    """Runs one whole run into ``folder`` (on a worker): returns its
-    timing, or the one-line error it failed with."""
+def plugin_paths(plugins) -> list[str]:
+    """``--plugin`` modules as a worker finds them: .py files absolute."""
+    return [str(pathlib.Path(m).resolve()) if m.endswith(".py") else m
+            for m in plugins or ()]
+
+
+def execute(folder: str, scenario_yaml: str, digest: str,
+            plugins=()) -> dict:
+    """Runs one whole run into ``folder`` (on a worker, after importing
+    the ``plugins``): returns its timing, or the one-line error it failed
+    with."""
     from mns_drake import experiment
+    from mns_drake.blocks import load_plugins
 
     folder = pathlib.Path(folder)
     partial = folder.with_name(f".{folder.name}.partial-{uuid.uuid4().hex}")
     try:
+        load_plugins(plugins)
         scenario = load_scenario(extra=[("the run's scenario",
                                          scenario_yaml)])
         report = experiment.run(scenario=scenario, out_dir=partial)

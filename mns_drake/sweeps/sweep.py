@@ -17,16 +17,18 @@ from pydrake.common.yaml import yaml_dump_typed
 from mns_drake.persistence import check_out_dir
 from mns_drake.sweeps.aggregate import aggregate, write_sweep
 from mns_drake.sweeps.cluster import dask_client, map_tasks
-from mns_drake.sweeps.runs import execute, plan_sweep, remove_partial
+from mns_drake.sweeps.runs import (
+    execute, plan_sweep, plugin_paths, remove_partial)
 
 
 def run_sweep(sweep, out_dir, *, workers: int | None = None,
               scheduler: str | None = None, progress: bool = False,
-              on_submitted=None) -> dict:
+              plugins=(), on_submitted=None) -> dict:
     """Runs ``sweep`` into ``out_dir``; returns ``sweep.json``'s body with
     ``counts`` (runs done now, skipped as complete, failed) and the wall
-    time. ``on_submitted(client)`` is called once the tasks are on the
-    cluster (the tests kill a worker there)."""
+    time. ``plugins``: modules every worker imports first (``--plugin``).
+    ``on_submitted(client)`` is called once the tasks are on the cluster
+    (the tests kill a worker there)."""
     # Absolute: workers (of a remote cluster too) write there.
     out_dir = check_out_dir(out_dir).resolve()
     t0 = time.perf_counter()
@@ -43,8 +45,8 @@ def run_sweep(sweep, out_dir, *, workers: int | None = None,
     if todo:
         with dask_client(workers=workers, scheduler=scheduler) as client:
             tasks = map_tasks(client, execute, [
-                (str(runs[i].folder), runs[i].scenario_yaml, runs[i].digest)
-                for i in todo], key_prefix="mns-run")
+                (str(runs[i].folder), runs[i].scenario_yaml, runs[i].digest,
+                 plugin_paths(plugins)) for i in todo], key_prefix="mns-run")
             if on_submitted is not None:
                 on_submitted(client)
             bar = tqdm.tqdm(total=len(todo), unit="run", desc="sweep",

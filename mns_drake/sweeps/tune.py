@@ -26,7 +26,8 @@ import yaml
 
 from mns_drake.persistence import check_out_dir, write_atomically
 from mns_drake.sweeps.cluster import dask_client, map_tasks, worker_pids
-from mns_drake.sweeps.runs import execute, plan_run, remove_partial
+from mns_drake.sweeps.runs import (
+    execute, plan_run, plugin_paths, remove_partial)
 
 
 def overlay(params: dict) -> dict:
@@ -103,7 +104,7 @@ def _complete(study):
 
 def run_tune(tune, out_dir, *, trials: int | None = None,
              workers: int | None = None, scheduler: str | None = None,
-             progress: bool = False) -> dict:
+             progress: bool = False, plugins=()) -> dict:
     """Runs (or resumes) the study of ``tune`` up to ``trials`` complete
     trials; returns ``tune.json``'s body."""
     import optuna
@@ -145,7 +146,8 @@ def run_tune(tune, out_dir, *, trials: int | None = None,
                         results[i] = {"ok": False, "error": r.error}
                 tasks = map_tasks(client, execute, [
                     (str(runs[i].folder), runs[i].scenario_yaml,
-                     runs[i].digest) for i in planned], key_prefix="mns-trial")
+                     runs[i].digest, plugin_paths(plugins))
+                    for i in planned], key_prefix="mns-trial")
                 for k, result in tasks:
                     results[planned[k]] = result
                 for trial in asked:

@@ -1,0 +1,154 @@
+"""Bring your own block: a feature block registered from a module outside
+the package, chosen by a scenario, held to its contract before anything
+is simulated."""
+
+import json
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+import tempfile
+import textwrap
+import unittest
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+EXAMPLE = (ROOT / "examples" / "random_sfa_block.py").read_text()
+TINY = str(ROOT / "tests" / "sweeps" / "tiny.yaml")
+CHOOSE = ('{stsp: {features: !Plugin {name: %s, settings: "%s"}}}')
+
+
+def cli(*args, env=None, cwd=ROOT):
+    return subprocess.run([sys.executable, "-m", "mns_drake.cli", *args],
+                          cwd=cwd, capture_output=True, text=True,
+                          timeout=300, env=env)
+
+
+class TestPluginBlock(unittest.TestCase):
+    def setUp(self):
+        self.dir = pathlib.Path(tempfile.mkdtemp())
+        self.addCleanup(shutil.rmtree, self.dir, True)
+
+    def module(self, text, name="my_block.py"):
+        path = self.dir / name
+        path.write_text(textwrap.dedent(text))
+        return str(path)
+
+    def refused(self, result, *needles):
+        self.assertEqual(result.returncode, 2, result.stderr)
+        lines = [x for x in result.stderr.strip().splitlines()
+                 if not x.startswith("INFO:drake:")]
+        self.assertEqual(len(lines), 1, result.stderr)
+        for needle in needles:
+            self.assertIn(needle, lines[0])
+
+    def test_a_plugin_block_runs_the_whole_experiment(self):
+        plugin = self.module(EXAMPLE)
+        out = self.dir / "out"
+        result = cli("run", TINY, "--plugin", plugin, "--set",
+                     CHOOSE % ("random_sfa", "{n_projections: 32}"),
+                     "--out", str(out), "--quiet")
+        self.assertEqual(result.returncode, 0, result.stderr)
+        report = json.loads((out / "report.json").read_text())
+        self.assertIn("random_sfa", report["scenario"])
+        self.assertIn("n_projections: 32", report["scenario"])
+        metadata = json.loads(np.load(out / "model.npz")["metadata"]
+                              .tobytes())
+        self.assertIn("RandomProjectionSFA", json.dumps(metadata["learned"]))
+        with np.load(out / "signals.npz") as signals:
+            features = signals["babbling/stsp_v0.slow_features/x"]
+        self.assertGreater(np.abs(features).max(), 0.0)
+        # Its model is recalled again with the plugin, and refused without.
+        self.refused(cli("recall", "--model", str(out / "model.npz"),
+                         "--out", str(self.dir / "r")),
+                     "RandomProjectionSFA", "--plugin")
+
+    def test_the_block_is_in_the_diagram(self):
+        sys.path.insert(0, str(self.dir))
+        self.addCleanup(sys.path.remove, str(self.dir))
+        from mns_drake.blocks import load_plugins
+        from mns_drake.build import BuildMnsDiagram
+        from mns_drake.scenario import load_scenario
+        from mns_drake.simulation import phase_schedule
+        load_plugins([self.module(EXAMPLE)])
+        scenario = load_scenario([TINY], overrides=CHOOSE % (
+            "random_sfa", "{n_projections: 16}"))
+        mns = BuildMnsDiagram(scenario=scenario, phase="babbling",
+                              schedule=phase_schedule(scenario, "babbling"))
+        context = mns.diagram.CreateDefaultContext()
+        for view, area in mns.stsp.items():
+            model = area.channel(area.GetMyContextFromRoot(context)).model
+            self.assertEqual(type(model).__name__, "RandomProjectionSFA")
+            self.assertEqual(model.n_projections, 16)
+
+    def test_contract_breaks_are_refused_before_anything_runs(self):
+        base = EXAMPLE.split("@blocks.register_features")[0]
+        cases = {
+            "no expand": (base + textwrap.dedent('''
+                class NoExpand:
+                    n_components = 4
+                    def partial_fit(self, X): return self
+                    def is_novel(self, x): return False
+                @blocks.register_features("broken", NoExpand)
+                def make(settings, *, n_components, whiten_tol):
+                    return NoExpand()
+                '''), "broken", "", ("feature block 'broken'",
+                                     "lacks expand")),
+            "wrong shapes": (base + textwrap.dedent('''
+                class Skewed(RandomProjectionSFA):
+                    def expand(self, X):
+                        return super().expand(X)[:, :3]
+                @blocks.register_features("broken", Skewed)
+                def make(settings, *, n_components, whiten_tol):
+                    return Skewed(n_components=n_components)
+                '''), "broken", "", ("feature block 'broken'", "W_")),
+            "wrong class": (base + textwrap.dedent('''
+                @blocks.register_features("broken", RandomProjectionSFA)
+                def make(settings, *, n_components, whiten_tol):
+                    return IncrementalLinearSFA()
+                '''), "broken", "", ("made a IncrementalLinearSFA",)),
+            "unknown name": (EXAMPLE, "no_such_block", "",
+                             ("no feature block of that name",
+                              "known: random_sfa")),
+            "bad settings": (EXAMPLE, "random_sfa", "{n_projection: 3}",
+                             ("unknown feature block 'random_sfa' field "
+                              "'n_projection'", "n_projections")),
+        }
+        for what, (text, name, settings, needles) in cases.items():
+            with self.subTest(what):
+                out = self.dir / "out"
+                result = cli("run", TINY, "--plugin", self.module(text),
+                             "--set", CHOOSE % (name, settings),
+                             "--out", str(out))
+                self.refused(result, *needles)
+                self.assertFalse(out.exists())
+        self.refused(cli("run", "--plugin", str(self.dir / "nowhere.py"),
+                         "--out", str(self.dir / "o")),
+                     "--plugin", "nowhere.py", "does not exist")
+        self.refused(cli("run", "--plugin", self.module("import nope\n",
+                                                        "bad.py"),
+                         "--out", str(self.dir / "o")),
+                     "cannot be imported", "ModuleNotFoundError")
+
+    def test_an_installed_package_registers_through_its_entry_point(self):
+        site = self.dir / "site"
+        (site / "my_blocks-1.0.dist-info").mkdir(parents=True)
+        (site / "my_blocks.py").write_text(EXAMPLE)
+        (site / "my_blocks-1.0.dist-info" / "METADATA").write_text(
+            "Metadata-Version: 2.1\nName: my-blocks\nVersion: 1.0\n")
+        (site / "my_blocks-1.0.dist-info" / "entry_points.txt").write_text(
+            "[mns_drake.blocks]\nrandom_sfa = my_blocks\n")
+        env = {**os.environ, "PYTHONPATH": str(site)}
+        out = self.dir / "out"
+        result = cli("run", TINY, "--set", CHOOSE % (
+            "random_sfa", "{n_projections: 8}"), "--out", str(out),
+            "--quiet", env=env)
+        self.assertEqual(result.returncode, 0, result.stderr)
+        self.assertIn("random_sfa", json.loads(
+            (out / "report.json").read_text())["scenario"])
+
+
+if __name__ == "__main__":
+    unittest.main()

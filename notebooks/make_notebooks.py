@@ -136,6 +136,67 @@ NOTEBOOKS = {
             "diagrams/ablation_pca.yaml --out pca`, then `mns-drake compare "
             "full pca`."),
     ],
+    "04_your_own_block.ipynb": [
+        new_markdown_cell(
+            "# Your own block in the full diagram\n\n"
+            "A feature block for STSp written here, in a few lines: random "
+            "projections of the frame, squashed by tanh, then the "
+            "package's incremental linear SFA on them. Registered under a "
+            "name, a scenario chooses it with `!Plugin`; the contract "
+            "(`mns_drake/blocks.py`, `FeatureModel`) is checked before "
+            "anything runs."),
+        new_code_cell(
+            "import dataclasses\n"
+            "import numpy as np\n"
+            "from mns_drake import blocks\n"
+            "from mns_drake.learning.inc_ksfa import IncrementalLinearSFA\n\n"
+            "@dataclasses.dataclass\n"
+            "class Settings:\n"
+            "    n_projections: int = 48\n\n"
+            "class RandomTanhSFA(IncrementalLinearSFA):\n"
+            "    def __init__(self, *, n_projections=48, n_components=8,\n"
+            "                 whiten_tol=1e-3, max_rank=None):\n"
+            "        super().__init__(n_components=n_components,\n"
+            "                         whiten_tol=whiten_tol, max_rank=max_rank)\n"
+            "        self.n_projections = n_projections\n\n"
+            "    def _expand(self, X):\n"
+            "        if not hasattr(self, 'projection_'):\n"
+            "            rng = np.random.default_rng(0)\n"
+            "            self.projection_ = rng.normal(\n"
+            "                0, X.shape[1] ** -0.5, (X.shape[1], self.n_projections))\n"
+            "        return np.tanh(X @ self.projection_)\n\n"
+            "@blocks.register_features('random_tanh', RandomTanhSFA,\n"
+            "                          settings=Settings)\n"
+            "def make(settings, *, n_components, whiten_tol):\n"
+            "    return RandomTanhSFA(n_projections=settings.n_projections,\n"
+            "                         n_components=n_components,\n"
+            "                         whiten_tol=whiten_tol)"),
+        new_code_cell(
+            "import pathlib, tempfile\n"
+            "from IPython.display import Markdown\n"
+            "from mns_drake import experiment\n"
+            "from mns_drake.compare import compare_runs\n"
+            "from mns_drake.scenario import load_scenario\n\n"
+            "folder = pathlib.Path(tempfile.mkdtemp())\n"
+            "mine = ('{stsp: {features: !Plugin {name: random_tanh, '\n"
+            "        'settings: \"{n_projections: 48}\"}}}')\n"
+            f"small = {SMALL}\n"
+            "runs = {}\n"
+            "for name, overlay in (('paper', '{}'), ('random_tanh', mine)):\n"
+            "    scenario = load_scenario(['diagrams/quick.yaml'],\n"
+            "                             overrides=small,\n"
+            "                             extra=[('this cell', overlay)])\n"
+            "    runs[name] = folder / name\n"
+            "    experiment.run(scenario=scenario, out_dir=runs[name])\n"
+            "Markdown(compare_runs(runs.values()))"),
+        new_markdown_cell(
+            "From a shell, the same block in a file of your own: "
+            "`mns-drake run diagrams/quick.yaml --plugin my_block.py --set "
+            "'{stsp: {features: !Plugin {name: random_tanh}}}'` "
+            "(`examples/random_sfa_block.py` is such a file). A block that "
+            "breaks the contract is refused with one line naming it and "
+            "what is wrong."),
+    ],
 }
 
 

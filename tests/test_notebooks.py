@@ -13,8 +13,8 @@ NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 
 
 class TestNotebooks(unittest.TestCase):
-    def test_there_are_three(self):
-        self.assertEqual(len(NOTEBOOKS), 3)
+    def test_there_are_four(self):
+        self.assertEqual(len(NOTEBOOKS), 4)
 
     def test_checked_in_notebooks_match_their_source(self):
         spec = importlib.util.spec_from_file_location(

@@ -154,6 +154,18 @@ class TestSweep(unittest.TestCase):
         self.assertEqual(list(out.glob("runs/**/.*partial*")), [])
 
 
+class TestLocalCluster(unittest.TestCase):
+    def test_every_process_of_the_cluster_listens_on_loopback_only(self):
+        from test_reliability import listening_sockets_of
+        from mns_drake.sweeps.cluster import dask_client
+        with dask_client(workers=2) as client:
+            pids = [os.getpid(), *worker_pids(client)]
+            sockets = set().union(*(listening_sockets_of(p) for p in pids))
+        self.assertTrue(sockets)
+        loopback = {"0100007F", "00000000000000000000000001000000"}
+        self.assertEqual({a for a, _ in sockets} - loopback, set(), sockets)
+
+
 class TestInterruptedSweep(unittest.TestCase):
     def test_ctrl_c_keeps_the_completed_runs_and_a_rerun_skips_them(self):
         d = pathlib.Path(tempfile.mkdtemp())

@@ -4,6 +4,7 @@ The replay opens framed on the observer and its twin (not on an empty
 floor with both robots a few pixels tall), with every perspective camera
 drawn as a labelled frustum."""
 
+import os
 import pathlib
 import shutil
 import subprocess
@@ -29,11 +30,16 @@ def screenshot(html: pathlib.Path, png: pathlib.Path) -> np.ndarray:
     if chromium is None:
         raise AssertionError("Debian's chromium is not installed: run "
                              "bash scripts/setup.sh")
+    # Its own profile, and no X display: the process's private Xvfb (set
+    # by the renderer in DISPLAY) is not for the browser.
+    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
     subprocess.run(
         [chromium, "--headless=new", "--no-sandbox", "--use-gl=swiftshader",
          "--enable-unsafe-swiftshader", f"--window-size={WIDTH},{HEIGHT}",
+         f"--user-data-dir={png.parent / 'profile'}",
          "--virtual-time-budget=8000", f"--screenshot={png}",
-         html.as_uri()], capture_output=True, timeout=180, check=True)
+         html.as_uri()], capture_output=True, timeout=180, check=True,
+        env=env)
     return cv2.imread(str(png))
 
 

@@ -81,7 +81,8 @@ def _flatten(obj, key, arrays):
                               _flatten(v, f"{key}/v{i}", arrays)]
                              for i, (k, v) in enumerate(obj.items())]}
     name = type(obj).__name__
-    if _known_classes().get(name) is type(obj):
+    # The shipped estimators first: plugins are looked up only for others.
+    if (_CLASSES.get(name) or _known_classes().get(name)) is type(obj):
         transient = getattr(obj, "_transient", ())
         return {"__object__": name,
                 "state": {k: _flatten(v, f"{key}/{k}", arrays)
@@ -149,10 +150,10 @@ def _unflatten(node, arrays):
     if "__object__" in node:
         name = node["__object__"]
         state = {k: _unflatten(v, arrays) for k, v in node["state"].items()}
-        known = _known_classes()
-        if name not in known:
+        cls = _CLASSES.get(name) or _known_classes().get(name)
+        if cls is None:
             raise _UnknownClass(name)
-        return _rebuild(known[name], _upgraded(name, state))
+        return _rebuild(cls, _upgraded(name, state))
     raise ValueError(f"unknown node {sorted(node)}")
 
 

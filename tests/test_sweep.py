@@ -1,6 +1,7 @@
 """Sweeps and tuning on a real Dask LocalCluster (2 worker processes), on
 the tiny scenario (tests/sweeps/tiny.yaml, about 10 s a run)."""
 
+import contextlib
 import json
 import math
 import os
@@ -49,12 +50,8 @@ class TestSweep(unittest.TestCase):
         (cls.dir / "sweep.yaml").write_text(SWEEP)
         cls.sweep = load_sweep(cls.dir / "sweep.yaml")
         cls.out = cls.dir / "out"
-        cwd = os.getcwd()
-        os.chdir(ROOT)          # the sweep's paths are the repository's
-        try:
+        with contextlib.chdir(ROOT):
             cls.body = run_sweep(cls.sweep, cls.out, workers=2)
-        finally:
-            os.chdir(cwd)
 
     @classmethod
     def tearDownClass(cls):
@@ -105,12 +102,8 @@ class TestSweep(unittest.TestCase):
     def test_a_rerun_repeats_no_complete_run(self):
         reports = list((self.out / "runs").glob("*/seed_*/report.json"))
         before = {p: p.stat().st_mtime_ns for p in reports}
-        cwd = os.getcwd()
-        os.chdir(ROOT)
-        try:
+        with contextlib.chdir(ROOT):
             body = run_sweep(self.sweep, self.out, workers=2)
-        finally:
-            os.chdir(cwd)
         self.assertEqual(body["counts"]["ran"], 0)
         self.assertEqual(body["counts"]["skipped"], 4)
         self.assertEqual({p: p.stat().st_mtime_ns for p in reports}, before)
@@ -118,11 +111,8 @@ class TestSweep(unittest.TestCase):
         (self.dir / "other.yaml").write_text(SWEEP.replace(
             "salt_pepper: [0.0]", "salt_pepper: [0.0, 0.1]"))
         from mns_drake.sweeps.runs import plan_sweep
-        os.chdir(ROOT)
-        try:
+        with contextlib.chdir(ROOT):
             runs = plan_sweep(load_sweep(self.dir / "other.yaml"), self.out)
-        finally:
-            os.chdir(cwd)
         self.assertFalse(any(r.complete() for r in runs))
 
     def test_a_killed_worker_has_its_run_done_again(self):
@@ -139,12 +129,8 @@ class TestSweep(unittest.TestCase):
                 killed.append(pid)
             threading.Thread(target=later, daemon=True).start()
 
-        cwd = os.getcwd()
-        os.chdir(ROOT)
-        try:
+        with contextlib.chdir(ROOT):
             body = run_sweep(sweep, out, workers=2, on_submitted=kill_one)
-        finally:
-            os.chdir(cwd)
         self.assertEqual(len(killed), 1)
         self.assertEqual(body["counts"]["ran"], 2, body)
         for seed in (0, 1):
@@ -189,12 +175,8 @@ class TestInterruptedSweep(unittest.TestCase):
                       out.glob("runs/full/seed_*/scenario.sha256"))
         self.assertIn("seed_0", done)
         self.assertLess(len(done), 4)
-        cwd = os.getcwd()
-        os.chdir(ROOT)
-        try:
+        with contextlib.chdir(ROOT):
             body = run_sweep(load_sweep(d / "s.yaml"), out, workers=2)
-        finally:
-            os.chdir(cwd)
         self.assertEqual(body["counts"]["skipped"], len(done))
         self.assertEqual(body["counts"]["ran"], 4 - len(done))
 
@@ -203,9 +185,7 @@ class TestTune(unittest.TestCase):
     def test_tune_runs_resumes_and_its_best_overlay_loads(self):
         out = pathlib.Path(tempfile.mkdtemp())
         self.addCleanup(shutil.rmtree, out, True)
-        cwd = os.getcwd()
-        os.chdir(ROOT)
-        try:
+        with contextlib.chdir(ROOT):
             tune = load_tune("tests/sweeps/tiny_tune.yaml")
             first = run_tune(tune, out, trials=4, workers=2)
             self.assertEqual(first["complete_trials"], 4)
@@ -213,8 +193,6 @@ class TestTune(unittest.TestCase):
             resumed = run_tune(tune, out, trials=6, workers=2)
             scenario = load_scenario(["tests/sweeps/tiny.yaml",
                                       out / "best.yaml"])
-        finally:
-            os.chdir(cwd)
         self.assertEqual(resumed["complete_trials"], 6)
         # The first four trials are kept, not run again.
         self.assertEqual([t["number"] for t in resumed["trials"]][:4],
@@ -233,9 +211,7 @@ class TestTune(unittest.TestCase):
 class TestSweepInput(unittest.TestCase):
     def test_the_checked_in_sweep_and_tune_files_load_and_plan(self):
         from mns_drake.sweeps.runs import plan_sweep
-        cwd = os.getcwd()
-        os.chdir(ROOT)
-        try:
+        with contextlib.chdir(ROOT):
             for path in sorted(pathlib.Path("diagrams/sweeps").glob("*.yaml")):
                 if path.name.startswith("tune"):
                     load_tune(path)
@@ -244,8 +220,6 @@ class TestSweepInput(unittest.TestCase):
                 self.assertTrue(runs, path)
                 self.assertEqual([r.error for r in runs if r.error], [],
                                  path)
-        finally:
-            os.chdir(cwd)
 
     def test_bad_sweep_and_tune_files_are_one_line_exit_2(self):
         d = pathlib.Path(tempfile.mkdtemp())

@@ -79,8 +79,9 @@ def plan_sweep(sweep, out_dir) -> list[PlannedRun]:
 
 
 def remove_partial(out_dir) -> None:
-    """Removes what runs killed midway left (their hidden folders)."""
-    for partial in pathlib.Path(out_dir).glob("runs/**/.*.partial-*"):
+    """Removes what runs killed midway left (their hidden folders), a
+    sweep's (runs/) and a tune's (trials/)."""
+    for partial in pathlib.Path(out_dir).glob("**/.*.partial-*"):
         shutil.rmtree(partial, ignore_errors=True)
 
 

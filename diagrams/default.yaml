@@ -74,7 +74,7 @@ stsp:
   valley_frames: 3
   min_frames: 6
 f5:
-  model: !TgarHmm       # | !FixedHmm {n_states: 10, n_iter: 15, tol: 0.01}
+  model: !TgarHmm       # | !FixedHmm {n_states: 10, n_iter: 15, tol: 0.01} | !Plugin
     pi0: 0.1
     a0: 0.1
   vigilance: 0.85
@@ -89,11 +89,13 @@ association:            # babbling again, STSp and F5 frozen
   pause_range_s: [0.6, 1.0]
   fluid_probability: 0.0
 pf:
+  memory: !TgarAm {}    # | !Plugin {name: ..., settings: "..."}
   vigilance: 0.85
   initial_covariance: 30.0
   covariance_floor: 0.01
   recall_match: 0.01
 stsa:
+  memory: !TgarAm {}
   vigilance: 0.85
   initial_covariance: 30.0
   covariance_floor: 0.01
@@ -111,6 +113,7 @@ recall:
 ground_truth:
   speed_threshold_rad_s: 0.1
   min_frames: 3
+area_blocks: {}         # area -> a registered block: {aip: {name: ..., settings: ...}}
 log_signals: ["stsp_*.*", "f5.*", "pf.*", "stsa.*", "aip.*"]   # SYSTEM.PORT
 visualization:          # Drake's VisualizationConfig (Meshcat's replay)
   publish_period: 0.03333333333333333

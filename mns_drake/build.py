@@ -19,6 +19,7 @@ from pydrake.systems.primitives import (
     LogVectorOutput, Multiplexer, VectorLogSink)
 
 from mns_drake.areas.aip import AIP
+from mns_drake.areas.contracts import make_area
 from mns_drake.areas.f5 import F5, JointLayout
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
@@ -217,6 +218,11 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         raise ValueError(f"the {phase} phase needs what babbling learned")
     builder = DiagramBuilder()
 
+    def area_block(area, shipped, **kwargs):
+        # The paper's area, or the block the scenario names in its place.
+        return make_area(area, scenario.area_blocks.get(area), shipped,
+                         **kwargs)
+
     # Add the mirror scene: both robots and every camera. Views never
     # trained are only rendered in the recall phase.
     demonstrator = "partner" if phase == "recall" else "twin"
@@ -258,9 +264,10 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
             channel = make_channel(
                 config,
                 tolerant_dictionary=scenario.viewpoint_variety.max_dictionary)
-        area = builder.AddNamedSystem(f"stsp_{name}", STSp(
-            config, width=width, height=height, period=period, view=name,
-            channel=channel, learning_image=moving is not None))
+        area = builder.AddNamedSystem(f"stsp_{name}", area_block(
+            "stsp", STSp, config=config, width=width, height=height,
+            period=period, view=name, channel=channel,
+            learning_image=moving is not None))
         builder.Connect(image_port, area.GetInputPort("rgba_image"))
         if moving is not None:
             # Viewpoint variety: the features learn from the moving camera.
@@ -308,8 +315,9 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
 
     # Add F5: it learns (babbling) or classifies (association) the
     # primitives the self view's STSp finds, and plays what PF recalls.
-    f5 = builder.AddNamedSystem("f5", F5(
-        scenario.f5, joints=joint_layout(robot.urdf or URDF_PATH),
+    f5 = builder.AddNamedSystem("f5", area_block(
+        "f5", F5, config=scenario.f5,
+        joints=joint_layout(robot.urdf or URDF_PATH),
         period=period, learning=phase == "babbling",
         repertoire=None if learned is None else learned.f5,
         hold=rest_pose(robot.head_tilt_rad)))
@@ -340,9 +348,9 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         pf_streams = [Stream("v0", "v0")] + (
             [Stream(name, "v0") for name in scenario.noise_streams()]
             if phase == "recall" else [])
-        pf = builder.AddNamedSystem("pf", PF(
-            scenario.pf, streams=pf_streams, n_features=n, period=period,
-            learning=learning, memory=learned.pf))
+        pf = builder.AddNamedSystem("pf", area_block(
+            "pf", PF, config=scenario.pf, streams=pf_streams, n_features=n,
+            period=period, learning=learning, memory=learned.pf))
         connect_streams(pf, pf_streams, segment_of=lambda s: "v0")
         if scenario.stsa.enabled:
             views = list(scene.cameras)
@@ -360,10 +368,10 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                                fallback_only=True)]
                 else:
                     streams.append(Stream(v, seen_through[v]))
-            stsa = builder.AddNamedSystem("stsa", STSa(
-                scenario.stsa, streams=streams, n_features=n, period=period,
-                learning=learning, memory=learned.stsa,
-                responses=learned.stsa_units))
+            stsa = builder.AddNamedSystem("stsa", area_block(
+                "stsa", STSa, config=scenario.stsa, streams=streams,
+                n_features=n, period=period, learning=learning,
+                memory=learned.stsa, responses=learned.stsa_units))
             # A view's segments are its fixed camera's; with a moving
             # camera (association with viewpoint variety) it is what STSa
             # learns from over those segments.
@@ -378,8 +386,8 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                             segment_of=lambda s: s.name.removesuffix(
                                 "_tolerant"),
                             features_of=stsa_features)
-            aip = builder.AddNamedSystem("aip", AIP(
-                streams=views, period=period, learning=learning,
+            aip = builder.AddNamedSystem("aip", area_block(
+                "aip", AIP, streams=views, period=period, learning=learning,
                 memory=learned.aip))
             for v in views:
                 builder.Connect(stsa.GetOutputPort(f"recall_{v}"),

@@ -100,7 +100,7 @@ ADDED_FIELDS = {
         "tolerant_features_": None, "framing_reference_": None,
         "framing_seen_": None, "framing_warp_": None},
     "MotorClasses": {"model": "tgar_hmm", "n_states": 10, "n_iter": 15,
-                     "tol": 1e-2},
+                     "tol": 1e-2, "plugin": "", "plugin_settings": ""},
     # It ran every iteration: no tolerance.
     "FixedHMM": {"tol": float("-inf"), "log_likelihoods_": [],
                  "n_iter_": 0},

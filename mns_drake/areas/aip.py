@@ -11,7 +11,8 @@ Ports
 -----
 per stream ``s``: input ``unit_<s>`` (STSa's ``recall_<s>``), output
 ``recall_<s>`` ([recalls so far, motor class (-1: failed), confidence, 1
-if failed else 0]); input ``learned_pair`` (STSa's, learning only).
+if failed else 0]); input ``learned_pair`` (STSa's, learning only). The
+answer to one recall is ``motor_class``, which the report reads too.
 """
 
 from __future__ import annotations
@@ -65,11 +66,18 @@ class AIP(LeafSystem):
             value[0] = copy.deepcopy(value[0])
             value[0].associate(int(pair.unit), int(pair.motor_class))
 
+    def motor_class(self, context, unit: int, confidence: float) -> int:
+        """The motor class AIP answers for STSa's ``unit`` recalled with
+        ``confidence`` (-1: none); the report scores AIP through it."""
+        if unit < 0:
+            return -1
+        c = self.memory(context).recall_hetero(unit)
+        return -1 if c is FAILED else int(c)
+
     def _recall(self, context, s):
         unit = read(Recall, self._units[s], context)
-        c = FAILED if unit.failed or unit.response < 0 else \
-            self.memory(context).recall_hetero(int(unit.response))
-        return pack(Recall, count=unit.count,
-                    response=-1 if c is FAILED else c,
+        c = -1 if unit.failed else self.motor_class(
+            context, int(unit.response), unit.confidence)
+        return pack(Recall, count=unit.count, response=c,
                     confidence=unit.confidence,
-                    failed=c is FAILED and unit.count > 0)
+                    failed=c < 0 and unit.count > 0)

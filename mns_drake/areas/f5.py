@@ -47,7 +47,8 @@ from mns_drake.areas.events import (
     MotorSegment, Recall, Segment, pack, read, size)
 from mns_drake.learning.gaussians import gaussian_log_likelihoods
 from mns_drake.learning.motor_classes import MotorClasses
-from mns_drake.scenario.schema import FixedHmm
+from mns_drake.blocks import check_motor_model
+from mns_drake.scenario.schema import FixedHmm, Plugin
 
 # A PD-tracked joint may overshoot its limit by a little under the plant's
 # limit constraint: that is not a fault.
@@ -125,13 +126,22 @@ class F5State:
         return self.stacked
 
 
-def make_repertoire(config) -> MotorClasses:
-    """F5's estimator from an ``F5`` scenario record."""
+def make_repertoire(config, *, n_joints: int | None = None
+                    ) -> MotorClasses:
+    """F5's estimator from an ``F5`` scenario record. A plugin motor model
+    is held to its contract (``blocks.MotorModel``) on segments of
+    ``n_joints`` arm joints first, when given."""
     common = dict(vigilance=config.vigilance,
                   initial_covariance=config.initial_covariance,
                   covariance_floor=config.covariance_floor,
                   class_match=config.class_match)
     m = config.model
+    if isinstance(m, Plugin):
+        repertoire = MotorClasses(model="plugin", plugin=m.name,
+                                  plugin_settings=m.settings, **common)
+        if n_joints is not None:
+            check_motor_model(m.name, repertoire._new_model(), n_joints)
+        return repertoire
     if isinstance(m, FixedHmm):
         return MotorClasses(model="fixed_hmm", n_states=m.n_states,
                             n_iter=m.n_iter, tol=m.tol, **common)
@@ -164,7 +174,7 @@ class F5(LeafSystem):
         self.DeclareVectorInputPort("recalled_class", size(Recall))
         self._state_index = self.DeclareAbstractState(Value(F5State(
             repertoire if repertoire is not None
-            else make_repertoire(self._config),
+            else make_repertoire(self._config, n_joints=len(arm)),
             np.zeros((self._memory, len(arm))),
             np.full(self._memory, -1),
             hold=np.zeros(n) if hold is None else np.array(hold, float))))

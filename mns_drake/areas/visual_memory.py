@@ -55,8 +55,10 @@ from pydrake.systems.framework import LeafSystem
 
 from mns_drake.areas.events import (
     LearnedPair, MotorSegment, Recall, Segment, pack, read, size)
+from mns_drake.blocks import check_memory, make_block
 from mns_drake.intervals import frames, overlap
 from mns_drake.learning.tgar_am import FAILED, TGARAM
+from mns_drake.scenario.schema import Plugin
 
 
 @dataclasses.dataclass(frozen=True)
@@ -125,12 +127,25 @@ class VisualMemoryState:
             recalls={k: list(v) for k, v in self.recalls.items()})
 
 
-def make_memory(config) -> TGARAM:
-    """A TGAR-AM from a ``PF`` or ``STSa`` scenario record."""
-    return TGARAM(vigilance=config.vigilance,
-                  initial_covariance=config.initial_covariance,
-                  covariance_floor=config.covariance_floor,
-                  recall_match=config.recall_match)
+def make_memory(config, *, n_features: int | None = None) -> TGARAM:
+    """A TGAR-AM from a ``PF`` or ``STSa`` scenario record, or the plugin
+    memory it names (held to ``blocks.Memory`` on sequences of
+    ``n_features`` first, when given)."""
+    settings = dict(vigilance=config.vigilance,
+                    initial_covariance=config.initial_covariance,
+                    covariance_floor=config.covariance_floor,
+                    recall_match=config.recall_match)
+    m = config.memory
+    if isinstance(m, Plugin):
+        field = f"{type(config).__name__.lower()}.memory"
+
+        def make():
+            return make_block("memory", m.name, m.settings, field=field,
+                              **settings)
+        if n_features is not None:
+            check_memory(m.name, make(), n_features)
+        return make()
+    return TGARAM(**settings)
 
 
 def _overlap(a, b) -> float:
@@ -158,7 +173,8 @@ class VisualMemory(LeafSystem):
         names = [s.name for s in self.streams]
         self._state_index = self.DeclareAbstractState(Value(
             VisualMemoryState(
-                memory=memory if memory is not None else make_memory(config),
+                memory=memory if memory is not None else make_memory(
+                    config, n_features=n_features),
                 responses=dict(responses or {}),
                 rings={s: np.zeros((rows, n_features)) for s in names},
                 ring_frames={s: np.full(rows, -1) for s in names},

@@ -26,9 +26,10 @@ class MotorClasses(Estimator):
     Parameters
     ----------
     class_match : the resonance a segment needs to join a class.
-    model : "tgar_hmm" (the paper) or "fixed_hmm" (the ablation,
+    model : "tgar_hmm" (the paper), "fixed_hmm" (the ablation,
         ``learning/fixed_hmm.py``, with ``n_states``, ``n_iter`` and
-        ``tol``).
+        ``tol``) or "plugin": the motor model registered as ``plugin``
+        (``mns_drake.blocks``, its settings the YAML ``plugin_settings``).
     The rest are those of ``TGARHMM``.
 
     Attributes
@@ -39,11 +40,14 @@ class MotorClasses(Estimator):
 
     def __init__(self, *, vigilance=0.85, initial_covariance=0.3,
                  covariance_floor=1e-4, pi0=0.1, a0=0.1, class_match=0.3,
-                 model="tgar_hmm", n_states=10, n_iter=15, tol=1e-2):
-        if model not in ("tgar_hmm", "fixed_hmm"):
-            raise ValueError(f"model must be 'tgar_hmm' or 'fixed_hmm', "
-                             f"not {model!r}")
+                 model="tgar_hmm", n_states=10, n_iter=15, tol=1e-2,
+                 plugin="", plugin_settings=""):
+        if model not in ("tgar_hmm", "fixed_hmm", "plugin"):
+            raise ValueError(f"model must be 'tgar_hmm', 'fixed_hmm' or "
+                             f"'plugin', not {model!r}")
         self.model = model
+        self.plugin = plugin
+        self.plugin_settings = plugin_settings
         self.n_states = n_states
         self.n_iter = n_iter
         self.tol = tol
@@ -60,6 +64,11 @@ class MotorClasses(Estimator):
         common = dict(vigilance=self.vigilance,
                       initial_covariance=self.initial_covariance,
                       covariance_floor=self.covariance_floor)
+        if self.model == "plugin":
+            from mns_drake.blocks import make_block
+            return make_block("motor_model", self.plugin,
+                              self.plugin_settings, field="f5.model",
+                              **common)
         if self.model == "fixed_hmm":
             return FixedHMM(n_states=self.n_states, n_iter=self.n_iter,
                             tol=self.tol, **common)

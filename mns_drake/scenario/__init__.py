@@ -14,12 +14,12 @@ from mns_drake.scenario.errors import ScenarioError
 from mns_drake.scenario.schema import (
     F5, PF, STSa, STSp, Babbling, FixedHmm, GroundTruth, ImageRotation,
     IncKsfa, LinearSfa, Pca, Perspective, Plugin, Recall, Robot, Scenario,
-    TgarHmm, ViewpointVariety)
+    TgarAm, TgarHmm, ViewpointVariety)
 from mns_drake.scenario.loading import load_scenario
 from mns_drake.scenario.validation import validate
 
 __all__ = ["F5", "PF", "STSa", "STSp", "Babbling", "FixedHmm",
            "GroundTruth", "ImageRotation", "IncKsfa", "LinearSfa", "Pca",
            "Perspective", "Plugin", "Recall", "Robot", "Scenario",
-           "ScenarioError", "TgarHmm", "ViewpointVariety", "load_scenario",
+           "ScenarioError", "TgarAm", "TgarHmm", "ViewpointVariety", "load_scenario",
            "validate"]

@@ -84,6 +84,12 @@ def check_fields(data, schema, where: str, path: str = "", *,
         (item,) = typing.get_args(schema)
         for i, value in enumerate(data):
             check_fields(value, item, where, f"{path}[{i}]", kind=kind)
+    elif origin is dict:
+        if not isinstance(data, dict):
+            fail("a mapping")
+        _, item = typing.get_args(schema)
+        for key, value in data.items():
+            check_fields(value, item, where, f"{path}.{key}", kind=kind)
     elif origin is typing.Union:
         # A variant: the alternative its YAML tag names, untagged the first
         # (Drake's rule), or one of its plain types.

@@ -217,9 +217,9 @@ class Pca:
 
 @dataclasses.dataclass
 class Plugin:
-    """A feature block registered from outside the package
-    (``mns_drake.blocks``, ``--plugin``): its name, and its own settings
-    as YAML text (read into the block's settings dataclass)."""
+    """A block registered from outside the package (``mns_drake.blocks``,
+    ``--plugin``): its name, and its own settings as YAML text (read into
+    the block's settings dataclass)."""
     name: str = ""
     settings: str = ""
 
@@ -318,8 +318,8 @@ class FixedHmm:
 class F5:
     """F5: motor classes by TGAR-HMM on the sensed arm joint angles."""
     # Each class's model: !TgarHmm (the paper, the default) or !FixedHmm
-    # (the ablation), each with its own settings.
-    model: typing.Union[TgarHmm, FixedHmm] = dataclasses.field(
+    # (the ablation), each with its own settings, or a registered !Plugin.
+    model: typing.Union[TgarHmm, FixedHmm, Plugin] = dataclasses.field(
         default_factory=lambda: TgarHmm())
     # TGARM: vigilance rho (Eq 15), initial covariance Y (rad^2, times the
     # identity; the paper: diag(0.3)) and the covariance floor (rad^2).
@@ -335,8 +335,21 @@ class F5:
 
 
 @dataclasses.dataclass
+class TgarAm:
+    """PF's and STSa's memory as the paper's: TGAR-AM (Algorithm 2), with
+    the area's vigilance, covariances and recall match."""
+
+    def check(self, field: str) -> None:
+        pass
+
+
+@dataclasses.dataclass
 class PF:
     """PF's TGAR-AM over the self view's slow features (Algorithm 2)."""
+    # The memory: !TgarAm (the paper, the default) or a registered
+    # !Plugin (given the settings below).
+    memory: typing.Union[TgarAm, Plugin] = dataclasses.field(
+        default_factory=lambda: TgarAm())
     # TGARM of each visual sub-network: vigilance, initial covariance Y
     # (times the identity) and floor. Y is wide because where a view cuts
     # a primitive moves its end frames by several units (docs/scenario.md,
@@ -437,6 +450,9 @@ class Scenario:
     # stsp_<view>, f5, pf, stsa, aip (`mns-drake plot` draws them).
     log_signals: list[str] = dataclasses.field(default_factory=lambda: [
         "stsp_*.*", "f5.*", "pf.*", "stsa.*", "aip.*"])
+    # Whole areas replaced by registered blocks (mns_drake/blocks.py): area
+    # (stsp, f5, pf, stsa or aip) -> {name, settings}; empty: the paper's.
+    area_blocks: dict[str, Plugin] = dataclasses.field(default_factory=dict)
     # Meshcat: its publish_period sets the replay's frame rate; the LCM
     # fields are unused (Meshcat is driven directly).
     visualization: VisualizationConfig = dataclasses.field(

@@ -4,6 +4,7 @@ types were checked by ``loading``)."""
 
 import fnmatch
 
+from mns_drake.blocks import AREAS
 from mns_drake.robot.actions import LABELS
 from mns_drake.robot.rendering import RENDERERS
 from mns_drake.robot.urdf import check_urdf
@@ -50,6 +51,7 @@ def _check_tgarm(m, name: str, unit: str = "") -> None:
 
 
 def _check_memory(m, name: str) -> None:
+    m.memory.check(f"{name}.memory")
     _check_tgarm(m, name)
     require(finite(m.recall_match) and 0 <= m.recall_match < 1,
              f"{name}.recall_match", m.recall_match, "[0, 1)")
@@ -176,6 +178,10 @@ def validate(s: Scenario) -> None:
         "recall.salt_pepper", r.salt_pepper, "densities in [0, 1)")
     require(r.denoise_median in (3, 5, 7), "recall.denoise_median",
              r.denoise_median, "3, 5 or 7")
+    for area, block in s.area_blocks.items():
+        require(area in AREAS, "area_blocks", area,
+                "keys among " + ", ".join(AREAS))
+        block.check(f"area_blocks.{area}")
     areas = ["f5", "pf", "stsa", "aip"] + [
         f"stsp_{v}" for v in s.view_names() + list(s.noise_streams())]
     for i, pattern in enumerate(s.log_signals):

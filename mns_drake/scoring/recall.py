@@ -93,13 +93,10 @@ def score_recall(mns: MnsDiagram, context, scenario, learned, names,
     views = list(mns.scene.cameras)
     if mns.stsa is not None:
         stsa_state = mns.stsa.state(mine(mns.stsa))
-        aip_memory = mns.aip.memory(mine(mns.aip))
+        aip_context = mine(mns.aip)
 
         def aip_class(r):
-            if r.response < 0:
-                return -1
-            c = aip_memory.recall_hetero(r.response)
-            return -1 if c is None else int(c)
+            return mns.aip.motor_class(aip_context, r.response, r.score)
 
         for view in views:
             aip_per_view[view], conf, _ = _recall_table(

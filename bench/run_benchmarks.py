@@ -19,6 +19,14 @@ are noisy):
   100).
 - TGAR-HMM: a full Baum-Welch refit with hmmlearn (same number of states,
   all sequences) over one incremental update (reported).
+- shards (issue #18, ``--only shards``, on ``--model`` or a model the
+  scenario's run writes first): the recall phase in one process and
+  sharded over ``--workers`` (default 2), one after the other (target
+  >= 1.7 for 2); the fixed cost every shard pays (plant, partner, the self
+  view, F5 and PF: a shard of no views), and from it the recall phase
+  projected on N workers, fixed + (one process - fixed) / N. With
+  --full-run also the whole run, 1 worker then ``--workers`` (target >=
+  1.5).
 
 Everything runs with BLAS on one thread, as ``simulation.simulate`` does.
 """
@@ -178,6 +186,27 @@ def tgar_hmm_against_hmmlearn(n_sequences=20):
     return 1e3 * incremental, 1e3 * refit, model.n_states_
 
 
+def recall_walls(scenario, model_path, workers: int) -> dict:
+    """Wall s of the recall phase on ``model_path``: one process,
+    ``workers`` shards, and one shard of no views (the fixed cost)."""
+    from pydrake.common.yaml import yaml_dump_typed
+
+    from mns_drake import shards
+    from mns_drake.build import RecallShard
+    walls = {}
+    for name, n in (("one process", 1), ("sharded", workers)):
+        with tempfile.TemporaryDirectory() as out:
+            t0 = time.perf_counter()
+            experiment.recall_only(model_path=model_path, scenario=scenario,
+                                   out_dir=out, workers=n)
+            walls[name] = time.perf_counter() - t0
+    (fixed,) = shards.run_sharded_recall(
+        model_path=model_path, scenario_yaml=yaml_dump_typed(scenario),
+        shards=[RecallShard()], workers=1)
+    walls["fixed"] = fixed["wall_s"]
+    return walls
+
+
 def main(argv=None):
     # Everything timed runs as a simulation does: BLAS on one thread.
     with simulation.single_threaded_blas():
@@ -191,8 +220,10 @@ def _main(argv=None):
     parser.add_argument("--frames", type=int, default=50_000)
     parser.add_argument("--full-run", action="store_true")
     parser.add_argument("--only", choices=("scenario", "inc_ksfa",
-                                           "tgar_hmm"),
+                                           "tgar_hmm", "shards"),
                         help="one group of rows")
+    parser.add_argument("--model", help="model.npz for the shards rows")
+    parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
     files = [ROOT / "diagrams" / "quick.yaml"] if args.scenario == "quick" \
         else []
@@ -220,6 +251,36 @@ def _main(argv=None):
             wall = time.perf_counter() - t0
             row(f"whole run ({args.scenario})", f"{wall:.0f} s", "< 600 s",
                 wall < 600)
+    if args.only in (None, "shards"):
+        with tempfile.TemporaryDirectory() as out:
+            model = args.model
+            if model is None:
+                experiment.run(scenario=scenario, out_dir=out)
+                model = pathlib.Path(out) / "model.npz"
+            walls = recall_walls(scenario, model, args.workers)
+        one, many, fixed = (walls[k] for k in ("one process", "sharded",
+                                               "fixed"))
+        n = args.workers
+        row(f"recall phase, 1 / {n} workers",
+            f"{one / many:.2f}x ({one:.0f} s / {many:.0f} s)",
+            ">= 1.7" if n == 2 else "(reported)", one / many >= 1.7)
+        row("recall fixed cost (plant, self view, F5, PF: a shard of no "
+            "views)", f"{fixed:.0f} s", "(reported)", True)
+        for k in (2, 4, 8, 16):
+            row(f"recall phase projected on {k} workers",
+                f"{fixed + (one - fixed) / k:.0f} s", "(reported)", True)
+        if args.full_run:
+            run_walls = {}
+            for k in (1, n):
+                with tempfile.TemporaryDirectory() as out:
+                    t0 = time.perf_counter()
+                    experiment.run(scenario=scenario, out_dir=out,
+                                   workers=k)
+                    run_walls[k] = time.perf_counter() - t0
+            row(f"whole run, 1 / {n} workers",
+                f"{run_walls[1] / run_walls[n]:.2f}x ({run_walls[1]:.0f} s "
+                f"/ {run_walls[n]:.0f} s)", ">= 1.5",
+                run_walls[1] / run_walls[n] >= 1.5)
     if args.only in (None, "inc_ksfa"):
         early, late, at5k, mb1k, mbn, batch = inc_ksfa_scaling(args.frames)
         row(f"Inc-KSFA ms/frame at {args.frames:,} / at 1,000",

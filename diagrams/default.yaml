@@ -60,6 +60,7 @@ stsp:
   image_width: 40
   image_height: 30
   median_filter: 0
+  self_view_median_filter: 3
   framing: body         # body | none
   framing_zoom: 1.0
   n_components: 16
@@ -73,6 +74,9 @@ stsp:
   valley_rise: 8.0
   valley_frames: 3
   min_frames: 6
+  noise_floor_factor: 3.0
+  noise_floor_frames: 90
+  change_half_width: 0
 f5:
   model: !TgarHmm       # | !FixedHmm {n_states: 10, n_iter: 15, tol: 0.01} | !Plugin
     pi0: 0.1
@@ -110,6 +114,7 @@ recall:
     fluid_probability: 0.0
   salt_pepper: [0.0, 0.1, 0.2, 0.3, 0.4]
   denoise_median: 3
+  denoise_change_half_width: 4
 ground_truth:
   speed_threshold_rad_s: 0.1
   min_frames: 3

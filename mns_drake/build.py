@@ -20,7 +20,7 @@ from pydrake.systems.primitives import (
 
 from mns_drake.areas.aip import AIP
 from mns_drake.areas.contracts import make_area
-from mns_drake.areas.f5 import F5, JointLayout
+from mns_drake.areas.f5 import F5, JointLayout, make_repertoire
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
 from mns_drake.areas.stsp import STSp, make_channel
@@ -41,6 +41,14 @@ from mns_drake.visualization import AreaMarkers, stage_scene
 
 PHASES = ("babbling", "association", "recall")
 
+# A noisy stream's features cut by the clean self view's segments (a PF
+# stream beside the stream cut by its own).
+CLEAN_CUT = "_clean_cut"
+
+
+def clean_cut(stream: str) -> str:
+    return stream + CLEAN_CUT
+
 # The foreground share is a check, not a signal: measured and logged at
 # 5 Hz (at 30 Hz it cost 3 % of a run).
 SHARE_PERIOD_S = 0.2
@@ -58,6 +66,15 @@ class Learned:
     # STSa: motor class -> view-invariant unit.
     stsa_units: dict = dataclasses.field(default_factory=dict)
     aip: TGARAM | None = None
+
+
+def untrained(scenario: Scenario) -> Learned:
+    """What a later phase's diagram can be built from before anything is
+    learned (a diagram's structure does not depend on what is learned):
+    a new STSp channel per trained view and an empty F5."""
+    return Learned(stsp={v: make_channel(scenario.stsp)
+                         for v in scenario.view_names(trained_only=True)},
+                   f5=make_repertoire(scenario.f5))
 
 
 def feature_views(scenario: Scenario) -> dict:
@@ -87,6 +104,15 @@ def feature_views(scenario: Scenario) -> dict:
             result[p.name] = max(
                 cameras, key=lambda q: direction(q) @ direction(p)).name
     return result
+
+
+@dataclasses.dataclass(frozen=True)
+class RecallShard:
+    """The part of the recall phase one worker simulates: these
+    perspectives and noisy streams of the self view, beside the self view
+    itself (``mns_drake/shards.py``)."""
+    views: tuple = ()
+    noise: tuple = ()
 
 
 @dataclasses.dataclass
@@ -199,7 +225,8 @@ def preflight(scenario: Scenario) -> None:
 
 def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                     phase: str = "babbling", learned: Learned | None = None,
-                    meshcat: Meshcat | None = None) -> MnsDiagram:
+                    meshcat: Meshcat | None = None,
+                    shard: RecallShard | None = None) -> MnsDiagram:
     """Builds the diagram of one phase.
 
     ``babbling``: the observer performs ``schedule`` before its mirror twin;
@@ -210,7 +237,9 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     ``schedule`` before every camera (views never trained included); each
     view is recalled on its own (STSp -> STSa -> AIP, and STSp -> PF for
     the self view and its noisy copies), and F5 plays the class PF recalls
-    from the self view on the observer's actuators (imitation).
+    from the self view on the observer's actuators (imitation). A recall
+    ``shard`` builds only its perspectives and noisy streams beside the
+    self view (``mns_drake/shards.py``).
     """
     if phase not in PHASES:
         raise ValueError(f"phase must be one of {PHASES}, not {phase!r}")
@@ -227,8 +256,11 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     # trained are only rendered in the recall phase.
     demonstrator = "partner" if phase == "recall" else "twin"
     robot = scenario.robot
+    if shard is not None and phase != "recall":
+        raise ValueError("only the recall phase is built in shards")
     perspectives = [p for p in scenario.perspectives
-                    if p.trained or phase == "recall"]
+                    if (p.trained or phase == "recall")
+                    and (shard is None or p.name in shard.views)]
     scene = AddMirrorScene(
         builder, plant_config=scenario.plant, motion=robot.motion,
         kp=robot.kp, kd=robot.kd, mirror_distance_m=robot.mirror_distance_m,
@@ -255,9 +287,10 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     width, height = scenario.camera.width, scenario.camera.height
     n = scenario.stsp.n_components
 
-    def add_stsp(name, image_port, channel_of, config=scenario.stsp):
+    def add_stsp(name, image_port, channel_of, config=scenario.stsp,
+                 **segmentation):
         channel = None if learned is None else \
-            learned.stsp[channel_of].frozen_copy()
+            learned.stsp[channel_of].frozen_copy(**segmentation)
         moving = scene.moving_cameras.get(name) if phase == "babbling" \
             else None
         if moving is not None:
@@ -288,8 +321,10 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
 
     # The head camera's frame is read whole (framing_zoom is for the
     # perspectives, whose cameras may come nearer than the one learned
-    # from; the head camera never moves).
-    head = dataclasses.replace(scenario.stsp, framing_zoom=1.0)
+    # from; the head camera never moves), through the self view's filter.
+    head = dataclasses.replace(
+        scenario.stsp, framing_zoom=1.0,
+        median_filter=scenario.stsp.self_view_median_filter)
     stsp = {view: add_stsp(view, port, seen_through[view],
                            head if view == "v0" else scenario.stsp)
             for view, port in scene.cameras.items()}
@@ -301,6 +336,8 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     if phase == "recall":
         for k, (name, (density, median)) in enumerate(
                 scenario.noise_streams().items()):
+            if shard is not None and name not in shard.noise:
+                continue            # another shard's (k stays its seed)
             image = scene.cameras["v0"]
             if density > 0:
                 noise = builder.AddNamedSystem(f"noise_{name}",
@@ -310,8 +347,16 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                     seed=stream(scenario.random_seed, "salt_pepper", k)))
                 builder.Connect(image, noise.get_input_port())
                 image = noise.get_output_port()
-            stsp[name] = add_stsp(name, image, "v0", dataclasses.replace(
-                head, median_filter=median))
+            # Denoised: the filter, and the change over more frames; each
+            # stream takes its own noise floor off (docs/scenario.md,
+            # "Noise").
+            half_width = scenario.recall.denoise_change_half_width \
+                if median else head.change_half_width
+            stsp[name] = add_stsp(
+                name, image, "v0", dataclasses.replace(
+                    head, median_filter=median, change_half_width=half_width),
+                change_half_width=half_width,
+                noise_floor_factor=head.noise_floor_factor)
 
     # Add F5: it learns (babbling) or classifies (association) the
     # primitives the self view's STSp finds, and plays what PF recalls.
@@ -344,14 +389,22 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                 builder.Connect(f5.GetOutputPort("motor_segment"),
                                 area.GetInputPort("motor_segment"))
 
-        # Noisy copies are delimited by the clean self view's segments.
-        pf_streams = [Stream("v0", "v0")] + (
-            [Stream(name, "v0") for name in scenario.noise_streams()]
-            if phase == "recall" else [])
+        # Each noisy copy is cut by its own STSp; the same features cut
+        # by the clean self view's segments are a diagnostic beside it.
+        noisy = [s for s in scenario.noise_streams() if shard is None
+                 or s in shard.noise] if phase == "recall" else []
+        pf_streams = [Stream("v0", "v0")] + [
+            Stream(name, "v0") for name in noisy] + [
+            Stream(clean_cut(name), "v0") for name in noisy]
         pf = builder.AddNamedSystem("pf", area_block(
             "pf", PF, config=scenario.pf, streams=pf_streams, n_features=n,
             period=period, learning=learning, memory=learned.pf))
-        connect_streams(pf, pf_streams, segment_of=lambda s: "v0")
+        connect_streams(
+            pf, pf_streams,
+            segment_of=lambda s: "v0" if s.name.endswith(CLEAN_CUT)
+            else s.name,
+            features_of=lambda s: stsp[s.name.removesuffix(
+                CLEAN_CUT)].GetOutputPort("slow_features"))
         if scenario.stsa.enabled:
             views = list(scene.cameras)
             # A view whose STSp has view-tolerant features (viewpoint
@@ -460,7 +513,8 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                 target=[d, 0, CHEST_HEIGHT_M], azimuth_deg=p.azimuth_deg,
                 elevation_deg=p.elevation_deg, distance_m=p.distance_m,
                 roll_deg=p.roll_deg)
-                for p in perspectives if p.kind == "camera"},
+                for p in scenario.perspectives if p.kind == "camera"
+                and (p.trained or phase == "recall")},
             fov_y_rad=2 * np.arctan(c.height / 2 / c.focal_y()),
             aspect=c.width / c.height)
         # Over the demonstrator's head (it stands at twice the mirror

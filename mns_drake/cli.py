@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 from mns_drake.blocks import BlockError, load_plugins
@@ -58,6 +59,15 @@ def _parser() -> argparse.ArgumentParser:
         command.add_argument("--meshcat-port", type=int, default=None)
         command.add_argument("--quiet", action="store_true",
                              help="no progress bar")
+        command.add_argument(
+            "--workers", type=int, metavar="N", default=os.cpu_count() or 1,
+            help="worker processes the recall phase is sharded over (a "
+                 "local Dask cluster; default: the machine's cores, "
+                 "%(default)s; 1: one process)")
+        command.add_argument(
+            "--scheduler", metavar="ADDRESS",
+            help="a Dask scheduler to shard the recall phase on instead "
+                 "(tcp://HOST:8786; the output folder must be shared)")
         _plugin_option(command)
     views = commands.add_parser(
         "views", help="the view-tuning curve of a saved model: recall from "
@@ -186,6 +196,8 @@ def _main(args) -> int:
         from mns_drake import experiment, simulation
         if args.command in ("recall", "views"):
             experiment.load_learned(args.model)
+        if args.command != "views" and args.workers < 1:
+            raise ScenarioError(f"--workers {args.workers} must be >= 1")
     except (ScenarioError, ModelFileError, OutputError, BlockError) as e:
         print(f"mns-drake: error: {e}", file=sys.stderr)
         return 2
@@ -196,7 +208,8 @@ def _main(args) -> int:
         print(f"Meshcat: {meshcat.web_url()}", file=sys.stderr)
     options = dict(scenario=scenario, out_dir=args.out, meshcat=meshcat,
                    realtime_rate=1.0 if args.meshcat else 0.0,
-                   progress=not args.quiet)
+                   progress=not args.quiet, workers=args.workers,
+                   scheduler=args.scheduler, plugins=args.plugin)
     try:
         if args.command == "run":
             report = experiment.run(**options)
@@ -207,6 +220,12 @@ def _main(args) -> int:
         # that matches no port of an area, a plugin block that breaks its
         # contract), before it is simulated.
         print(f"mns-drake: error: {e}", file=sys.stderr)
+        return 2
+    except (OSError, TimeoutError) as e:
+        if not args.scheduler:
+            raise
+        print(f"mns-drake: error: --scheduler {args.scheduler}: {e}",
+              file=sys.stderr)
         return 2
     print(json.dumps({"out": args.out, "timing": report["timing"]}))
     return 0

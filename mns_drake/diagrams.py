@@ -16,9 +16,7 @@ import subprocess
 
 import numpy as np
 
-from mns_drake.areas.f5 import make_repertoire
-from mns_drake.areas.stsp import make_channel
-from mns_drake.build import PHASES, BuildMnsDiagram, Learned
+from mns_drake.build import PHASES, BuildMnsDiagram, untrained
 from mns_drake.persistence import write_atomically
 from mns_drake.robot.actions import make_schedule
 from mns_drake.scenario import load_scenario
@@ -54,14 +52,9 @@ def scenario_dot(path, phase: str) -> str:
                              duration_range_s=[1, 1], pause_range_s=[0, 0],
                              fluid_probability=0,
                              rng=np.random.default_rng(0))
-    learned = None
-    if phase != "babbling":
-        learned = Learned(
-            stsp={v: make_channel(scenario.stsp)
-                  for v in scenario.view_names(trained_only=True)},
-            f5=make_repertoire(scenario.f5))
     mns = BuildMnsDiagram(scenario=scenario, schedule=schedule, phase=phase,
-                          learned=learned)
+                          learned=None if phase == "babbling"
+                          else untrained(scenario))
     return canonical_dot(mns.diagram.GetGraphvizString(max_depth=1))
 
 

@@ -35,9 +35,10 @@ from mns_drake.robot.actions import joint_segments
 from mns_drake.robot.darwin_op import ARM_JOINTS, ARM_INDICES
 from mns_drake.scenario import Scenario
 from mns_drake.scoring.motor import score_association, score_f5
-from mns_drake.scoring.recall import score_recall
+from mns_drake.scoring.recall import recall_data, score_recall
 from mns_drake.scoring.segmentation import score_segmentation
 from mns_drake.scoring.truth import true_primitives
+from mns_drake import shards
 from mns_drake.signals import save_signals
 from mns_drake.simulation import (
     contact_sheet, make_meshcat, phase_schedule, simulate)
@@ -142,35 +143,76 @@ def _babbling_report(mns: MnsDiagram, context, scenario, times, q_sensed,
 def run_recall(*, scenario: Scenario, learned: Learned, class_names: dict,
                out_dir, meshcat: Meshcat | None = None,
                realtime_rate: float = 0.0, progress: bool = False,
-               signals: dict | None = None) -> dict:
+               signals: dict | None = None, model_path=None,
+               workers: int = 1, scheduler: str | None = None,
+               plugins=()) -> dict:
     """The recall phase on what was learned: returns the report's recall
     parts and writes its figures, recording and diagram into ``out_dir``;
-    its logged signals go into ``signals`` (phase -> ...)."""
+    its logged signals go into ``signals`` (phase -> ...).
+
+    With ``workers`` > 1 (or a ``scheduler``) and the model saved at
+    ``model_path``, the phase is simulated in shards on a Dask cluster
+    (``mns_drake/shards.py``: the same report but for its timing); in
+    real time (watched live in Meshcat) it is one process."""
     out_dir = pathlib.Path(out_dir)
     (out_dir / "figures").mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    if meshcat is not None:
-        meshcat.Delete()
-    mns = BuildMnsDiagram(scenario=scenario,
-                          schedule=phase_schedule(scenario, "recall"),
-                          phase="recall", learned=learned, meshcat=meshcat)
-    context, _ = simulate(mns, realtime_rate=realtime_rate,
-                          progress=progress)
-    result = score_recall(mns, context, scenario, learned, class_names)
+    schedule = phase_schedule(scenario, "recall")
+    sharded = (workers > 1 or scheduler) and model_path is not None \
+        and realtime_rate == 0
+    if sharded:
+        recall_shards = shards.recall_shards(scenario, workers)
+        parts = shards.run_sharded_recall(
+            model_path=model_path, scenario_yaml=yaml_dump_typed(scenario),
+            shards=recall_shards, workers=workers, scheduler=scheduler,
+            plugins=plugins)
+        # The whole diagram, built not simulated: its cameras' order and
+        # its drawing.
+        mns = BuildMnsDiagram(scenario=scenario, schedule=schedule,
+                              phase="recall", learned=learned)
+        data = shards.merge([p["data"] for p in parts],
+                            list(mns.scene.cameras))
+        logged = shards.merge_signals([p["signals"] for p in parts],
+                                      list(mns.loggers))
+        recording = parts[0]["recording"]
+    else:
+        if meshcat is not None:
+            meshcat.Delete()
+        mns = BuildMnsDiagram(scenario=scenario, schedule=schedule,
+                              phase="recall", learned=learned,
+                              meshcat=meshcat)
+        context, _ = simulate(mns, realtime_rate=realtime_rate,
+                              progress=progress)
+        data = recall_data(mns, context, scenario)
+        logged = {name: mns.log(context, name) for name in mns.loggers}
+        recording = meshcat.StaticHtml() if meshcat is not None else None
+    result = score_recall(data, scenario, learned, class_names)
     if signals is not None:
-        signals["recall"] = _phase_signals(
-            mns, context, true_primitives(mns, context, scenario,
-                                          "partner")[2])
+        signals["recall"] = (logged, [(g.start, g.end) for g in data.truth])
     result["recall_wall_s"] = time.perf_counter() - t0
-    result["recall_sim_s"] = mns.schedule.end_time
+    result["recall_sim_s"] = schedule.end_time
+    result["recall_shards"] = len(recall_shards) if sharded else 1
     noise_figure(out_dir / "figures" / "recall_noise.png", result["noise"])
     early_figure(out_dir / "figures" / "early_recognition.png",
                  result["early_recognition"]["fractions"])
-    if meshcat is not None:
+    if recording is not None:
         write_atomically(out_dir / "recording_recall.html",
-                         meshcat.StaticHtml().encode())
+                         recording.encode())
     _write_diagram(mns, out_dir, "diagram_recall")
     return result
+
+
+def recall_scenario(scenario: Scenario, learned: Learned) -> Scenario:
+    """``scenario`` as a saved model can recall it: a perspective it has
+    no STSp for is one never trained; without STSa (an ablation), recall
+    is without it too."""
+    scenario = dataclasses.replace(scenario, perspectives=[
+        dataclasses.replace(p, trained=p.trained and p.name in learned.stsp)
+        for p in scenario.perspectives])
+    if learned.stsa is None:
+        scenario = dataclasses.replace(scenario, stsa=dataclasses.replace(
+            scenario.stsa, enabled=False))
+    return scenario
 
 
 def _save(out_dir, scenario, learned: Learned, class_names, f5_segments):
@@ -202,37 +244,37 @@ def load_learned(path) -> tuple[Learned, dict, str]:
 
 def recall_only(*, model_path, scenario: Scenario, out_dir,
                 meshcat: Meshcat | None = None, realtime_rate: float = 0.0,
-                progress: bool = False) -> dict:
-    """``mns-drake recall``: the recall phase alone on a saved model."""
+                progress: bool = False, workers: int = 1,
+                scheduler: str | None = None, plugins=()) -> dict:
+    """``mns-drake recall``: the recall phase alone on a saved model
+    (sharded over ``workers`` as ``run_recall``)."""
     preflight(scenario)
     out_dir = check_out_dir(out_dir)
     t0 = time.perf_counter()
     learned, names, _ = load_learned(model_path)
-    # A perspective the model has no STSp for is one never trained.
-    scenario = dataclasses.replace(scenario, perspectives=[
-        dataclasses.replace(p, trained=p.trained and p.name in learned.stsp)
-        for p in scenario.perspectives])
-    if learned.stsa is None:
-        # Learned without STSa (an ablation): recall without it too.
-        scenario = dataclasses.replace(scenario, stsa=dataclasses.replace(
-            scenario.stsa, enabled=False))
+    scenario = recall_scenario(scenario, learned)
     signals = {}
     result = run_recall(scenario=scenario, learned=learned,
                         class_names=names, out_dir=out_dir, meshcat=meshcat,
                         realtime_rate=realtime_rate, progress=progress,
-                        signals=signals)
+                        signals=signals, model_path=model_path,
+                        workers=workers, scheduler=scheduler,
+                        plugins=plugins)
     save_signals(out_dir / "signals.npz", signals, scenario.camera.fps)
     return write_report(out_dir, scenario, {
         "model": str(model_path),
         "timing": {"wall_s": time.perf_counter() - t0,
                    "sim_s": result.pop("recall_sim_s"),
                    "learning_wall_s": 0.0,
-                   "recall_wall_s": result.pop("recall_wall_s")},
+                   "recall_wall_s": result.pop("recall_wall_s"),
+                   "recall_shards": result.pop("recall_shards")},
         **result})
 
 
 def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
-        realtime_rate: float = 0.0, progress: bool = False) -> dict:
+        realtime_rate: float = 0.0, progress: bool = False,
+        workers: int = 1, scheduler: str | None = None,
+        plugins=()) -> dict:
     """Runs ``scenario``: babbling, association, recall; writes into
     ``out_dir``. The scenario's diagrams are built and ``out_dir`` checked
     writable before anything is simulated (``build.preflight``).
@@ -243,7 +285,9 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
     contact sheet), ``recording.html`` (the Meshcat replay of babbling;
     ``recording_recall.html`` of recall) and ``diagram.dot`` (and
     ``diagram.svg`` where Graphviz is installed; ``diagram_recall.*`` for
-    the recall phase). Returns the report.
+    the recall phase). With ``workers`` > 1 (or a ``scheduler``) the
+    recall phase is sharded (``run_recall``); ``plugins`` are the modules
+    its workers import. Returns the report.
     """
     preflight(scenario)
     out_dir = check_out_dir(out_dir)
@@ -293,7 +337,9 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
     recall = run_recall(scenario=scenario, learned=learned,
                         class_names=names, out_dir=out_dir, meshcat=meshcat,
                         realtime_rate=realtime_rate, progress=progress,
-                        signals=signals)
+                        signals=signals, model_path=out_dir / "model.npz",
+                        workers=workers, scheduler=scheduler,
+                        plugins=plugins)
     save_signals(out_dir / "signals.npz", signals, scenario.camera.fps)
 
     return write_report(out_dir, scenario, {
@@ -304,7 +350,8 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
                    "babbling_wall_s": babbling_wall_s,
                    "babbling_sim_s": schedule.end_time,
                    "association_wall_s": association_wall_s,
-                   "recall_wall_s": recall.pop("recall_wall_s")},
+                   "recall_wall_s": recall.pop("recall_wall_s"),
+                   "recall_shards": recall.pop("recall_shards")},
         "babbling": _babbling_report(mns, context, scenario, times,
                                      q_sensed, truth),
         "segmentation": segmentation,

@@ -78,21 +78,28 @@ def trajectory_figure(path, *, demonstrated, generated, joint_names, fps,
 
 
 def noise_figure(path, noise):
-    """Recall rate against salt-and-pepper density, with and without the
-    median filter (the paper's Fig 15)."""
-    fig, ax = plt.subplots(figsize=(5, 3.5))
-    for denoise, style in ((False, "o-"), (True, "s--")):
+    """Recall rate against salt-and-pepper density, with and without
+    denoising (the paper's Fig 15): each noisy stream cut by its own STSp,
+    and (light) by the clean self view's segments."""
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    for denoise, colour in ((False, "C0"), (True, "C1")):
         rows = sorted((r for r in noise if r["denoise"] == denoise),
                       key=lambda r: r["salt_pepper"])
-        if rows:
-            ax.plot([r["salt_pepper"] for r in rows],
-                    [r["recall_rate_pct"] for r in rows], style,
-                    label="median filter" if denoise else "raw")
+        if not rows:
+            continue
+        x = [r["salt_pepper"] for r in rows]
+        name = "median filter" if denoise else "raw"
+        ax.plot(x, [r["recall_rate_pct"] for r in rows], "o-",
+                color=colour, label=f"{name}, own segments")
+        if all("clean_segments_recall_pct" in r for r in rows):
+            ax.plot(x, [r["clean_segments_recall_pct"] for r in rows], "s--",
+                    color=colour, alpha=0.45,
+                    label=f"{name}, clean view's segments")
     ax.set_xlabel("salt-and-pepper density")
     ax.set_ylabel("recall rate, self view (%)")
     ax.set_ylim(0, 102)
     ax.grid(alpha=0.3)
-    ax.legend()
+    ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

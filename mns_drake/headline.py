@@ -50,8 +50,13 @@ def headline_numbers(report: dict) -> dict:
         for row in report.get("noise", []):
             if row["salt_pepper"] > 0:
                 name = "median" if row["denoise"] else "raw"
-                rows[f"recall % at noise {row['salt_pepper']:g}, {name}"] = (
-                    row["recall_rate_pct"], ".1f")
+                at = f"noise {row['salt_pepper']:g}, {name}"
+                rows[f"recall % at {at}"] = (row["recall_rate_pct"], ".1f")
+                if "segmentation" in row:
+                    rows[f"segmentation F1 at {at}"] = (
+                        row["segmentation"]["boundary_f1"], ".2f")
+                    rows[f"recall % at {at}, clean segments"] = (
+                        row["clean_segments_recall_pct"], ".1f")
         rows["imitation joint RMS (rad)"] = (
             report["imitation"]["joint_rmse_rad"], ".4f")
         rows["early recognition (share seen)"] = (

@@ -98,7 +98,12 @@ ADDED_FIELDS = {
     "SlowFeatureSegmenter": {
         "tolerant_model": None, "tolerant_pending_": [],
         "tolerant_features_": None, "framing_reference_": None,
-        "framing_seen_": None, "framing_warp_": None},
+        "framing_seen_": None, "framing_warp_": None,
+        "change_half_width": 0, "recent_features_": []},
+    # No noise floor: the paper's rule.
+    "EpisodicSegmenter": {"noise_floor_factor": 0.0,
+                          "noise_floor_frames": 90, "_recent": [],
+                          "_levels": []},
     "MotorClasses": {"model": "tgar_hmm", "n_states": 10, "n_iter": 15,
                      "tol": 1e-2, "plugin": "", "plugin_settings": ""},
     # It ran every iteration: no tolerance.

@@ -139,13 +139,17 @@ def report_markdown(report: dict) -> str:
             lines += ["Primitives never babbled, rejected (failed "
                       f"explicitly): {recall['open_set']['rejected_pct']:.1f}"
                       " % over every view."]
-        lines += ["", "Noise (self view, Fig 15):", "",
-                  "| salt and pepper | median filter | recall % |",
-                  "|---|---|---|"]
+        lines += ["", "Noise (self view, Fig 15): each noisy stream cut by "
+                  "its own STSp; beside it, cut by the clean view's "
+                  "segments (a diagnostic).", "",
+                  "| salt and pepper | denoised | recall % | segmentation "
+                  "F1 | recall %, clean segments |", "|---|---|---|---|---|"]
         for row in report["noise"]:
             lines.append(f"| {row['salt_pepper']} | "
                          f"{'yes' if row['denoise'] else 'no'} | "
-                         f"{row['recall_rate_pct']:.1f} |")
+                         f"{row['recall_rate_pct']:.1f} | "
+                         f"{row['segmentation']['boundary_f1']:.2f} | "
+                         f"{row['clean_segments_recall_pct']:.1f} |")
         imitation = report["imitation"]
         lines += ["", f"Early recognition: on average "
                   f"{100 * report['early_recognition_fraction']:.0f} % of a "

@@ -4,10 +4,6 @@ the package, held to their contracts before anything is simulated."""
 
 import json
 import pathlib
-import shutil
-import subprocess
-import sys
-import tempfile
 import textwrap
 import unittest
 
@@ -19,10 +15,11 @@ from mns_drake.areas.f5 import F5
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
 from mns_drake.areas.stsp import STSp
-from mns_drake.build import BuildMnsDiagram, preflight
+from mns_drake.build import BuildMnsDiagram, preflight, untrained
 from mns_drake.learning.tgar_am import TGARAM
 from mns_drake.scenario import load_scenario
 from mns_drake.simulation import phase_schedule
+from test_blocks import PluginFolder, cli
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 TINY = str(ROOT / "tests" / "sweeps" / "tiny.yaml")
@@ -31,29 +28,10 @@ AIP_BLOCK = ROOT / "examples" / "confident_aip.py"
 SHIPPED = {"stsp": STSp, "f5": F5, "pf": PF, "stsa": STSa, "aip": AIP}
 
 
-def cli(*args):
-    return subprocess.run([sys.executable, "-m", "mns_drake.cli", *args],
-                          cwd=ROOT, capture_output=True, text=True,
-                          timeout=300)
-
-
-class Folder(unittest.TestCase):
-    def setUp(self):
-        self.dir = pathlib.Path(tempfile.mkdtemp())
-        self.addCleanup(shutil.rmtree, self.dir, True)
-
-    def module(self, text, name="my_block.py"):
-        path = self.dir / name
-        path.write_text(textwrap.dedent(text))
-        return str(path)
-
-    def refused(self, result, *needles):
-        self.assertEqual(result.returncode, 2, result.stderr)
-        lines = [x for x in result.stderr.strip().splitlines()
-                 if not x.startswith("INFO:drake:")]
-        self.assertEqual(len(lines), 1, result.stderr)
-        for needle in needles:
-            self.assertIn(needle, lines[0])
+def untrained_diagram(scenario, phase):
+    return BuildMnsDiagram(scenario=scenario, phase=phase,
+                           learned=untrained(scenario),
+                           schedule=phase_schedule(scenario, phase))
 
 
 class TestShippedAreasMeetTheirContracts(unittest.TestCase):
@@ -87,7 +65,7 @@ class TestShippedAreasMeetTheirContracts(unittest.TestCase):
                     check_area("shipped", aip, AreaContract(**fields))
 
 
-class TestMotorModel(Folder):
+class TestMotorModel(PluginFolder):
     CHOOSE = '{f5: {model: !Plugin {name: %s, settings: "%s"}}}'
 
     def test_a_plugin_motor_model_learns_and_is_saved(self):
@@ -162,7 +140,7 @@ MEMORY = textwrap.dedent('''
     ''')
 
 
-class TestMemory(Folder):
+class TestMemory(PluginFolder):
     CHOOSE = '{pf: {memory: !Plugin {name: %s}}, stsa: {memory: !Plugin ' \
         '{name: %s}}}'
 
@@ -178,15 +156,7 @@ class TestMemory(Folder):
         blocks.load_plugins([plugin])
         scenario = load_scenario([TINY], overrides=self.CHOOSE % (
             "remembering", "remembering"))
-        from mns_drake.build import Learned
-        from mns_drake.areas.stsp import make_channel
-        from mns_drake.areas.f5 import make_repertoire
-        learned = Learned(stsp={v: make_channel(scenario.stsp) for v in
-                                scenario.view_names(trained_only=True)},
-                          f5=make_repertoire(scenario.f5))
-        mns = BuildMnsDiagram(scenario=scenario, phase="association",
-                              learned=learned, schedule=phase_schedule(
-                                  scenario, "association"))
+        mns = untrained_diagram(scenario, "association")
         context = mns.diagram.CreateDefaultContext()
         for area in (mns.pf, mns.stsa):
             memory = area.state(area.GetMyContextFromRoot(context)).memory
@@ -229,22 +199,14 @@ class TestMemory(Folder):
                              "memory block 'broken'", needle)
 
 
-class TestWholeArea(Folder):
+class TestWholeArea(PluginFolder):
     CHOOSE = '{area_blocks: {aip: {name: %s, settings: "%s"}}}'
 
     def test_a_plugin_area_is_in_the_diagram_and_the_report(self):
         blocks.load_plugins([str(AIP_BLOCK)])
         scenario = load_scenario([TINY], overrides=self.CHOOSE % (
             "confident_aip", "{min_confidence: 0.5}"))
-        from mns_drake.build import Learned
-        from mns_drake.areas.stsp import make_channel
-        from mns_drake.areas.f5 import make_repertoire
-        learned = Learned(stsp={v: make_channel(scenario.stsp) for v in
-                                scenario.view_names(trained_only=True)},
-                          f5=make_repertoire(scenario.f5))
-        mns = BuildMnsDiagram(scenario=scenario, phase="recall",
-                              learned=learned, schedule=phase_schedule(
-                                  scenario, "recall"))
+        mns = untrained_diagram(scenario, "recall")
         self.assertEqual(type(mns.aip).__name__, "ConfidentAIP")
         self.assertEqual(mns.aip.min_confidence, 0.5)
         self.assertIs(mns.diagram.GetSubsystemByName("aip"), mns.aip)

@@ -26,7 +26,10 @@ def cli(*args, env=None, cwd=ROOT):
                           timeout=300, env=env)
 
 
-class TestPluginBlock(unittest.TestCase):
+class PluginFolder(unittest.TestCase):
+    """A temporary folder for a test's plugin modules, and the check that
+    the command line refused one: exit 2, one line naming it."""
+
     def setUp(self):
         self.dir = pathlib.Path(tempfile.mkdtemp())
         self.addCleanup(shutil.rmtree, self.dir, True)
@@ -44,6 +47,8 @@ class TestPluginBlock(unittest.TestCase):
         for needle in needles:
             self.assertIn(needle, lines[0])
 
+
+class TestPluginBlock(PluginFolder):
     def test_a_plugin_block_runs_the_whole_experiment(self):
         plugin = self.module(EXAMPLE)
         out = self.dir / "out"

@@ -1,9 +1,14 @@
 """The wiring rules of build.py that need no simulation."""
 
+import pathlib
 import unittest
 
-from mns_drake.build import feature_views
-from mns_drake.scenario import ImageRotation, Perspective, Recall, Scenario
+from mns_drake.build import BuildMnsDiagram, feature_views, untrained
+from mns_drake.scenario import (
+    ImageRotation, Perspective, Recall, Scenario, load_scenario)
+from mns_drake.simulation import phase_schedule
+
+TINY = pathlib.Path(__file__).parent / "sweeps" / "tiny.yaml"
 
 
 class TestFeatureViews(unittest.TestCase):
@@ -27,6 +32,43 @@ class TestFeatureViews(unittest.TestCase):
         self.assertEqual(s.noise_streams(), {
             "v0_sp00_median5": (0.0, 5), "v0_sp25": (0.25, 0),
             "v0_sp25_median5": (0.25, 5)})
+
+
+class TestNoisyStreams(unittest.TestCase):
+    def test_each_noisy_stream_is_cut_by_its_own_stsp(self):
+        scenario = load_scenario([str(TINY)], overrides=(
+            "{recall: {salt_pepper: [0.0, 0.2], "
+            "denoise_change_half_width: 2}}"))
+        learned = untrained(scenario)
+        mns = BuildMnsDiagram(scenario=scenario, phase="recall",
+                              learned=learned,
+                              schedule=phase_schedule(scenario, "recall"))
+        # (PF input) -> (system, output) it reads.
+        wires = {(sink.get_name(), sink.get_input_port(i).get_name()):
+                 (source.get_name(), source.get_output_port(j).get_name())
+                 for (sink, i), (source, j) in
+                 mns.diagram.connection_map().items()}
+        streams = scenario.noise_streams()
+        self.assertEqual(set(streams), {"v0_sp00_median3", "v0_sp20",
+                                        "v0_sp20_median3"})
+        for name, (density, median) in streams.items():
+            self.assertEqual(wires["pf", f"segment_{name}"],
+                             (f"stsp_{name}", "last_segment"))
+            self.assertEqual(wires["pf", f"slow_features_{name}"],
+                             (f"stsp_{name}", "slow_features"))
+            # The diagnostic beside it: its features, the clean cuts.
+            self.assertEqual(wires["pf", f"segment_{name}_clean_cut"],
+                             ("stsp_v0", "last_segment"))
+            self.assertEqual(wires["pf", f"slow_features_{name}_clean_cut"],
+                             (f"stsp_{name}", "slow_features"))
+            channel = mns.stsp[name].channel(
+                mns.stsp[name].GetMyContextFromRoot(
+                    mns.diagram.CreateDefaultContext()))
+            # Denoised: the change over 2 h frames; every stream takes its
+            # own noise floor off.
+            self.assertEqual(channel.change_half_width, 2 if median else 0)
+            self.assertEqual(channel.segmenter_.noise_floor_factor,
+                             scenario.stsp.noise_floor_factor)
 
 
 if __name__ == "__main__":

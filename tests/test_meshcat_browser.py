@@ -33,13 +33,22 @@ def screenshot(html: pathlib.Path, png: pathlib.Path) -> np.ndarray:
     # Its own profile, and no X display: the process's private Xvfb (set
     # by the renderer in DISPLAY) is not for the browser.
     env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
-    subprocess.run(
-        [chromium, "--headless=new", "--no-sandbox", "--use-gl=swiftshader",
-         "--enable-unsafe-swiftshader", f"--window-size={WIDTH},{HEIGHT}",
-         f"--user-data-dir={png.parent / 'profile'}",
-         "--virtual-time-budget=8000", f"--screenshot={png}",
-         html.as_uri()], capture_output=True, timeout=180, check=True,
-        env=env)
+    command = [
+        chromium, "--headless=new", "--no-sandbox", "--use-gl=swiftshader",
+        "--enable-unsafe-swiftshader", "--disable-dev-shm-usage",
+        "--no-first-run", f"--window-size={WIDTH},{HEIGHT}",
+        f"--user-data-dir={png.parent / 'profile'}",
+        "--virtual-time-budget=8000", f"--screenshot={png}", html.as_uri()]
+    # Under load Chromium has hung once in a few dozen runs here (16 s
+    # alone): a hung browser is tried again, a failing one is not.
+    for attempt in range(3):
+        try:
+            subprocess.run(command, capture_output=True, timeout=120,
+                           check=True, env=env)
+            break
+        except subprocess.TimeoutExpired:
+            if attempt == 2:
+                raise
     return cv2.imread(str(png))
 
 

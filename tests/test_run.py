@@ -47,7 +47,7 @@ class TestQuickRun(unittest.TestCase):
         shutil.rmtree(OUT, ignore_errors=True)
         cls.result = subprocess.run(
             [sys.executable, "-m", "mns_drake.cli", "run",
-             "diagrams/quick.yaml", "--out", str(OUT)],
+             "diagrams/quick.yaml", "--out", str(OUT), "--workers", "2"],
             cwd=ROOT, capture_output=True, text=True, timeout=600)
         cls.scenario = load_scenario([ROOT / "diagrams/quick.yaml"])
 
@@ -190,9 +190,18 @@ class TestQuickRun(unittest.TestCase):
         self.assertEqual(set(noise), {(d, f) for d in densities
                                       for f in (False, True)})
         self.assertEqual(noise[(0.0, False)], 100.0)
-        # The median filter restores recall at density 0.2.
+        # Denoised, a noisy stream cut by its own STSp is recalled at
+        # density 0.2, and its segments are the true ones.
         self.assertGreaterEqual(noise[(0.2, True)], 95.0)
         self.assertGreater(noise[(0.2, True)], noise[(0.2, False)])
+        rows = {(r["salt_pepper"], r["denoise"]): r for r in report["noise"]}
+        denoised = rows[0.2, True]
+        self.assertEqual(denoised["stream"], "v0_sp20_median3")
+        self.assertGreaterEqual(denoised["segmentation"]["boundary_f1"], 0.9)
+        self.assertGreaterEqual(denoised["clean_segments_recall_pct"], 95.0)
+        # Raw, it never stops changing enough to be cut right.
+        self.assertLess(rows[0.2, False]["segmentation"]["boundary_f1"],
+                        0.5)
         # Early recognition: one fraction per primitive the self view
         # recalled right, and most are recognised long before they end (a
         # prefix resonates with its own class first: partial recall).
@@ -255,19 +264,34 @@ class TestQuickRun(unittest.TestCase):
         self.assertEqual(result.stderr.strip().count("\n"), 0)
 
     def test_recall_command_reproduces_the_run(self):
-        """``mns-drake recall`` on the saved model gives the run's recall
-        table (so saving and loading lose nothing)."""
+        """``mns-drake recall`` on the saved model, in one process, gives
+        the run's recall, which was sharded over two workers: every field
+        of the report but the timing and every logged signal are the same
+        (so saving and loading lose nothing, and neither does sharding)."""
         shutil.rmtree(RECALL_OUT, ignore_errors=True)
         result = subprocess.run(
             [sys.executable, "-m", "mns_drake.cli", "recall", "--model",
-             str(OUT / "model.npz"), "--out", str(RECALL_OUT), "--quiet"],
+             str(OUT / "model.npz"), "--out", str(RECALL_OUT), "--quiet",
+             "--workers", "1"],
             cwd=ROOT, capture_output=True, text=True, timeout=600)
         self.assertEqual(result.returncode, 0, result.stderr)
         run = json.loads((OUT / "report.json").read_text())
         again = json.loads((RECALL_OUT / "report.json").read_text())
+        self.assertEqual(run["timing"]["recall_shards"], 2)
+        self.assertEqual(again["timing"]["recall_shards"], 1)
         for key in ("recall", "noise", "early_recognition_fraction",
-                    "imitation"):
+                    "early_recognition", "imitation", "true_primitives"):
             self.assertEqual(again[key], run[key], key)
+        with np.load(OUT / "signals.npz") as a, \
+                np.load(RECALL_OUT / "signals.npz") as b:
+            names = [k for k in a.files if k.startswith("recall/")]
+            self.assertEqual(names, [k for k in b.files
+                                     if k.startswith("recall/")])
+            self.assertIn("recall/stsp_v2.slow_features/x", names)
+            for name in names:
+                np.testing.assert_array_equal(a[name], b[name], name)
+        self.assertIn("/drake/visualizer/partner/r_forearm", animation_tracks(
+            (OUT / "recording_recall.html").read_text()))
         table = subprocess.run(
             [sys.executable, "-m", "mns_drake.cli", "compare", str(OUT),
              str(RECALL_OUT)], cwd=ROOT, capture_output=True, text=True)

@@ -4,6 +4,7 @@ import copy
 import dataclasses
 import unittest
 
+import cv2
 import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.analysis import Simulator
@@ -11,9 +12,10 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.sensors import ImageRgba8U
 
 from mns_drake.areas.stsp import (
-    STSp, make_channel, preprocess, stsp_input)
+    STSp, make_channel, preprocess, stsp_input, switching_median)
 from mns_drake.learning.segmentation import (
-    EpisodicSegmenter, raw_frame_changes, segment_stream)
+    EpisodicSegmenter, SlowFeatureSegmenter, raw_frame_changes,
+    segment_stream)
 from mns_drake.scoring.metrics import segmentation_scores
 from mns_drake.scenario import IncKsfa, LinearSfa, Pca, STSp as STSpConfig
 
@@ -274,6 +276,29 @@ class TestEpisodicSegmenter(unittest.TestCase):
         with self.assertRaisesRegex(ValueError, "valley_ratio"):
             EpisodicSegmenter(valley_ratio=1.5)
 
+    def test_the_noise_floor_is_taken_off(self):
+        """A noisy stream's change never falls to zero: without the floor
+        nothing ever ends; with it the two movements are found. On a
+        clean stream (still frames do not change) the floor is 0 and
+        changes nothing."""
+        rng = np.random.default_rng(0)
+        clean = np.zeros(200)
+        clean[30:70] = clean[110:150] = 2.0
+        noisy = clean + rng.chisquare(16, 200) / 16 * 0.6
+        kwargs = dict(valley_frames=0)
+        _, without = segment_stream(noisy, **kwargs)
+        self.assertEqual(without, [])
+        _, found = segment_stream(noisy, noise_floor_factor=3.0, **kwargs)
+        self.assertEqual(len(found), 2)
+        for (s, e), (ts, te) in zip(found, [(30, 69), (110, 149)]):
+            self.assertLessEqual(abs(s - ts), 3)
+            self.assertLessEqual(abs(e - te), 3)
+        self.assertEqual(segment_stream(clean, noise_floor_factor=3.0,
+                                        **kwargs)[1],
+                         segment_stream(clean, **kwargs)[1])
+        with self.assertRaisesRegex(ValueError, "noise_floor"):
+            EpisodicSegmenter(noise_floor_factor=-1)
+
     def test_raw_frame_changes(self):
         frames = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 2.0]])
         np.testing.assert_allclose(raw_frame_changes(frames), [0, 1, 4])
@@ -288,6 +313,92 @@ class TestEpisodicSegmenter(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class Identity:
+    """Features that are the frame itself (a feature block of the
+    contract, for the segmentation alone)."""
+    n_components = 4
+
+    def __init__(self):
+        self.mean_, self.W_ = np.zeros(4), np.eye(4)
+
+    def partial_fit(self, X):
+        return self
+
+    def expand(self, X):
+        return np.asarray(X, float)
+
+    def is_novel(self, x):
+        return False
+
+
+class TestNoisyStream(unittest.TestCase):
+    TRUTH = [(30, 69), (110, 149)]
+
+    def frames(self, sigma):
+        t = np.arange(200)
+        position = sum(np.clip((t - s + 1) / (e - s + 1), 0, 1)
+                       for s, e in self.TRUTH)
+        rng = np.random.default_rng(0)
+        return 4 * np.outer(position, np.ones(4)) + rng.normal(
+            0, sigma, (200, 4))
+
+    def test_the_change_over_more_frames_finds_noisy_movements(self):
+        """Features with new noise at every frame: the change between
+        consecutive frames is mostly noise and its segments are wrong;
+        taken from t - 2 to t + 2 (per frame) it finds both movements. A
+        frozen copy keeps the clean stream's mean change, as in recall."""
+        learned = SlowFeatureSegmenter(Identity(), noise_floor_factor=3.0)
+        for x in self.frames(0.0):
+            learned.step(x)
+        self.assertEqual(learned.segmenter_.segments_,
+                         [(29, 69), (110, 149)])
+        f1 = {}
+        for h in (0, 2):
+            channel = learned.frozen_copy(change_half_width=h)
+            for x in self.frames(0.1):
+                channel.step(x)
+            found = channel.segmenter_.segments_
+            f1[h] = segmentation_scores(self.TRUTH, found)["boundary_f1"]
+            # Frames keep their numbers: the features of frame t are
+            # reported at frame t, whatever h.
+            np.testing.assert_array_equal(channel.features_,
+                                          self.frames(0.1)[-1])
+        self.assertLess(f1[0], 0.5)
+        self.assertEqual(f1[2], 1.0)
+
+    def test_the_switching_median_leaves_little_noise(self):
+        rng = np.random.default_rng(0)
+        clean = np.full((120, 160), 90, np.uint8)
+        clean[30:90, 40:70] = 200
+        # A frame with no pure black or white passes unchanged; a black
+        # part (a block of them) keeps all but its rim.
+        self.assertTrue(np.array_equal(switching_median(clean, 3), clean))
+        block = clean.copy()
+        block[60:68, 100:140] = 0
+        self.assertTrue(np.all(switching_median(block, 3)[61:67, 101:139]
+                               == 0))
+        # What noise leaves, at STSp's 40 x 30: against the filtered clean
+        # frame (the rim is lost either way), and against the median of
+        # the whole window (impulses voting too).
+        reference = switching_median(block, 3)
+        for density, most in ((0.2, 1.5), (0.3, 2.0)):
+            u = rng.random(block.shape)
+            noisy = block.copy()
+            noisy[u < density / 2] = 0
+            noisy[(u >= density / 2) & (u < density)] = 255
+
+            def error(grey):
+                small = [cv2.resize(g, (40, 30), interpolation=cv2.INTER_AREA)
+                         .astype(float) for g in (grey, reference)]
+                return np.sqrt(np.mean((small[0] - small[1]) ** 2))
+            whole_window = np.where((noisy == 0) | (noisy == 255),
+                                    cv2.medianBlur(noisy, 3), noisy)
+            with self.subTest(density=density):
+                left = error(switching_median(noisy, 3))
+                self.assertLess(left, most)
+                self.assertGreater(error(whole_window), 1.5 * left)
 
 
 class TestFrozenChannel(unittest.TestCase):

@@ -45,8 +45,10 @@ from mns_drake.learning.segmentation import ZETA_CAP, SlowFeatureSegmenter
 from mns_drake.blocks import check_feature_block, make_feature_block
 from mns_drake.scenario.schema import IncKsfa, LinearSfa, Pca, Plugin
 
-# Neighbours of its own value an impulse may have (see preprocess).
-_IMPULSE_NEIGHBOURS = 2
+# Neighbours of its own value an impulse may have (see impulses), and the
+# largest window the switching median grows to.
+_IMPULSE_NEIGHBOURS = 5
+_LARGEST_WINDOW = 15
 
 # A 320 x 240 frame is too small to split across threads: OpenCV's pool
 # only waits on cores the renderer keeps busy (single-threaded, the grey
@@ -95,7 +97,10 @@ def make_channel(config, tolerant_dictionary: int | None = None
         block_frames=config.block_frames, tau=config.tau,
         tau_end=config.tau_end, look_ahead=config.look_ahead,
         valley_ratio=config.valley_ratio, valley_rise=config.valley_rise,
-        valley_frames=config.valley_frames, min_frames=config.min_frames)
+        valley_frames=config.valley_frames, min_frames=config.min_frames,
+        noise_floor_factor=config.noise_floor_factor,
+        noise_floor_frames=config.noise_floor_frames,
+        change_half_width=config.change_half_width)
 
 
 def stsp_input(rgba: np.ndarray, config, size, channel=None) -> tuple:
@@ -154,21 +159,54 @@ def grey_frame(rgba: np.ndarray, config) -> np.ndarray:
     """The image in grey, through the switching median filter if any."""
     grey = cv2.cvtColor(np.ascontiguousarray(rgba), cv2.COLOR_RGBA2GRAY)
     if config.median_filter:
-        # A switching median filter: only impulses take their
-        # neighbourhood's median, so a clean frame passes unchanged (a plain
-        # median also moves every edge, and the slow features notice). An
-        # impulse is what salt-and-pepper noise writes: a pure black or
-        # white pixel with at most two neighbours of its value (a black
-        # part of the robot is a block of them).
-        median = cv2.medianBlur(grey, config.median_filter)
-        impulse = np.zeros(grey.shape, bool)
-        for value in (0, 255):
-            same = (grey == value).astype(np.uint8)
-            neighbours = cv2.boxFilter(same, -1, (3, 3), normalize=False,
-                                       borderType=cv2.BORDER_CONSTANT) - same
-            impulse |= (same == 1) & (neighbours <= _IMPULSE_NEIGHBOURS)
-        grey = np.where(impulse, median, grey)
+        grey = switching_median(grey, config.median_filter)
     return grey
+
+
+def impulses(grey: np.ndarray) -> np.ndarray:
+    """Where salt-and-pepper noise wrote: pure black or white pixels with
+    at most ``_IMPULSE_NEIGHBOURS`` of their 8 neighbours of their value
+    (at density 0.3 an impulse has more by chance 1 time in 300). The rim
+    of a black part of the robot is taken too: the self view is filtered
+    in every phase (``stsp.self_view_median_filter``), so its channel
+    learns the frames its denoised noisy copies give."""
+    impulse = np.zeros(grey.shape, bool)
+    for value in (0, 255):
+        same = (grey == value).astype(np.uint8)
+        neighbours = cv2.boxFilter(same, -1, (3, 3), normalize=False,
+                                   borderType=cv2.BORDER_CONSTANT) - same
+        impulse |= (same == 1) & (neighbours <= _IMPULSE_NEIGHBOURS)
+    return impulse
+
+
+def switching_median(grey: np.ndarray, size: int) -> np.ndarray:
+    """An adaptive switching median filter: each impulse (``impulses``)
+    takes the median of the clean pixels of its size x size
+    window, the window grown by 2 until it holds one; every other pixel
+    passes unchanged (a plain median also moves every edge, and the slow
+    features notice). The median of the whole window, impulses included,
+    leaves three times the frame-to-frame noise in STSp's 40 x 30 input
+    at density 0.2 (5 times at 0.3), and that noise is what the change
+    delta of Eq 12 sees (docs/scenario.md, "Noise")."""
+    impulse = impulses(grey)
+    rows, cols = np.nonzero(impulse)
+    out = grey.copy()
+    # Impulses never vote: they are +inf, sorted past the clean values.
+    clean = np.where(impulse, np.inf, grey.astype(np.float32))
+    while len(rows) and size <= _LARGEST_WINDOW:
+        r = size // 2
+        padded = np.pad(clean, r, constant_values=np.inf)
+        window = np.sort(np.stack([padded[rows + i, cols + j]
+                                   for i in range(size)
+                                   for j in range(size)]), axis=0)
+        count = np.isfinite(window).sum(axis=0)
+        lower = np.take_along_axis(window, ((count - 1) // 2)[None], 0)[0]
+        upper = np.take_along_axis(window, (count // 2)[None], 0)[0]
+        done = count > 0
+        out[rows[done], cols[done]] = np.rint(
+            (lower[done] + upper[done]) / 2).astype(np.uint8)
+        rows, cols, size = rows[~done], cols[~done], size + 2
+    return out
 
 
 def downsample(grey: np.ndarray, config, warp=None) -> np.ndarray:

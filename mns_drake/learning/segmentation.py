@@ -39,6 +39,18 @@ quick scenarios (three phases, every view; docs/scenario.md, "STSp"):
   frame t + look_ahead + valley_frames: that is the whole look-ahead
   (5 frames, 0.17 s at 30 fps, by default).
 - runs shorter than ``min_frames`` are dropped.
+
+A noisy stream never stops changing: salt-and-pepper noise that the
+median filter leaves moves the slow features a little at every frame, so
+zeta of a still robot stays near 1, far above ``tau_end``, and nothing
+ever ends (docs/scenario.md, "Noise"). So the change has the stream's own
+noise floor taken off before zeta is formed: the floor is the least mean
+change over ``2 look_ahead + 1`` frames within the last
+``noise_floor_frames`` frames (minimum statistics: some stretch of a
+stream of primitives is still, and there only the noise changes), and
+delta - ``noise_floor_factor`` x floor (at least 0) is what Eq 13 divides.
+On a clean rendered stream a still frame does not change at all, the
+floor is 0 and the rule is the one above.
 """
 
 from __future__ import annotations
@@ -77,6 +89,9 @@ class EpisodicSegmenter:
     valley_ratio, valley_rise, valley_frames : the valley split (see the
         module docstring; valley_frames 0 turns it off).
     min_frames : shortest primitive kept.
+    noise_floor_factor : how many noise floors are taken off each change
+        (0: none, the paper's rule).
+    noise_floor_frames : the frames the floor is the least of.
 
     Attributes
     ----------
@@ -93,6 +108,8 @@ class EpisodicSegmenter:
     valley_rise: float = 8.0
     valley_frames: int = 3
     min_frames: int = 6
+    noise_floor_factor: float = 0.0
+    noise_floor_frames: int = 90
     n_frames_: int = 0
     sum_delta_: float = 0.0
     state_: int = IDLE
@@ -109,6 +126,10 @@ class EpisodicSegmenter:
     _confirmed: bool = False
     _start: int = -1
     _last_above: int = -1
+    # The last 2 look_ahead + 1 changes, and their means over the last
+    # noise_floor_frames frames (the floor is the least).
+    _recent: list = dataclasses.field(default_factory=list)
+    _levels: list = dataclasses.field(default_factory=list)
 
     def __post_init__(self):
         if not 0 < self.tau <= self.tau_end:
@@ -120,6 +141,9 @@ class EpisodicSegmenter:
                 and self.valley_frames >= 0):
             raise ValueError("need 0 < valley_ratio < 1, valley_rise > 1 and"
                              " valley_frames >= 0")
+        if self.noise_floor_factor < 0 or self.noise_floor_frames < 1:
+            raise ValueError("need noise_floor_factor >= 0 and "
+                             "noise_floor_frames >= 1")
 
     def significance(self, delta: float) -> float:
         """zeta of Eq 13 for the next frame's change (inf if nothing has
@@ -134,11 +158,25 @@ class EpisodicSegmenter:
         # view, twice).
         if not math.isfinite(delta) or delta < 0:
             raise ValueError(f"delta must be finite and >= 0, not {delta}")
+        if self.noise_floor_factor > 0:
+            delta = max(0.0, delta - self.noise_floor_factor
+                        * self._noise_floor(delta))
         zeta = self.significance(delta)
         self.n_frames_ += 1
         self.sum_delta_ += delta
         self._push(math.log(min(max(zeta, ZETA_FLOOR), ZETA_CAP)))
         return zeta
+
+    def _noise_floor(self, delta: float) -> float:
+        # Reassigned, never mutated: copies of the segmenter share them.
+        # A level is a whole window's mean: a stream's first change (0,
+        # nothing before it) is no floor.
+        n = 2 * self.look_ahead + 1
+        self._recent = (self._recent + [delta])[-n:]
+        if len(self._recent) == n:
+            self._levels = (self._levels + [sum(self._recent) / n])[
+                -self.noise_floor_frames:]
+        return min(self._levels) if self._levels else 0.0
 
     def skip(self) -> None:
         """Counts a frame that could not be used: time moves on, the
@@ -216,6 +254,7 @@ class EpisodicSegmenter:
         self.origin_ = self.n_frames_
         self.segments_ = []
         self._window, self._queue = [], []
+        self._recent, self._levels = [], []
         self.state_, self._confirmed, self.smoothed_ = IDLE, False, 0.0
         self._previous = self._peak = 0.0
         self._start = self._last_above = -1
@@ -265,10 +304,19 @@ class SlowFeatureSegmenter:
     frames alone, the segmentation of the profile views lost boundaries:
     quick scenario, F1 0.76 from 0.96.)
 
+    With ``change_half_width`` h > 0, the change of frame t is that of
+    its slow features from frame t - h to frame t + h, per frame:
+    delta_t = |y_{t+h} - y_{t-h}|^2 / (2h)^2 (Eq 12 over 2h frames).
+    Noise that is new at every frame adds to it 1 / (2h)^2 of what it adds
+    to consecutive frames' change, a movement as much; the decision on
+    frame t waits h frames longer. A denoised noisy stream uses it (h = 4
+    cuts the change noise 64-fold; docs/scenario.md, "Noise").
+
     Parameters
     ----------
     model : an estimator of ``mns_drake.learning.inc_ksfa``.
     tolerant_model : optional second estimator (see above).
+    change_half_width : h above (0: consecutive frames, Eq 12 as printed).
     segmenter_params : keyword arguments of ``EpisodicSegmenter``.
 
     Copies share the model until one of them learns (copy on write): the
@@ -289,8 +337,12 @@ class SlowFeatureSegmenter:
         return other
 
     def __init__(self, model, *, warm_up_frames=150, block_frames=10,
-                 tolerant_model=None, **segmenter_params):
+                 tolerant_model=None, change_half_width=0,
+                 **segmenter_params):
         self.model = model
+        self.change_half_width = change_half_width
+        # The slow features of the last 2 h + 1 frames (None: rejected).
+        self.recent_features_ = []
         # The view-tolerant features' estimator (see the class), its block
         # under way and its latest features.
         self.tolerant_model = tolerant_model
@@ -318,10 +370,19 @@ class SlowFeatureSegmenter:
         # babbling learned); segmentation goes on.
         self.learning = True
 
-    def frozen_copy(self) -> "SlowFeatureSegmenter":
+    def frozen_copy(self, *, change_half_width: int | None = None,
+                    noise_floor_factor: float | None = None
+                    ) -> "SlowFeatureSegmenter":
         """A copy for a later phase: features frozen (nothing learned),
-        a new stream whose frames count from 0, the mean change kept."""
+        a new stream whose frames count from 0, the mean change kept;
+        segmented with ``change_half_width`` and ``noise_floor_factor``
+        when given (a denoised noisy stream's)."""
         other = copy.deepcopy(self)
+        if change_half_width is not None:
+            other.change_half_width = change_half_width
+        if noise_floor_factor is not None:
+            for segmenter in (other.segmenter_, other.baseline_):
+                segmenter.noise_floor_factor = noise_floor_factor
         other.learning = False
         other.pending_ = []
         for segmenter in (other.segmenter_, other.baseline_):
@@ -329,6 +390,7 @@ class SlowFeatureSegmenter:
         other.last_frame_ = other._last_z = other.features_ = None
         other.zeta_ = 0.0
         other.rejected_frames_ = 0
+        other.recent_features_ = []
         other.framing_seen_ = other.framing_warp_ = None
         other.tolerant_pending_ = []
         return other
@@ -337,7 +399,10 @@ class SlowFeatureSegmenter:
         """Skips a frame that failed its checks: nothing is learned, the
         segmenters only count it (so frame numbers stay those of time)."""
         self.rejected_frames_ += 1
-        self.segmenter_.skip()
+        if self.change_half_width:
+            self._push_change(None)
+        else:
+            self.segmenter_.skip()
         self.baseline_.skip()
         self.n_frames_ += 1
 
@@ -383,14 +448,36 @@ class SlowFeatureSegmenter:
             dy = (z - z_prev) @ self.model.W_
             delta = float(dy @ dy)                                # Eq 12
             raw = float(np.sum((x - self.last_frame_) ** 2))
-        self.zeta_ = self.segmenter_.update(delta)
         self.baseline_.update(raw)
         self.features_ = (z - self.model.mean_) @ self.model.W_
+        if self.change_half_width:
+            self._push_change(self.features_)
+        else:
+            self.zeta_ = self.segmenter_.update(delta)
         if self.tolerant_model is not None:
             t = self.tolerant_model
             self.tolerant_features_ = (t.expand(x[None])[0] - t.mean_) @ t.W_
         self.last_frame_, self._last_z = x, z
         self.n_frames_ += 1
+
+    def _push_change(self, features) -> None:
+        """Adds frame t + h's features; segments frame t with the change
+        from t - h to t + h."""
+        h = self.change_half_width
+        # Reassigned, never mutated: copies of the channel share it.
+        self.recent_features_ = (self.recent_features_
+                                 + [features])[-(2 * h + 1):]
+        if len(self.recent_features_) <= h:
+            return                  # frame t - h does not exist yet
+        first, last = self.recent_features_[0], self.recent_features_[-1]
+        if len(self.recent_features_) < 2 * h + 1 or first is None or \
+                last is None or first.shape != last.shape:
+            # A stream's first h frames have no frame t - h; a rejected
+            # frame, or features that grew in between, no change.
+            self.segmenter_.skip()
+            return
+        dy = last - first
+        self.zeta_ = self.segmenter_.update(float(dy @ dy) / (2 * h) ** 2)
 
     def _learn_tolerant(self, y, block: int) -> None:
         # The first model's schedule: blocks, and a novel frame at once.

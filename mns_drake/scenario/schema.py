@@ -246,6 +246,11 @@ class STSp:
     image_width: int = 40
     image_height: int = 30
     median_filter: int = 0
+    # The self view's frames pass the switching median filter of this
+    # size in every phase (0: none): it changes only pure black or white
+    # pixels, and a denoised noisy copy of the view then gives the frames
+    # the view's channel learned (docs/scenario.md, "Noise").
+    self_view_median_filter: int = 3
     # Framing before downsampling: "none" (the camera's frame as it is) or
     # "body" (each phase's frames zoomed and turned so the demonstrator at
     # rest appears at the size and roll the channel learned it at: a camera
@@ -279,6 +284,14 @@ class STSp:
     valley_rise: float = 8.0
     valley_frames: int = 3
     min_frames: int = 6
+    # A noisy stream's change (docs/scenario.md, "Noise"): less
+    # noise_floor_factor times the stream's noise floor (the least mean
+    # change over noise_floor_frames frames; 0 on a clean still frame),
+    # and Eq 12 taken from frame t - change_half_width to t +
+    # change_half_width, per frame (0: consecutive frames, as printed).
+    noise_floor_factor: float = 3.0
+    noise_floor_frames: int = 90
+    change_half_width: int = 0
 
 
 @dataclasses.dataclass
@@ -381,12 +394,16 @@ class Recall:
         actions=[], repetitions=1, duration_range_s=[1.0, 2.0],
         pause_range_s=[0.6, 1.0], fluid_probability=0.0))
     # Salt-and-pepper noise densities added to the self view's images
-    # (Fig 15), each recalled with and without a median filter of size
-    # ``denoise_median``. Noisy primitives are delimited by the clean self
-    # view's segmentation (raw noisy frames never stop changing).
+    # (Fig 15), each recalled with and without denoising (a switching
+    # median filter of size ``denoise_median``). Each noisy stream is
+    # segmented by its own STSp channel (v0's, frozen); the same stream
+    # cut by the clean self view's segments is reported beside it.
     salt_pepper: list[float] = dataclasses.field(
         default_factory=lambda: [0.0, 0.1, 0.2, 0.3, 0.4])
     denoise_median: int = 3
+    # With the filter, a noisy stream's change is also taken over
+    # 2 denoise_change_half_width frames (stsp.change_half_width).
+    denoise_change_half_width: int = 4
 
 
 def _default_association() -> Babbling:

@@ -159,6 +159,17 @@ def validate(s: Scenario) -> None:
              "stsp.valley_frames", a.valley_frames, "0..10")
     require(isinstance(a.min_frames, int) and 1 <= a.min_frames <= 60,
              "stsp.min_frames", a.min_frames, "1..60")
+    require(a.self_view_median_filter in (0, 3, 5, 7),
+            "stsp.self_view_median_filter", a.self_view_median_filter,
+            "0 (none), 3, 5 or 7")
+    require(finite(a.noise_floor_factor) and 0 <= a.noise_floor_factor <= 100,
+            "stsp.noise_floor_factor", a.noise_floor_factor, "[0, 100]")
+    require(isinstance(a.noise_floor_frames, int)
+            and 1 <= a.noise_floor_frames <= 3000, "stsp.noise_floor_frames",
+            a.noise_floor_frames, "1..3000")
+    require(isinstance(a.change_half_width, int)
+            and 0 <= a.change_half_width <= 10, "stsp.change_half_width",
+            a.change_half_width, "0..10")
     f = s.f5
     f.model.check("f5.model")
     _check_tgarm(f, "f5", " rad^2")
@@ -178,6 +189,10 @@ def validate(s: Scenario) -> None:
         "recall.salt_pepper", r.salt_pepper, "densities in [0, 1)")
     require(r.denoise_median in (3, 5, 7), "recall.denoise_median",
              r.denoise_median, "3, 5 or 7")
+    require(isinstance(r.denoise_change_half_width, int)
+            and 0 <= r.denoise_change_half_width <= 10,
+            "recall.denoise_change_half_width", r.denoise_change_half_width,
+            "0..10")
     for area, block in s.area_blocks.items():
         require(area in AREAS, "area_blocks", area,
                 "keys among " + ", ".join(AREAS))

@@ -7,14 +7,15 @@ it is right when that recall's motor class is named by its true action.
 
 from __future__ import annotations
 
+import dataclasses
 from collections import Counter
 
 import numpy as np
 
-from mns_drake.build import MnsDiagram, feature_views
+from mns_drake.build import MnsDiagram, clean_cut, feature_views
 from mns_drake.intervals import frames, most_overlapping
 from mns_drake.robot.darwin_op import ARM_INDICES
-from mns_drake.scoring.metrics import aligned_rms
+from mns_drake.scoring.metrics import aligned_rms, segmentation_scores
 from mns_drake.scoring.truth import mean, true_primitives
 
 
@@ -76,38 +77,81 @@ def early_recognition(memory, labels, V, true_label, class_of_label, names,
     return earliest
 
 
-def score_recall(mns: MnsDiagram, context, scenario, learned, names,
-                 ) -> dict:
-    """Table 2, the noise curve (Fig 15), early recognition and imitation
-    from a recall phase's diagram and context."""
+@dataclasses.dataclass
+class RecallData:
+    """What a recall phase's scoring reads, taken from its diagram and
+    context (``recall_data``): plain values, so that the recall phases of
+    shards of the cameras (``mns_drake/sharding.py``) merge into one."""
+    # The cameras, in the diagram's order.
+    views: list
+    truth: list
+    q_partner: np.ndarray
+    q_observer: np.ndarray
+    # Stream -> PF's recall records; view -> STSa's, and AIP's answer to
+    # each (None without STSa).
+    pf_recalls: dict
+    stsa_recalls: dict | None
+    aip_classes: dict | None
+    # Stream -> the primitives its STSp found (the self view and its noisy
+    # copies).
+    segments: dict
+    pf_memory: object
+    pf_labels_v0: list
+    # F5: each primitive played (recalls seen, first frame, frames, class).
+    played: list
+
+
+def recall_data(mns: MnsDiagram, context, scenario) -> RecallData:
+    """The recall phase's ``RecallData``."""
     def mine(system):
         return system.GetMyContextFromRoot(context)
 
-    times, q_partner, truth = true_primitives(mns, context, scenario,
-                                               "partner")
+    _, q_partner, truth = true_primitives(mns, context, scenario, "partner")
+    _, q_observer = mns.log(context, "observer.q_sensed")
     pf_state = mns.pf.state(mine(mns.pf))
+    stsa_recalls = aip_classes = None
+    if mns.stsa is not None:
+        stsa_recalls = dict(mns.stsa.state(mine(mns.stsa)).recalls)
+        aip_context = mine(mns.aip)
+        aip_classes = {view: [mns.aip.motor_class(aip_context, r.response,
+                                                  r.score) for r in records]
+                       for view, records in stsa_recalls.items()}
+    segments = {stream: list(area.channel(mine(area)).segmenter_.segments_)
+                for stream, area in mns.stsp.items()
+                if stream == "v0" or stream.startswith("v0_sp")}
+    return RecallData(
+        views=list(mns.scene.cameras), truth=truth, q_partner=q_partner,
+        q_observer=q_observer, pf_recalls=dict(pf_state.recalls),
+        stsa_recalls=stsa_recalls, aip_classes=aip_classes,
+        segments=segments, pf_memory=pf_state.memory,
+        pf_labels_v0=mns.pf.labels_of(pf_state.memory, "v0"),
+        played=list(mns.f5.state(mine(mns.f5)).played))
+
+
+def score_recall(data: RecallData, scenario, learned, names) -> dict:
+    """Table 2, the noise curve (Fig 15), early recognition and imitation
+    from a recall phase's ``RecallData``."""
+    truth, q_partner = data.truth, data.q_partner
+    pf_recalls = data.pf_recalls
     pf_class = lambda r: r.response  # noqa: E731
     trained = set(scenario.view_names(trained_only=True)) & set(learned.stsp)
     per_view, aip_per_view, confusion = {}, {}, {}
     outcomes_v0 = []
-    views = list(mns.scene.cameras)
-    if mns.stsa is not None:
-        stsa_state = mns.stsa.state(mine(mns.stsa))
-        aip_context = mine(mns.aip)
-
-        def aip_class(r):
-            return mns.aip.motor_class(aip_context, r.response, r.score)
-
+    views = data.views
+    if data.stsa_recalls is not None:
         for view in views:
+            records = data.stsa_recalls[view]
+            answers = {id(r): c for r, c in zip(records,
+                                                data.aip_classes[view])}
             aip_per_view[view], conf, _ = _recall_table(
-                stsa_state.recalls[view], truth, aip_class, names,
+                records, truth, lambda r: answers[id(r)], names,
                 trained=view in trained)
             if view != "v0":
                 per_view[view] = aip_per_view[view]
                 if view in trained:
                     _merge_confusion(confusion, conf)
     per_view["v0"], conf, outcomes_v0 = _recall_table(
-        pf_state.recalls["v0"], truth, pf_class, names, trained=True)
+        pf_recalls["v0"], truth, pf_class, names, trained=True)
     _merge_confusion(confusion, conf)
     # Without STSa (an ablation) only the self view is recalled: the other
     # views have no row and stay out of every mean.
@@ -136,33 +180,46 @@ def score_recall(mns: MnsDiagram, context, scenario, learned, names,
             view: v["unknown_rejected_pct"] for view, v in per_view.items()
             if v.get("unknown_trials")}} if unknown else None
 
-    # Fig 15: the self view's noisy copies, delimited by its clean segments.
-    noise = [{"salt_pepper": 0.0, "denoise": False,
-              "recall_rate_pct": per_view["v0"]["recall_rate_pct"]}]
+    # Fig 15: the self view's noisy copies, each cut by its own STSp (the
+    # headline) and by the clean self view's segments (a diagnostic).
+    true_frames = [(g.start, g.end) for g in truth]
+
+    def segmentation(stream):
+        found = data.segments[stream]
+        s = segmentation_scores(true_frames, found)
+        return {"boundary_f1": s["boundary_f1"], "precision": s["precision"],
+                "recall": s["recall"], "segments": len(found)}
+
+    def rate(stream):
+        return _recall_table(pf_recalls[stream], truth, pf_class,
+                             names, trained=True)[0]["recall_rate_pct"]
+
+    noise = [{"salt_pepper": 0.0, "denoise": False, "stream": "v0",
+              "recall_rate_pct": per_view["v0"]["recall_rate_pct"],
+              "clean_segments_recall_pct": per_view["v0"]["recall_rate_pct"],
+              "segmentation": segmentation("v0")}]
     for name, (density, median) in scenario.noise_streams().items():
-        table, _, _ = _recall_table(pf_state.recalls[name], truth, pf_class,
-                                    names, trained=True)
         noise.append({"salt_pepper": density, "denoise": bool(median),
-                      "recall_rate_pct": table["recall_rate_pct"],
-                      "stream": name})
+                      "stream": name, "recall_rate_pct": rate(name),
+                      "clean_segments_recall_pct": rate(clean_cut(name)),
+                      "segmentation": segmentation(name)})
     noise.sort(key=lambda row: (row["denoise"], row["salt_pepper"]))
 
     # Early recognition on the self view (PF).
-    labels = mns.pf.labels_of(pf_state.memory, "v0")
-    class_of_label = pf_state.memory.recall_hetero
+    labels = data.pf_labels_v0
+    class_of_label = data.pf_memory.recall_hetero
     fractions = np.linspace(0.1, 1.0, 10)
-    early = [early_recognition(pf_state.memory, labels, r.V, g.label,
+    early = [early_recognition(data.pf_memory, labels, r.V, g.label,
                                class_of_label, names, fractions)
              for g, r, recalled in outcomes_v0 if recalled == g.label]
 
     # Imitation: each primitive the observer played after a self-view
     # recall against the partner's demonstration (arm joints, DTW).
-    _, q_observer = mns.log(context, "observer.q_sensed")
-    f5_state = mns.f5.state(mine(mns.f5))
+    q_observer = data.q_observer
     by_record = {id(r): g for g, r, _ in outcomes_v0 if r is not None}
-    records = pf_state.recalls["v0"]
+    records = pf_recalls["v0"]
     imitation = []
-    played = f5_state.played
+    played = data.played
     for k, (count, start, n_frames, c) in enumerate(played):
         g = by_record.get(id(records[count - 1]))
         if g is None:

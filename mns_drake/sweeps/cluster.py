@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import warnings
 
 import dask
 
@@ -45,6 +46,11 @@ def dask_client(*, workers: int | None = None, scheduler: str | None = None):
     of ``workers`` processes (default: one per core)."""
     from distributed import Client, LocalCluster
 
+    # The cluster's own chatter (its start, its stop, a comm closed as it
+    # stops) is not the run's: only its errors are shown.
+    logging.getLogger("distributed").setLevel(logging.ERROR)
+    warnings.filterwarnings("ignore", message="Port .* is already in use",
+                            category=UserWarning)
     with dask.config.set({"distributed.scheduler.allowed-failures":
                           ALLOWED_FAILURES}):
         if scheduler:

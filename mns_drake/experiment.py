@@ -158,10 +158,12 @@ def run_recall(*, scenario: Scenario, learned: Learned, class_names: dict,
     (out_dir / "figures").mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     schedule = phase_schedule(scenario, "recall")
-    sharded = (workers > 1 or scheduler) and model_path is not None \
-        and realtime_rate == 0
+    recall_shards = shards.recall_shards(scenario, workers) if (
+        workers > 1 or scheduler) and model_path is not None \
+        and realtime_rate == 0 else []
+    # One shard is the one process's diagram: no cluster for it.
+    sharded = len(recall_shards) > 1
     if sharded:
-        recall_shards = shards.recall_shards(scenario, workers)
         parts = shards.run_sharded_recall(
             model_path=model_path, scenario_yaml=yaml_dump_typed(scenario),
             shards=recall_shards, workers=workers, scheduler=scheduler,
@@ -172,8 +174,9 @@ def run_recall(*, scenario: Scenario, learned: Learned, class_names: dict,
                               phase="recall", learned=learned)
         data = shards.merge([p["data"] for p in parts],
                             list(mns.scene.cameras))
-        logged = shards.merge_signals([p["signals"] for p in parts],
-                                      list(mns.loggers))
+        logged = shards.merge_signals(
+            [p["signals"] for p in parts], list(mns.loggers),
+            [p["data"].views for p in parts], data.views)
         recording = parts[0]["recording"]
     else:
         if meshcat is not None:

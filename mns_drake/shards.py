@@ -7,7 +7,7 @@ read nothing of another view's. So each worker simulates a shard
 (``build.RecallShard``): the recall diagram with the same plant and
 partner, the self view with its STSp, PF and F5 (F5's imitation moves the
 observer, whom other cameras may see, so every shard has it), and a share
-of the other perspectives and noisy streams. Rendering and every area are
+of the other perspectives and noisy streams (``recall_shards``). Rendering and every area are
 deterministic functions of the plant's state and their inputs, so the
 merged ``RecallData`` and signals are those of the single process and so
 is the report, but for its timing (``tests/test_shards.py``). The first
@@ -20,21 +20,36 @@ import dataclasses
 import time
 import traceback
 
+import numpy as np
+
 from mns_drake.build import RecallShard
 from mns_drake.scoring.recall import RecallData
 
 
+# What a share of the recall phase costs, in rendered perspectives (the
+# default run, seed 0, two shards: 7.9 s a perspective, 3.9 s a raw noisy
+# stream, 22 s a denoised one, whose switching median dominates; every
+# shard also pays 34 s for the plant, the partner and the self view).
+COST = {"view": 1.0, "noise": 0.5, "denoised": 3.0}
+
+
 def recall_shards(scenario, n: int) -> list[RecallShard]:
     """``n`` shards (fewer if there is less to share) of the recall phase
-    of ``scenario``: its perspectives, then its noisy streams, dealt in
-    turn."""
-    units = [("view", p.name) for p in scenario.perspectives] + [
-        ("noise", name) for name in scenario.noise_streams()]
+    of ``scenario``: its perspectives and noisy streams, the costliest
+    first, each to the shard that costs least so far (``COST``)."""
+    units = [(COST["view"], "view", p.name) for p in scenario.perspectives]
+    for name, (density, median) in scenario.noise_streams().items():
+        cost = COST["denoised"] if median and density > 0 else COST["noise"]
+        units.append((cost, "noise", name))
     n = max(1, min(n, len(units)))
-    shares = [{"view": [], "noise": []} for _ in range(n)]
-    for i, (kind, name) in enumerate(units):
-        shares[i % n][kind].append(name)
-    return [RecallShard(views=tuple(s["view"]), noise=tuple(s["noise"]))
+    shares = [{"cost": 0.0, "view": [], "noise": []} for _ in range(n)]
+    for cost, kind, name in sorted(units, key=lambda u: -u[0]):
+        share = min(shares, key=lambda s: s["cost"])
+        share["cost"] += cost
+        share[kind].append(name)
+    order = {name: i for i, (_, _, name) in enumerate(units)}
+    return [RecallShard(views=tuple(sorted(s["view"], key=order.get)),
+                        noise=tuple(sorted(s["noise"], key=order.get)))
             for s in shares]
 
 
@@ -94,14 +109,26 @@ def merge(parts: list[RecallData], views: list) -> RecallData:
         segments=union("segments"))
 
 
-def merge_signals(parts: list[dict], names: list) -> dict:
+def merge_signals(parts: list[dict], names: list, part_views: list,
+                  views: list) -> dict:
     """Signal name -> (t, x) of every shard (the self view's, which every
     shard logs alike, from the first), in the order ``names`` (the single
-    process's loggers)."""
+    process's loggers). The foreground share has a column per camera of
+    its shard (``part_views``): its columns are put together in the order
+    ``views``."""
     merged = {}
     for part in parts:
         for name, value in part.items():
             merged.setdefault(name, value)
+    share = "cameras.foreground_share"
+    if share in merged:
+        columns = {}
+        for part, cameras in zip(parts, part_views):
+            t, x = part[share]
+            for i, view in enumerate(cameras):
+                columns.setdefault(view, x[:, i])
+        merged[share] = (merged[share][0],
+                         np.column_stack([columns[v] for v in views]))
     return {name: merged[name] for name in names}
 
 

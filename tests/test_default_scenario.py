@@ -107,7 +107,12 @@ class TestDefaultScenario(unittest.TestCase):
             self.assertEqual(per_view[view]["trials"], 24)
             self.assertGreaterEqual(per_view[view]["correct"], least, view)
             self.assertLessEqual(per_view[view]["wrong"], 3, view)
-        noise = {(r["salt_pepper"], r["denoise"]): r["recall_rate_pct"]
-                 for r in self.report["noise"]}
-        self.assertGreaterEqual(noise[(0.2, True)], 95.0)
+        # Fig 15, each noisy stream cut by its own STSp (seed 0 reached
+        # 100 % at 0.2 and 0.3, F1 0.98 and 1.0).
+        rows = {(r["salt_pepper"], r["denoise"]): r
+                for r in self.report["noise"]}
+        self.assertGreaterEqual(rows[0.2, True]["recall_rate_pct"], 95.0)
+        self.assertGreaterEqual(rows[0.3, True]["recall_rate_pct"], 80.0)
+        self.assertGreaterEqual(
+            rows[0.2, True]["segmentation"]["boundary_f1"], 0.9)
         self.assertLess(self.report["imitation"]["joint_rmse_rad"], 0.1)

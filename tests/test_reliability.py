@@ -91,12 +91,17 @@ class TestProgress(unittest.TestCase):
         tiny = ("{babbling: {actions: [RAR90], repetitions: 1}, "
                 "perspectives: [], recall: {salt_pepper: [0.0]}}")
         loopback = {"0100007F", "00000000000000000000000001000000"}
-        for quiet in (False, True):
-            out = OUT / f"progress_{quiet}"
+        # In one process (--workers 1) only Meshcat listens; a sharded
+        # recall adds its Dask cluster's scheduler, on loopback too.
+        for quiet, workers in ((False, 1), (True, 1), (True, 2)):
+            out = OUT / f"progress_{quiet}_{workers}"
             shutil.rmtree(out, ignore_errors=True)
             process = subprocess.Popen(
-                [sys.executable, "-m", "mns_drake.cli", "run", "--set", tiny,
-                 "--out", str(out)] + (["--quiet"] if quiet else []),
+                [sys.executable, "-m", "mns_drake.cli", "run", "--set",
+                 tiny if workers == 1 else tiny.replace(
+                     "[0.0]", "[0.0, 0.2]"), "--out", str(out),
+                 "--workers", str(workers)]
+                + (["--quiet"] if quiet else []),
                 cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                 text=True)
             listening = set()
@@ -110,9 +115,13 @@ class TestProgress(unittest.TestCase):
             self.assertEqual(process.returncode, 0, stderr)
             shown = "babbling:" in stderr and "sim s" in stderr
             self.assertEqual(shown, not quiet)
-            # One port (Meshcat's), on loopback only.
-            self.assertEqual(len({port for _, port in listening}), 1,
-                             listening)
+            ports = {port for _, port in listening}
+            if workers == 1:
+                self.assertEqual(len(ports), 1, listening)   # Meshcat's
+            else:
+                self.assertGreater(len(ports), 1, listening)
+                report = json.loads((out / "report.json").read_text())
+                self.assertEqual(report["timing"]["recall_shards"], 2)
             self.assertTrue({a for a, _ in listening} <= loopback, listening)
 
 

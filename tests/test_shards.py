@@ -7,7 +7,7 @@ import unittest
 
 from mns_drake.build import BuildMnsDiagram, RecallShard, untrained
 from mns_drake.scenario import Scenario, load_scenario
-from mns_drake.shards import recall_shards
+from mns_drake.shards import COST, recall_shards
 from mns_drake.simulation import phase_schedule
 
 TINY = pathlib.Path(__file__).parent / "sweeps" / "tiny.yaml"
@@ -25,9 +25,13 @@ class TestRecallShards(unittest.TestCase):
                              sorted(views))
             self.assertEqual(sorted(x for s in shards for x in s.noise),
                              sorted(noise))
-            # Dealt in turn: no shard has two more than another.
-            sizes = [len(s.views) + len(s.noise) for s in shards]
-            self.assertLessEqual(max(sizes) - min(sizes), 1)
+            # Dealt by cost: no shard costs more than another by more
+            # than the costliest unit.
+            costs = [len(s.views) * COST["view"] + sum(
+                COST["denoised"] if x.endswith("median3")
+                and not x.startswith("v0_sp00") else COST["noise"]
+                for x in s.noise) for s in shards]
+            self.assertLessEqual(max(costs) - min(costs), COST["denoised"])
         self.assertEqual(len(recall_shards(scenario, 1000)),
                          len(views) + len(noise))
 

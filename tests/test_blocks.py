@@ -21,6 +21,10 @@ CHOOSE = ('{stsp: {features: !Plugin {name: %s, settings: "%s"}}}')
 
 
 def cli(*args, env=None, cwd=ROOT):
+    # Blocks, not shards, are under test: the recall phase in one process
+    # (a local Dask cluster per tiny run costs more than the run).
+    if args and args[0] in ("run", "recall") and "--workers" not in args:
+        args = (*args, "--workers", "1")
     return subprocess.run([sys.executable, "-m", "mns_drake.cli", *args],
                           cwd=cwd, capture_output=True, text=True,
                           timeout=300, env=env)
@@ -52,13 +56,15 @@ class TestPluginBlock(PluginFolder):
     def test_a_plugin_block_runs_the_whole_experiment(self):
         plugin = self.module(EXAMPLE)
         out = self.dir / "out"
+        # Sharded: the recall's workers import the plugin too.
         result = cli("run", TINY, "--plugin", plugin, "--set",
                      CHOOSE % ("random_sfa", "{n_projections: 32}"),
-                     "--out", str(out), "--quiet")
+                     "--out", str(out), "--quiet", "--workers", "2")
         self.assertEqual(result.returncode, 0, result.stderr)
         report = json.loads((out / "report.json").read_text())
         self.assertIn("random_sfa", report["scenario"])
         self.assertIn("n_projections: 32", report["scenario"])
+        self.assertEqual(report["timing"]["recall_shards"], 2)
         metadata = json.loads(np.load(out / "model.npz")["metadata"]
                               .tobytes())
         self.assertIn("RandomProjectionSFA", json.dumps(metadata["learned"]))

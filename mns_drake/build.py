@@ -35,7 +35,7 @@ from mns_drake.robot.cameras import (
 from mns_drake.robot.scene import (
     CHEST_HEIGHT_M, TORSO_HEIGHT_M, AddMirrorScene, MotorBabbling, Scene)
 from mns_drake.robot.urdf import joint_limits
-from mns_drake.scenario import Perspective, Scenario, ScenarioError
+from mns_drake.scenario import Perspective, Scenario
 from mns_drake.seeds import stream
 from mns_drake.visualization import AreaMarkers, stage_scene
 
@@ -175,7 +175,7 @@ def joint_layout(urdf) -> JointLayout:
                        lower=lower, upper=upper)
 
 
-def _area_ports(areas) -> dict:
+def area_ports(areas) -> dict:
     """SYSTEM.PORT -> port of every vector output of ``areas``."""
     ports = {}
     for area in areas:
@@ -184,43 +184,6 @@ def _area_ports(areas) -> dict:
             if port.get_data_type() == PortDataType.kVectorValued:
                 ports[f"{area.get_name()}.{port.get_name()}"] = port
     return ports
-
-
-def preflight(scenario: Scenario) -> None:
-    """Builds every phase's diagram of ``scenario`` with untrained areas
-    (under a second for the default scenario) and checks what only built
-    diagrams show, so that it fails before anything is simulated: each
-    ``log_signals`` pattern whose SYSTEM names an area that is built (in
-    some phase) must match one of its ports.
-    Raises ``ScenarioError`` naming the pattern and the ports there are."""
-    from mns_drake.simulation import phase_schedule
-
-    ports, learned = {}, None
-    for phase in PHASES:
-        mns = BuildMnsDiagram(scenario=scenario,
-                              schedule=phase_schedule(scenario, phase),
-                              phase=phase, learned=learned)
-        ports.update(_area_ports(a for a in [
-            *mns.stsp.values(), mns.f5, mns.pf, mns.stsa, mns.aip]
-            if a is not None))
-        context = mns.diagram.CreateDefaultContext()
-        if phase == "babbling":
-            learned = mns.learned(context)
-        elif phase == "association":
-            learned = dataclasses.replace(mns.learned(context),
-                                          stsp=learned.stsp)
-    for i, pattern in enumerate(scenario.log_signals):
-        # A pattern for an area this scenario switches off (stsa.* without
-        # STSa) matches nothing and is no error; one for an area that is
-        # built must match one of its ports.
-        system = pattern.split(".")[0]
-        of_system = sorted(name for name in ports if fnmatch.fnmatchcase(
-            name.split(".")[0], system))
-        if of_system and not any(fnmatch.fnmatchcase(name, pattern)
-                                 for name in of_system):
-            raise ScenarioError(
-                f"scenario field 'log_signals[{i}]' = {pattern!r} matches "
-                f"no port (there are: {', '.join(of_system)})")
 
 
 def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
@@ -464,7 +427,7 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     # The areas' outputs the scenario asks for (the figures need STSp's
     # significance ratios).
     areas = [a for a in [*stsp.values(), f5, pf, stsa, aip] if a is not None]
-    for name, port in _area_ports(areas).items():
+    for name, port in area_ports(areas).items():
         if any(fnmatch.fnmatchcase(name, pattern)
                for pattern in scenario.log_signals) or port.get_name() in (
                    "significance_ratio", "smoothed_significance_ratio"):

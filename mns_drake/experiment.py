@@ -24,12 +24,13 @@ import cv2
 from pydrake.common.yaml import yaml_dump_typed
 from pydrake.geometry import Meshcat
 
-from mns_drake.build import BuildMnsDiagram, Learned, MnsDiagram, preflight
+from mns_drake.build import BuildMnsDiagram, Learned, MnsDiagram
 from mns_drake.figures import (
     early_figure, noise_figure, significance_figure, trajectory_figure,
     vigilance_figure)
 from mns_drake.persistence import (
     ModelFileError, check_out_dir, load_model, save_model, write_atomically)
+from mns_drake.preflight import preflight
 from mns_drake.report import write_report
 from mns_drake.robot.actions import joint_segments
 from mns_drake.robot.darwin_op import ARM_JOINTS, ARM_INDICES
@@ -280,7 +281,7 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
         plugins=()) -> dict:
     """Runs ``scenario``: babbling, association, recall; writes into
     ``out_dir``. The scenario's diagrams are built and ``out_dir`` checked
-    writable before anything is simulated (``build.preflight``).
+    writable before anything is simulated (``preflight.preflight``).
 
     Files: ``report.json``, ``report.md``, ``model.npz`` (everything
     learned), ``segments.json`` (the ground truth), ``figures/*.png``,

@@ -15,8 +15,9 @@ from mns_drake.areas.f5 import F5
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
 from mns_drake.areas.stsp import STSp
-from mns_drake.build import BuildMnsDiagram, preflight, untrained
+from mns_drake.build import BuildMnsDiagram, untrained
 from mns_drake.learning.tgar_am import TGARAM
+from mns_drake.preflight import preflight
 from mns_drake.scenario import load_scenario
 from mns_drake.simulation import phase_schedule
 from test_blocks import PluginFolder, cli

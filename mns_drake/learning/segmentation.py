@@ -439,26 +439,29 @@ class SlowFeatureSegmenter:
         # Each frame is expanded once; the previous frame's expansion is
         # reused unless the expansion has grown since.
         z = self.model.expand(x[None])[0]
-        if self.last_frame_ is None:
-            delta = raw = 0.0
-        else:
-            z_prev = self._last_z
-            if z_prev is None or len(z_prev) != len(z):
-                z_prev = self.model.expand(self.last_frame_[None])[0]
-            dy = (z - z_prev) @ self.model.W_
-            delta = float(dy @ dy)                                # Eq 12
-            raw = float(np.sum((x - self.last_frame_) ** 2))
-        self.baseline_.update(raw)
+        self.baseline_.update(0.0 if self.last_frame_ is None else float(
+            np.sum((x - self.last_frame_) ** 2)))
         self.features_ = (z - self.model.mean_) @ self.model.W_
         if self.change_half_width:
             self._push_change(self.features_)
         else:
-            self.zeta_ = self.segmenter_.update(delta)
+            self.zeta_ = self.segmenter_.update(self._change(z))
         if self.tolerant_model is not None:
             t = self.tolerant_model
             self.tolerant_features_ = (t.expand(x[None])[0] - t.mean_) @ t.W_
         self.last_frame_, self._last_z = x, z
         self.n_frames_ += 1
+
+    def _change(self, z) -> float:
+        """Eq 12 between the previous frame and this one (expanded as z),
+        under the current model (0 for a stream's first frame)."""
+        if self.last_frame_ is None:
+            return 0.0
+        z_prev = self._last_z
+        if z_prev is None or len(z_prev) != len(z):
+            z_prev = self.model.expand(self.last_frame_[None])[0]
+        dy = (z - z_prev) @ self.model.W_
+        return float(dy @ dy)
 
     def _push_change(self, features) -> None:
         """Adds frame t + h's features; segments frame t with the change

@@ -105,6 +105,9 @@ stsa:
   covariance_floor: 0.01
   recall_match: 0.01
   enabled: true
+  own_view_end_vigilance: 0.95       # a trained camera's own STSp
+  known_view_path_vigilance: 0.72    # ... and one framing registers (0 = off)
+  new_direction_end_vigilance: [0.85, 0.75]   # a view in another direction
 recall:
   schedule:
     actions: []

@@ -112,9 +112,11 @@ class Memory(typing.Protocol):
     ``areas/visual_memory.py`` uses. ``memorize(V, label)`` learns a
     sequence (rows) under a label, ``rememorize(label, sequences)``
     replaces a label's by those sequences, ``associate(key, response)``
-    strengthens an edge; ``recall_auto(V, labels=None, partial=False)``
-    gives (label, resonance) of the label recalling V among ``labels``, or
-    (None, best resonance); ``recall_hetero(key)`` the response most
+    strengthens an edge; ``recall_auto(V, labels=None, partial=False,
+    end_vigilance=None, path_vigilance=None)`` gives (label, resonance) of
+    the label recalling V among ``labels`` (its end frames and its whole
+    path tested at those vigilances when given), or (None, best
+    resonance); ``recall_hetero(key)`` the response most
     associated with a key (None if none). ``memory_`` maps each label
     learned to its sub-network."""
     memory_: dict
@@ -122,7 +124,9 @@ class Memory(typing.Protocol):
     def memorize(self, V, label) -> None: ...
     def rememorize(self, label, sequences) -> None: ...
     def associate(self, key, response) -> None: ...
-    def recall_auto(self, V, *, labels=None, partial: bool = False): ...
+    def recall_auto(self, V, *, labels=None, partial: bool = False,
+                    end_vigilance: float | None = None,
+                    path_vigilance: float | None = None): ...
     def recall_hetero(self, key): ...
 
 
@@ -387,6 +391,8 @@ def check_memory(name: str, memory, n_features: int) -> None:
         memory.rememorize("v0:1", [V2, V2])
         memory.associate("v0:0", 0)
         labels = ["v0:0", "v0:1"]
+        memory.recall_auto(V1, labels=labels, end_vigilance=0.9,
+                           path_vigilance=0.5)
         return (memory.recall_auto(V1, labels=labels),
                 memory.recall_auto(V1[:5], labels=labels, partial=True),
                 memory.recall_hetero("v0:0"), memory.recall_hetero("v9:9"),

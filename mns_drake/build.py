@@ -106,6 +106,33 @@ def feature_views(scenario: Scenario) -> dict:
     return result
 
 
+def stsa_tests(scenario: Scenario, seen_through: dict) -> dict:
+    """View -> (end vigilances, path vigilance) of its STSa stream
+    (``visual_memory.Stream``), by how the camera relates to the STSp it
+    is seen through (``scenario.stsa``'s recall tests): its own; another
+    in the same direction (azimuth and elevation; an image rotation is the
+    head camera's); or another direction."""
+    c = scenario.stsa
+    by_name = {p.name: p for p in scenario.perspectives}
+
+    def direction(view):
+        p = by_name.get(view)
+        if p is None or p.kind == "image_rotation":
+            return (0.0, 0.0)
+        return (p.azimuth_deg % 360.0, p.elevation_deg)
+
+    path = c.known_view_path_vigilance or None
+    tests = {}
+    for view, seen in seen_through.items():
+        if view == seen:
+            tests[view] = ((c.own_view_end_vigilance,), path)
+        elif np.allclose(direction(view), direction(seen)):
+            tests[view] = ((), path)
+        else:
+            tests[view] = (tuple(c.new_direction_end_vigilance), None)
+    return tests
+
+
 @dataclasses.dataclass(frozen=True)
 class RecallShard:
     """The part of the recall phase one worker simulates: these
@@ -375,15 +402,20 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
             # not recall, its view-tolerant ones may.
             tolerant = {v for v in views if stsp[v].HasOutputPort(
                 "tolerant_slow_features")}
+            tests = stsa_tests(scenario, seen_through)
             streams = []
             for v in views:
+                ends, path = tests[v]
                 if v in tolerant:
                     streams += [
-                        Stream(v, seen_through[v], fallback=f"{v}_tolerant"),
+                        Stream(v, seen_through[v], fallback=f"{v}_tolerant",
+                               end_vigilance=ends, path_vigilance=path),
                         Stream(f"{v}_tolerant", f"{seen_through[v]}_tolerant",
                                fallback_only=True)]
                 else:
-                    streams.append(Stream(v, seen_through[v]))
+                    streams.append(Stream(v, seen_through[v],
+                                          end_vigilance=ends,
+                                          path_vigilance=path))
             stsa = builder.AddNamedSystem("stsa", area_block(
                 "stsa", STSa, config=scenario.stsa, streams=streams,
                 n_features=n, period=period, learning=learning,

@@ -186,9 +186,17 @@ class TestMemory(PluginFolder):
                 ''', "Forgetful", "lacks recall_hetero"),
             "recall_auto of a label never given": ('''
                 class Confused(Remembering):
-                    def recall_auto(self, V, labels=None, partial=False):
+                    def recall_auto(self, V, labels=None, partial=False,
+                                    **tests):
                         return "elsewhere", 1.0
                 ''', "Confused", "recall_auto gave ('elsewhere', 1.0)"),
+            "recall_auto without the recall tests": ('''
+                class Untested(Remembering):
+                    def recall_auto(self, V, labels=None, partial=False):
+                        return super().recall_auto(V, labels=labels,
+                                                   partial=partial)
+                ''', "Untested", "unexpected keyword argument "
+                "'end_vigilance'"),
         }
         for what, (text, cls, needle) in cases.items():
             with self.subTest(what):
@@ -214,9 +222,15 @@ class TestWholeArea(PluginFolder):
         # Above any resonance, every recall of AIP fails, in its signals
         # and in the report.
         reports = {}
+        # Each visual class of the tiny scenario is one sequence: the
+        # trained camera's stricter recall tests fail its v1 (1 of 2
+        # recalled at the memory's vigilance, 0 with them), so they are
+        # laid off here to leave AIP something to refuse.
+        before = str(ROOT / "diagrams" / "ablation_recall_tests.yaml")
         for floor in (0.0, 1.0):
             out = self.dir / f"out{floor}"
-            result = cli("run", TINY, "--plugin", str(AIP_BLOCK), "--set",
+            result = cli("run", TINY, before, "--plugin", str(AIP_BLOCK),
+                         "--set",
                          self.CHOOSE % ("confident_aip",
                                         f"{{min_confidence: {floor}}}"),
                          "--out", str(out), "--quiet")

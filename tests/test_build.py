@@ -3,7 +3,8 @@
 import pathlib
 import unittest
 
-from mns_drake.build import BuildMnsDiagram, feature_views, untrained
+from mns_drake.build import (
+    BuildMnsDiagram, feature_views, stsa_tests, untrained)
 from mns_drake.scenario import (
     ImageRotation, Perspective, Recall, Scenario, load_scenario)
 from mns_drake.simulation import phase_schedule
@@ -25,6 +26,29 @@ class TestFeatureViews(unittest.TestCase):
         self.assertEqual(feature_views(s), {
             "v0": "v0", "v1": "v1", "v2": "v2", "u1": "v1", "u2": "v2",
             "u3": "v0", "r1": "r1", "r2": "r1"})
+
+    def test_recall_tests_follow_how_a_view_relates_to_its_stsp(self):
+        s = load_scenario()
+        tests = stsa_tests(s, feature_views(s))
+        own, path = (0.95,), 0.72
+        for view in ("v0", "v1", "v2", "v6"):
+            self.assertEqual(tests[view], (own, path), view)
+        # Farther (v10) and rolled (v11): framing registers them.
+        for view in ("v10", "v11"):
+            self.assertEqual(tests[view], ((), path), view)
+        # Between trained cameras (v7, v8) and higher (v9).
+        for view in ("v7", "v8", "v9"):
+            self.assertEqual(tests[view], ((0.85, 0.75), None), view)
+        before = load_scenario([pathlib.Path(__file__).parents[1] /
+                                "diagrams" / "ablation_recall_tests.yaml"])
+        self.assertEqual(stsa_tests(before, feature_views(before))["v7"],
+                         ((0.85,), None))
+        # The visual memory's streams carry them.
+        mns = BuildMnsDiagram(scenario=s, schedule=phase_schedule(
+            s, "recall"), phase="recall", learned=untrained(s))
+        streams = {st.name: st for st in mns.stsa.streams}
+        self.assertEqual(streams["v8"].end_vigilance, (0.85, 0.75))
+        self.assertEqual(streams["v1"].path_vigilance, 0.72)
 
     def test_noise_streams(self):
         s = Scenario(recall=Recall(salt_pepper=[0.0, 0.25],

@@ -116,6 +116,12 @@ class TestScenario(unittest.TestCase):
             "pf: {vigilance: 1.0}": "pf.vigilance",
             "pf: {covariance_floor: 100.0}": "pf.covariance_floor",
             "stsa: {recall_match: -0.1}": "stsa.recall_match",
+            "stsa: {own_view_end_vigilance: 1.0}":
+                "stsa.own_view_end_vigilance",
+            "stsa: {known_view_path_vigilance: -0.5}":
+                "stsa.known_view_path_vigilance",
+            "stsa: {new_direction_end_vigilance: [0.8, 0.0]}":
+                "stsa.new_direction_end_vigilance",
             "log_signals: [f5]": r"log_signals\[0\]",
             "log_signals: [brain.x]": r"log_signals\[0\]",
         }

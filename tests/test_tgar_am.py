@@ -53,6 +53,34 @@ class TestTGARAM(unittest.TestCase):
         self.assertEqual(self.am.recall_auto(head, partial=True)[0], "up")
         self.assertIsNot(self.am.recall_auto(head)[0], "up")
 
+    def test_end_vigilance_sets_how_far_the_ends_may_be(self):
+        # The end 0.4 off the learned one: d_Y^2 = 0.16 / 0.3 = 0.53, past
+        # the vigilance test at 0.85 (0.33), within one at 0.5 (1.39).
+        off = sequence(self.up[0], [2.4, 2, 0], 40)
+        self.assertIs(self.am.recall_auto(off)[0], FAILED)
+        self.assertEqual(self.am.recall_auto(off, end_vigilance=0.5)[0], "up")
+        # A clean raise passes a stricter test; at 0.99 its ends are too
+        # far from the states' means (learned from noisy raises).
+        clean = sequence(*self.up, 40)
+        self.assertEqual(self.am.recall_auto(clean, end_vigilance=0.95)[0],
+                         "up")
+        self.assertIs(self.am.recall_auto(clean, end_vigilance=0.99)[0],
+                      FAILED)
+
+    def test_path_vigilance_refuses_a_middle_that_does_not_match(self):
+        # The ends of a raise, bowed 0.3 out of its plane in the middle:
+        # mean d_Y^2 = 0.045 / 0.3 = 0.15, exp(-0.075) = 0.93.
+        am = TGARAM(covariance_floor=1e-3, recall_match=1e-9)
+        for _ in range(3):
+            am.memorize(sequence(*self.up, 40, 0.01, self.rng), "up")
+        bowed = sequence(*self.up, 40)
+        bowed[:, 2] += 0.3 * np.sin(np.linspace(0, np.pi, 40))
+        self.assertEqual(am.recall_auto(bowed)[0], "up")
+        self.assertEqual(am.recall_auto(bowed, path_vigilance=0.9)[0], "up")
+        self.assertIs(am.recall_auto(bowed, path_vigilance=0.97)[0], FAILED)
+        self.assertEqual(am.recall_auto(sequence(*self.up, 40),
+                                        path_vigilance=0.97)[0], "up")
+
     def test_hetero_recall(self):
         self.assertEqual(self.am.recall_hetero("up"), "RAISE")
         self.assertEqual(self.am.recall_hetero("down"), "LOWER")

@@ -1,14 +1,18 @@
 """Views never trained (tests/scenarios/view_invariance.yaml), end to end:
 with both levers (the defaults: body-centred framing, viewpoint variety
 while babbling), with framing alone (tests/scenarios/no_variety.yaml), and
-with neither (diagrams/ablation_view_specific.yaml); the open set;
-`mns-drake views` on the saved model.
+with neither (diagrams/ablation_view_specific.yaml); STSa's recall tests
+with and without (diagrams/ablation_recall_tests.yaml, the both-levers
+model recalled again); the open set; `mns-drake views` on the saved model.
 
 Measured on this scenario (seed 1), of 8 primitives: both levers: every
 trained view 8, 'between' (15 degrees from v1) 8, 'farther' (1.25x) 8,
-'rolled' (10 degrees) 8, 'outside' 0, no wrong answer; framing alone:
-'between' 0, 'farther' 7, 'rolled' 8; neither: 0 on each view never
-trained, every failure explicit. Every primitive never babbled failed.
+'rolled' (10 degrees) 8, 'wider' (25 degrees) 7, 'outside' 0, no wrong
+answer; without the recall tests 'wider' 4; framing alone: 'between' 0,
+'farther' 7, 'rolled' 8; neither: 0 on each view never trained, every
+failure explicit (in both, v2 7 of 8: the trained camera's stricter tests
+without view-tolerant classes behind them). Every primitive never babbled failed, but on 'wider'
+with the recall tests (2 of 4: its looser tests are the open set's cost).
 """
 
 import json
@@ -26,6 +30,7 @@ BOTH = ARTIFACTS / "view_invariance"
 FRAMED = ARTIFACTS / "view_invariance_framing"
 ABLATION = ARTIFACTS / "view_invariance_ablation"
 VIEWS = ARTIFACTS / "view_tuning"
+UNTESTED = ARTIFACTS / "view_invariance_no_recall_tests"
 
 
 def cli(*args):
@@ -35,7 +40,7 @@ def cli(*args):
 class TestViewInvariance(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        for folder in (BOTH, FRAMED, ABLATION, VIEWS):
+        for folder in (BOTH, FRAMED, ABLATION, VIEWS, UNTESTED):
             shutil.rmtree(folder, ignore_errors=True)
         runs = {out: (SCENARIO, *extra) for out, extra in (
             (BOTH, ()), (FRAMED, (NO_VARIETY,)),
@@ -54,6 +59,15 @@ class TestViewInvariance(unittest.TestCase):
                 report = out / "report.json"
                 cls.reports[out] = json.loads(report.read_text()) \
                     if report.exists() else None
+        # The both-levers model recalled with the recall tests as before.
+        run = subprocess.run(
+            cli("recall", "--model", BOTH / "model.npz",
+                ROOT / "diagrams/ablation_recall_tests.yaml", "--out",
+                UNTESTED, "--workers", "1", "--quiet"),
+            cwd=ROOT, capture_output=True, text=True, timeout=900)
+        report = UNTESTED / "report.json"
+        cls.untested = (run.returncode, run.stderr, json.loads(
+            report.read_text()) if report.exists() else None)
 
     def per_view(self, out):
         return self.reports[out]["recall"]["per_view"]
@@ -75,10 +89,31 @@ class TestViewInvariance(unittest.TestCase):
         # Outside every sector: not recognised, and not mistaken.
         self.assertEqual(rows["outside"]["wrong"], 0, rows["outside"])
 
+    def test_recall_tests_reach_a_view_25_degrees_away(self):
+        returncode, stderr, untested = self.untested
+        self.assertEqual(returncode, 0, stderr)
+        rows, before = self.per_view(BOTH), untested["recall"]["per_view"]
+        self.assertGreaterEqual(rows["wider"]["correct"], 6, rows["wider"])
+        self.assertEqual(rows["wider"]["wrong"], 0, rows["wider"])
+        # The end tests at the memory's vigilance fail it.
+        self.assertLessEqual(before["wider"]["correct"], 5, before["wider"])
+        # The trained views and the framed ones as before.
+        for view in ("v0", "v1", "v2", "between", "farther", "rolled"):
+            self.assertEqual(before[view]["correct"], rows[view]["correct"],
+                             view)
+
+    def trained_views_recall(self, rows):
+        # Without viewpoint variety no view-tolerant classes back a
+        # trained camera's stricter recall tests: v2 fails one of 8 here
+        # (measured, framing alone and neither lever), never a wrong one.
+        for view in ("v0", "v1", "v2"):
+            self.assertGreaterEqual(rows[view]["correct"],
+                                    rows[view]["trials"] - 1, view)
+            self.assertEqual(rows[view]["wrong"], 0, view)
+
     def test_framing_alone_recalls_farther_and_rolled_views(self):
         rows = self.per_view(FRAMED)
-        for view in ("v0", "v1", "v2"):
-            self.assertEqual(rows[view]["correct"], rows[view]["trials"])
+        self.trained_views_recall(rows)
         for view, least in (("farther", 6), ("rolled", 7)):
             self.assertGreaterEqual(rows[view]["correct"], least,
                                     (view, rows[view]))
@@ -91,15 +126,16 @@ class TestViewInvariance(unittest.TestCase):
         for view in ("between", "farther", "rolled"):
             self.assertEqual(rows[view]["correct"], 0, (view, rows[view]))
             self.assertEqual(rows[view]["wrong"], 0, (view, rows[view]))
-        for view in ("v0", "v1", "v2"):
-            self.assertEqual(rows[view]["correct"], rows[view]["trials"])
+        self.trained_views_recall(rows)
 
     def test_primitives_never_babbled_fail_explicitly(self):
         # The partner performs two pairs the observer never babbled.
         for out, report in self.reports.items():
             for view, row in self.per_view(out).items():
                 self.assertEqual(row["unknown_trials"], 4, (out, view))
-                self.assertGreaterEqual(row["unknown_rejected_pct"], 75.0,
+                # A view in another direction is tested more loosely.
+                self.assertGreaterEqual(row["unknown_rejected_pct"],
+                                        50.0 if view == "wider" else 75.0,
                                         (out, view, row))
                 # Known primitives are counted apart.
                 self.assertEqual(row["trials"], 8, (out, view))

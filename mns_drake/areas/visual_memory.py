@@ -70,11 +70,19 @@ class Stream:
     view-tolerant ones) whose visual classes answer a primitive when this
     stream's fail it. A stream that is only some stream's fallback
     (``fallback_only``) learns in the association phase like any other but
-    recalls nothing by itself."""
+    recalls nothing by itself.
+
+    ``end_vigilance``, ``path_vigilance``: the recall's vigilance tests
+    (``TGARHMM.resonance``). The stream's own classes test its end frames
+    at ``end_vigilance[0]``, its fallback's at each in turn until a class
+    passes (looser tests for a view that is farther from what was
+    learned); () is the memory's own vigilance, None no path test."""
     name: str
     feature_view: str
     fallback: str | None = None
     fallback_only: bool = False
+    end_vigilance: tuple[float, ...] = ()
+    path_vigilance: float | None = None
 
 
 @dataclasses.dataclass
@@ -309,19 +317,32 @@ class VisualMemory(LeafSystem):
         return [k for k in memory.memory_
                 if k.split(":", 1)[0] == feature_view]
 
+    def _recall_in(self, st, V, feature_view, end_vigilance,
+                   path_vigilance):
+        # Tests are passed only when set: a plugin memory is called as the
+        # Memory protocol allows.
+        tests = {k: v for k, v in (("end_vigilance", end_vigilance),
+                                   ("path_vigilance", path_vigilance))
+                 if v is not None}
+        return st.memory.recall_auto(
+            V, labels=self.labels_of(st.memory, feature_view), **tests)
+
     def _recall_sequence(self, st, stream, first, last) -> RecallRecord:
         V = self._frames(st, stream.name, first, last)
-        label, score = st.memory.recall_auto(
-            V, labels=self.labels_of(st.memory, stream.feature_view))
+        ends = stream.end_vigilance or (None,)
+        label, score = self._recall_in(st, V, stream.feature_view, ends[0],
+                                       stream.path_vigilance)
         if label is FAILED and stream.fallback is not None:
             # The view's own classes do not know it: its view-tolerant
             # ones may (a view never trained).
             other = self._by_name[stream.fallback]
             W = self._frames(st, other.name, first, last)
-            fallback, fallback_score = st.memory.recall_auto(
-                W, labels=self.labels_of(st.memory, other.feature_view))
-            if fallback is not FAILED:
-                V, label, score = W, fallback, fallback_score
+            for rho in ends:
+                fallback, fallback_score = self._recall_in(
+                    st, W, other.feature_view, rho, stream.path_vigilance)
+                if fallback is not FAILED:
+                    V, label, score = W, fallback, fallback_score
+                    break
         response = -1
         if label is not FAILED:
             r = st.memory.recall_hetero(label)

@@ -142,14 +142,21 @@ class LeftToRightHMM(Estimator):
                           safe_log(np.maximum(self.startprob_, 1e-12)), _LOG0)
         return viterbi(log_b, log_pi, safe_log(self.transmat_))
 
-    def resonance(self, O, *, partial: bool = False) -> float:
+    def resonance(self, O, *, partial: bool = False,
+                  end_vigilance: float | None = None,
+                  path_vigilance: float | None = None) -> float:
         """The match (Eq 15) of the frames with their Viterbi states, as the
         geometric mean over frames, exp(-1/2 mean d_M^2): one frame far from
         its state weighs more than in an arithmetic mean. 0 if no path
         exists, or if the first or last frame fails the vigilance test
         against its state under Y (a raise to 90 deg is not the first half
-        of a raise to 180). With ``partial``, O is a primitive's beginning:
-        its path may end anywhere and its last frame is not tested."""
+        of a raise to 180), at ``end_vigilance`` if given, else the model's
+        own. With ``path_vigilance``, the frames must also resonate with
+        their states under Y on the whole, exp(-1/2 mean d_Y^2) >= it (the
+        vigilance test of Eq 23 taken over the path: a primitive whose ends
+        match a class's but whose middle does not is not that class). With
+        ``partial``, O is a primitive's beginning: its path may end
+        anywhere and its last frame is not tested."""
         O = np.atleast_2d(np.asarray(O, float))
         path, logp = self.decode(O, partial=partial)
         if logp <= _LOG0 / 2:
@@ -162,8 +169,14 @@ class LeftToRightHMM(Estimator):
         Y_inv = np.linalg.inv(g.Y_)
         ends = ((O[0], means[0]),) if partial else \
             ((O[0], means[0]), (O[-1], means[-1]))
+        rho = self.vigilance if end_vigilance is None else end_vigilance
         for o, m in ends:
-            if np.exp(-0.5 * (o - m) @ Y_inv @ (o - m)) < self.vigilance:
+            if np.exp(-0.5 * (o - m) @ Y_inv @ (o - m)) < rho:
+                return 0.0
+        if path_vigilance is not None:
+            d = O - means
+            if np.exp(-0.5 * np.mean(np.einsum("ti,ij,tj->t", d, Y_inv, d))
+                      ) < path_vigilance:
                 return 0.0
         y = np.linalg.solve(chol, (O - means)[..., None])[..., 0]
         return float(np.exp(-0.5 * np.mean(np.sum(y * y, axis=1))))
@@ -220,11 +233,14 @@ class LeftToRightHMM(Estimator):
                                 for k in range(means.shape[1])])
 
 
-def best_resonance(models: dict, O, *, partial: bool = False
-                   ) -> tuple[object, float]:
+def best_resonance(models: dict, O, *, partial: bool = False,
+                   **tests) -> tuple[object, float]:
     """(key, resonance) of the model under which sequence O resonates best
-    (``LeftToRightHMM.resonance``); (None, 0.0) with no models."""
-    scores = {key: m.resonance(O, partial=partial)
+    (``LeftToRightHMM.resonance``; ``tests``: its ``end_vigilance`` and
+    ``path_vigilance``, passed on when given); (None, 0.0) with no
+    models."""
+    extra = {k: v for k, v in tests.items() if v is not None}
+    scores = {key: m.resonance(O, partial=partial, **extra)
               for key, m in models.items()}
     if not scores:
         return None, 0.0

@@ -95,19 +95,25 @@ class TGARAM(Estimator):
         responses = self.associations_.setdefault(key, {})
         responses[response] = responses.get(response, 0) + 1
 
-    def recall_auto(self, V, *, labels=None, partial: bool = False):
+    def recall_auto(self, V, *, labels=None, partial: bool = False,
+                    end_vigilance: float | None = None,
+                    path_vigilance: float | None = None):
         """(label, resonance) of the sub-network that recalls sequence V,
         or (FAILED, best resonance) when none reaches ``recall_match``.
 
         ``labels`` restricts recall to those sub-networks (e.g. the visual
         classes of one view); ``partial``: V is the beginning of a sequence
-        still under way (early recognition)."""
+        still under way (early recognition); ``end_vigilance``: the
+        vigilance of the end frames' test in place of ``vigilance``;
+        ``path_vigilance``: the whole path's too (``TGARHMM.resonance``)."""
         V = np.atleast_2d(np.asarray(V, float))
         memory = self.memory_ if labels is None else {
             k: self.memory_[k] for k in labels if k in self.memory_}
         if not memory or not np.all(np.isfinite(V)) or len(V) < 2:
             return FAILED, 0.0
-        label, score = best_resonance(memory, V, partial=partial)
+        label, score = best_resonance(memory, V, partial=partial,
+                                      end_vigilance=end_vigilance,
+                                      path_vigilance=path_vigilance)
         if score < self.recall_match:
             return FAILED, score
         return label, score

@@ -381,6 +381,22 @@ class STSa(PF):
     ablation without STSa and the AIP pathway: only the self view is
     recalled)."""
     enabled: bool = True
+    # Recall's vigilance tests by how a camera relates to the STSp it is
+    # seen through (docs/view_invariance.md, "Recall tests"). A trained
+    # camera's own: its end frames tested at own_view_end_vigilance. A
+    # camera in a direction STSp knows (its own, or one at another
+    # distance or roll, which framing registers): its frames must resonate
+    # with their states on the whole, at known_view_path_vigilance (0: no
+    # such test). A camera in another direction (a view never trained
+    # between or above trained ones): its view-tolerant classes' end
+    # frames tested at each of new_direction_end_vigilance in turn until
+    # a class passes. The memory's vigilance everywhere (own 0.85, path 0,
+    # new [0.85]) is the rule before these tests
+    # (diagrams/ablation_recall_tests.yaml).
+    own_view_end_vigilance: float = 0.95
+    known_view_path_vigilance: float = 0.72
+    new_direction_end_vigilance: list[float] = dataclasses.field(
+        default_factory=lambda: [0.85, 0.75])
 
 
 @dataclasses.dataclass

@@ -183,6 +183,20 @@ def validate(s: Scenario) -> None:
     _check_memory(s.stsa, "stsa")
     require(isinstance(s.stsa.enabled, bool), "stsa.enabled",
              s.stsa.enabled, "true or false")
+    a = s.stsa
+    require(finite(a.own_view_end_vigilance)
+             and 0 < a.own_view_end_vigilance < 1,
+             "stsa.own_view_end_vigilance", a.own_view_end_vigilance,
+             "(0, 1)")
+    require(finite(a.known_view_path_vigilance)
+             and 0 <= a.known_view_path_vigilance < 1,
+             "stsa.known_view_path_vigilance", a.known_view_path_vigilance,
+             "[0, 1) (0: no path test)")
+    require(all(finite(v) and 0 < v < 1
+                for v in a.new_direction_end_vigilance),
+             "stsa.new_direction_end_vigilance",
+             a.new_direction_end_vigilance,
+             "vigilances in (0, 1), tried in turn ([]: the memory's)")
     r = s.recall
     require(len(r.salt_pepper) > 0 and all(
         finite(d) and 0 <= d < 1 for d in r.salt_pepper),

@@ -1,6 +1,6 @@
 # Views never trained, on a small scenario: four raise-lower pairs babbled
 # twice, two trained perspectives (v1 at azimuth 45, v2 at 180), and views
-# 15 degrees from v1, farther, rolled and outside every sector. The partner
+# 15 and 25 degrees from v1, farther, rolled and outside every sector. The partner
 # also performs two pairs never babbled (the open set). Both levers are on
 # (the defaults); lay tests/scenarios/no_variety.yaml over it for framing
 # alone, diagrams/ablation_view_specific.yaml for neither.
@@ -15,6 +15,7 @@ perspectives:
   - {name: farther, azimuth_deg: 45.0, distance_m: 1.0, trained: false}
   - {name: rolled, azimuth_deg: 45.0, roll_deg: 10.0, trained: false}
   - {name: outside, azimuth_deg: 100.0, trained: false}
+  - {name: wider, azimuth_deg: 70.0, trained: false}
 recall:
   schedule:
     actions: [RAR90, RRAF90, BAR180, LAR180, LAR90, BAR90]

@@ -1,0 +1,7 @@
+# Ablation: STSa's recall tests as before them (docs/view_invariance.md,
+# "Recall tests"): every camera's end frames at the memory's vigilance,
+# no path test, no looser tests for a view in another direction.
+stsa:
+  own_view_end_vigilance: 0.85
+  known_view_path_vigilance: 0.0
+  new_direction_end_vigilance: [0.85]

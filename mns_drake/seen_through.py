@@ -1,0 +1,71 @@
+"""Which trained STSp sees each camera, and how STSa tests what it recalls.
+
+A trained camera has its own STSp channel; a camera never trained is seen
+through the channel of the trained perspective nearest in direction
+(``feature_views``). How the camera relates to that channel (its own, the
+same direction at another distance or roll, or another direction) sets
+STSa's recall tests for its stream (``stsa_tests``;
+docs/view_invariance.md, "Recall tests").
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mns_drake.scenario import Perspective, Scenario
+
+
+def feature_views(scenario: Scenario) -> dict:
+    """View -> the trained view whose STSp sees it: itself if trained,
+    else the trained perspective nearest in direction (the head camera
+    looks from azimuth 0, elevation 0; an image-rotation view is nearest
+    the trained one of closest roll)."""
+    def direction(p):
+        az, el = np.radians(p.azimuth_deg), np.radians(p.elevation_deg)
+        return np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az),
+                         np.sin(el)])
+
+    head = Perspective(name="v0", azimuth_deg=0.0, elevation_deg=0.0)
+    trained = [head] + [p for p in scenario.perspectives if p.trained]
+    result = {"v0": "v0"}
+    for p in scenario.perspectives:
+        if p.trained:
+            result[p.name] = p.name
+        elif p.kind == "image_rotation":
+            rotations = [q for q in trained if q.kind == "image_rotation"]
+            result[p.name] = min(
+                rotations + [head],
+                key=lambda q: abs((q.roll_deg - p.roll_deg + 180) % 360
+                                  - 180)).name
+        else:
+            cameras = [q for q in trained if q.kind == "camera"]
+            result[p.name] = max(
+                cameras, key=lambda q: direction(q) @ direction(p)).name
+    return result
+
+
+def stsa_tests(scenario: Scenario, seen_through: dict) -> dict:
+    """View -> (end vigilances, path vigilance) of its STSa stream
+    (``visual_memory.Stream``), by how the camera relates to the STSp it
+    is seen through (``scenario.stsa``'s recall tests): its own; another
+    in the same direction (azimuth and elevation; an image rotation is the
+    head camera's); or another direction."""
+    c = scenario.stsa
+    by_name = {p.name: p for p in scenario.perspectives}
+
+    def direction(view):
+        p = by_name.get(view)
+        if p is None or p.kind == "image_rotation":
+            return (0.0, 0.0)
+        return (p.azimuth_deg % 360.0, p.elevation_deg)
+
+    path = c.known_view_path_vigilance or None
+    tests = {}
+    for view, seen in seen_through.items():
+        if view == seen:
+            tests[view] = ((c.own_view_end_vigilance,), path)
+        elif np.allclose(direction(view), direction(seen)):
+            tests[view] = ((), path)
+        else:
+            tests[view] = (tuple(c.new_direction_end_vigilance), None)
+    return tests

@@ -48,7 +48,7 @@ from mns_drake.areas.events import (
 from mns_drake.learning.gaussians import gaussian_log_likelihoods
 from mns_drake.learning.motor_classes import MotorClasses
 from mns_drake.blocks import check_motor_model
-from mns_drake.scenario.schema import FixedHmm, Plugin
+from mns_drake.scenario.areas import FixedHmm, Plugin
 
 # A PD-tracked joint may overshoot its limit by a little under the plant's
 # limit constraint: that is not a fault.

@@ -43,7 +43,7 @@ from mns_drake.learning.inc_ksfa import (
     IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA)
 from mns_drake.learning.segmentation import ZETA_CAP, SlowFeatureSegmenter
 from mns_drake.blocks import check_feature_block, make_feature_block
-from mns_drake.scenario.schema import IncKsfa, LinearSfa, Pca, Plugin
+from mns_drake.scenario.areas import IncKsfa, LinearSfa, Pca, Plugin
 
 # Neighbours of its own value an impulse may have (see impulses), and the
 # largest window the switching median grows to.

@@ -58,7 +58,7 @@ from mns_drake.areas.events import (
 from mns_drake.blocks import check_memory, make_block
 from mns_drake.intervals import frames, overlap
 from mns_drake.learning.tgar_am import FAILED, TGARAM
-from mns_drake.scenario.schema import Plugin
+from mns_drake.scenario.areas import Plugin
 
 
 @dataclasses.dataclass(frozen=True)

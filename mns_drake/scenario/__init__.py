@@ -1,6 +1,7 @@
 """The scenario: everything a run of mns-drake is configured by.
 
-- ``schema``: the dataclasses (``Scenario`` and its blocks) and defaults;
+- ``schema``: the dataclasses (``Scenario``, the scene and schedules)
+  and defaults; ``areas``: the brain areas' blocks and their variants;
 - ``loading``: YAML files and ``--set`` laid over each other, every field
   name and type checked before Drake's ``yaml_load_typed`` reads them;
 - ``validation``: every value against its allowed range.
@@ -11,10 +12,12 @@ line and exit status 2.
 """
 
 from mns_drake.scenario.errors import ScenarioError
+from mns_drake.scenario.areas import (
+    F5, PF, STSa, STSp, FixedHmm, IncKsfa, LinearSfa, Pca, Plugin, TgarAm,
+    TgarHmm)
 from mns_drake.scenario.schema import (
-    F5, PF, STSa, STSp, Babbling, FixedHmm, GroundTruth, ImageRotation,
-    IncKsfa, LinearSfa, Pca, Perspective, Plugin, Recall, Robot, Scenario,
-    TgarAm, TgarHmm, ViewpointVariety)
+    Babbling, GroundTruth, ImageRotation, Perspective, Recall, Robot,
+    Scenario, ViewpointVariety)
 from mns_drake.scenario.loading import load_scenario
 from mns_drake.scenario.validation import validate
 

@@ -7,11 +7,11 @@ read nothing of another view's. So each worker simulates a shard
 (``build.RecallShard``): the recall diagram with the same plant and
 partner, the self view with its STSp, PF and F5 (F5's imitation moves the
 observer, whom other cameras may see, so every shard has it), and a share
-of the other perspectives and noisy streams (``recall_shards``). Rendering and every area are
-deterministic functions of the plant's state and their inputs, so the
-merged ``RecallData`` and signals are those of the single process and so
-is the report, but for its timing (``tests/test_shards.py``). The first
-shard records the Meshcat replay.
+of the other perspectives and noisy streams (``recall_shards``).
+Rendering and every area are deterministic functions of the plant's
+state and their inputs, so the merged ``RecallData`` and signals are
+those of the single process and so is the report, but for its timing
+(``tests/test_shards.py``). The first shard records the Meshcat replay.
 """
 
 from __future__ import annotations

@@ -319,13 +319,9 @@ class VisualMemory(LeafSystem):
 
     def _recall_in(self, st, V, feature_view, end_vigilance,
                    path_vigilance):
-        # Tests are passed only when set: a plugin memory is called as the
-        # Memory protocol allows.
-        tests = {k: v for k, v in (("end_vigilance", end_vigilance),
-                                   ("path_vigilance", path_vigilance))
-                 if v is not None}
         return st.memory.recall_auto(
-            V, labels=self.labels_of(st.memory, feature_view), **tests)
+            V, labels=self.labels_of(st.memory, feature_view),
+            end_vigilance=end_vigilance, path_vigilance=path_vigilance)
 
     def _recall_sequence(self, st, stream, first, last) -> RecallRecord:
         V = self._frames(st, stream.name, first, last)

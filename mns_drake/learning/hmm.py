@@ -173,12 +173,11 @@ class LeftToRightHMM(Estimator):
         for o, m in ends:
             if np.exp(-0.5 * (o - m) @ Y_inv @ (o - m)) < rho:
                 return 0.0
-        if path_vigilance is not None:
-            d = O - means
-            if np.exp(-0.5 * np.mean(np.einsum("ti,ij,tj->t", d, Y_inv, d))
-                      ) < path_vigilance:
-                return 0.0
-        y = np.linalg.solve(chol, (O - means)[..., None])[..., 0]
+        d = O - means
+        if path_vigilance is not None and np.exp(-0.5 * np.mean(
+                np.einsum("ti,ij,tj->t", d, Y_inv, d))) < path_vigilance:
+            return 0.0
+        y = np.linalg.solve(chol, d[..., None])[..., 0]
         return float(np.exp(-0.5 * np.mean(np.sum(y * y, axis=1))))
 
     def state_path(self, start=None, goal=None) -> list[int]:

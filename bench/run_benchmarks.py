@@ -22,7 +22,7 @@ are noisy):
 - shards (issue #18, ``--only shards``, on ``--model`` or a model the
   scenario's run writes first): the recall phase in one process and
   sharded over ``--workers`` (default 2), one after the other (target
-  >= 1.7 for 2); the fixed cost every shard pays (plant, partner, the self
+  >= 1.7 for 2), the same of the babbling phase (reported); the fixed cost every shard pays (plant, partner, the self
   view, F5 and PF: a shard of no views), and from it the recall phase
   projected on N workers, fixed + (one process - fixed) / N. With
   --full-run also the whole run, 1 worker then ``--workers`` (target >=
@@ -192,7 +192,7 @@ def recall_walls(scenario, model_path, workers: int) -> dict:
     from pydrake.common.yaml import yaml_dump_typed
 
     from mns_drake import shards
-    from mns_drake.build import RecallShard
+    from mns_drake.build import Shard
     walls = {}
     for name, n in (("one process", 1), ("sharded", workers)):
         with tempfile.TemporaryDirectory() as out:
@@ -200,10 +200,22 @@ def recall_walls(scenario, model_path, workers: int) -> dict:
             experiment.recall_only(model_path=model_path, scenario=scenario,
                                    out_dir=out, workers=n)
             walls[name] = time.perf_counter() - t0
-    (fixed,) = shards.run_sharded_recall(
-        model_path=model_path, scenario_yaml=yaml_dump_typed(scenario),
-        shards=[RecallShard()], workers=1)
+    fixed = shards.simulate_shard("recall", yaml_dump_typed(scenario),
+                                  Shard(), model_path=str(model_path))
     walls["fixed"] = fixed["wall_s"]
+    return walls
+
+
+def babbling_walls(scenario, workers: int) -> dict:
+    """Wall s of the babbling phase: one process, then sharded over
+    ``workers`` (the cluster started before the clock)."""
+    from mns_drake import shards
+    walls = {}
+    for name, n in (("one process", 1), ("sharded", workers)):
+        with shards.engine(workers=n) as client:
+            t0 = time.perf_counter()
+            experiment.run_babbling(scenario=scenario, client=client)
+            walls[name] = time.perf_counter() - t0
     return walls
 
 
@@ -261,6 +273,10 @@ def _main(argv=None):
         one, many, fixed = (walls[k] for k in ("one process", "sharded",
                                                "fixed"))
         n = args.workers
+        babbling = babbling_walls(scenario, n)
+        b1, bn = babbling["one process"], babbling["sharded"]
+        row(f"babbling phase, 1 / {n} workers",
+            f"{b1 / bn:.2f}x ({b1:.0f} s / {bn:.0f} s)", "(reported)", True)
         row(f"recall phase, 1 / {n} workers",
             f"{one / many:.2f}x ({one:.0f} s / {many:.0f} s)",
             ">= 1.7" if n == 2 else "(reported)", one / many >= 1.7)

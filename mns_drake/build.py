@@ -79,12 +79,14 @@ def untrained(scenario: Scenario) -> Learned:
 
 
 @dataclasses.dataclass(frozen=True)
-class RecallShard:
-    """The part of the recall phase one worker simulates: these
-    perspectives and noisy streams of the self view, beside the self view
-    itself (``mns_drake/shards.py``)."""
+class Shard:
+    """The part of a phase one worker simulates (``mns_drake/shards.py``):
+    these perspectives and (recall) noisy streams of the self view, and
+    the self view with its STSp and F5 if ``self_view`` (always in recall:
+    F5's imitation moves the observer, whom other cameras may see)."""
     views: tuple = ()
     noise: tuple = ()
+    self_view: bool = True
 
 
 @dataclasses.dataclass
@@ -112,6 +114,8 @@ class MnsDiagram:
     pf: PF | None = None
     stsa: STSa | None = None
     aip: AIP | None = None
+    # The cameras whose foreground share is logged, in its columns' order.
+    share_columns: tuple = ()
 
     def learned(self, root_context) -> Learned:
         """What the diagram's areas hold in ``root_context``."""
@@ -161,7 +165,7 @@ def area_ports(areas) -> dict:
 def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                     phase: str = "babbling", learned: Learned | None = None,
                     meshcat: Meshcat | None = None,
-                    shard: RecallShard | None = None) -> MnsDiagram:
+                    shard: Shard | None = None) -> MnsDiagram:
     """Builds the diagram of one phase.
 
     ``babbling``: the observer performs ``schedule`` before its mirror twin;
@@ -172,9 +176,9 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     ``schedule`` before every camera (views never trained included); each
     view is recalled on its own (STSp -> STSa -> AIP, and STSp -> PF for
     the self view and its noisy copies), and F5 plays the class PF recalls
-    from the self view on the observer's actuators (imitation). A recall
-    ``shard`` builds only its perspectives and noisy streams beside the
-    self view (``mns_drake/shards.py``).
+    from the self view on the observer's actuators (imitation). A babbling
+    or recall ``shard`` builds only its perspectives and noisy streams,
+    and the self view if it has it (``mns_drake/shards.py``).
     """
     if phase not in PHASES:
         raise ValueError(f"phase must be one of {PHASES}, not {phase!r}")
@@ -191,8 +195,12 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     # trained are only rendered in the recall phase.
     demonstrator = "partner" if phase == "recall" else "twin"
     robot = scenario.robot
-    if shard is not None and phase != "recall":
-        raise ValueError("only the recall phase is built in shards")
+    if shard is not None and phase == "association":
+        raise ValueError("the association phase is not built in shards: "
+                         "PF, STSa and AIP learn from every view at once")
+    if shard is not None and phase == "recall" and not shard.self_view:
+        raise ValueError("a recall shard has the self view (F5 imitates)")
+    self_view = shard is None or shard.self_view
     perspectives = [p for p in scenario.perspectives
                     if (p.trained or phase == "recall")
                     and (shard is None or p.name in shard.views)]
@@ -201,7 +209,9 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         kp=robot.kp, kd=robot.kd, mirror_distance_m=robot.mirror_distance_m,
         demonstrator=demonstrator, camera=scenario.camera,
         perspectives=perspectives, urdf=robot.urdf or None,
-        moving=[p.name for p in perspectives
+        # Of the whole scenario: a moving camera's draws are its place in
+        # this list, the same in every shard.
+        moving=[p.name for p in scenario.perspectives
                 if p.trained and p.kind == "camera"]
         if scenario.viewpoint_variety.active(phase) else (),
         variety=scenario.viewpoint_variety,
@@ -244,14 +254,18 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
 
     # The foreground share first: it has every camera render ahead of the
     # areas (see ForegroundShare); moving cameras come after the views.
-    views = list(scene.cameras) + [f"{v}_moving"
-                                   for v in scene.moving_cameras]
+    # A shard without the self view leaves the head camera out, so it is
+    # never rendered.
+    shared = {**{v: port for v, port in scene.cameras.items()
+                 if v != "v0" or self_view},
+              **{f"{v}_moving": port
+                 for v, port in scene.moving_cameras.items()}}
     share = builder.AddNamedSystem("foreground_share", ForegroundShare(
-        views, width=scenario.camera.width, height=scenario.camera.height,
+        list(shared), width=scenario.camera.width,
+        height=scenario.camera.height,
         background_rgba=scenario.camera.background.rgba, period=period,
         stride=max(1, round(SHARE_PERIOD_S / period))))
-    for i, port in enumerate([*scene.cameras.values(),
-                              *scene.moving_cameras.values()]):
+    for i, port in enumerate(shared.values()):
         builder.Connect(port, share.get_input_port(i))
 
     # The head camera's frame is read whole (framing_zoom is for the
@@ -262,7 +276,8 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         median_filter=scenario.stsp.self_view_median_filter)
     stsp = {view: add_stsp(view, port, seen_through[view],
                            head if view == "v0" else scenario.stsp)
-            for view, port in scene.cameras.items()}
+            for view, port in scene.cameras.items()
+            if view != "v0" or self_view}
     if phase == "association":
         # Viewpoint variety: what STSa memorizes is seen by the moving
         # camera, through the view's own STSp.
@@ -300,9 +315,11 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         joints=joint_layout(robot.urdf or URDF_PATH),
         period=period, learning=phase == "babbling",
         repertoire=None if learned is None else learned.f5,
-        hold=rest_pose(robot.head_tilt_rad)))
-    builder.Connect(scene.q_sensed["observer"], f5.GetInputPort("q_sensed"))
-    if phase != "recall":
+        hold=rest_pose(robot.head_tilt_rad))) if self_view else None
+    if f5 is not None:
+        builder.Connect(scene.q_sensed["observer"],
+                        f5.GetInputPort("q_sensed"))
+    if f5 is not None and phase != "recall":
         builder.Connect(stsp["v0"].GetOutputPort("last_segment"),
                         f5.GetInputPort("segment"))
 
@@ -435,9 +452,9 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     for view, port in scene.cameras.items():
         builder.ExportOutput(port, f"camera.{view}.rgba_image")
 
-    # Add the Meshcat visualizer.
+    # Add the Meshcat visualizer (a shard's replay is the self view's).
     visualizer = None
-    if meshcat is not None:
+    if meshcat is not None and self_view:
         params = MeshcatVisualizerParams(
             publish_period=scenario.visualization.publish_period,
             delete_on_initialization_event=(
@@ -472,5 +489,5 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     diagram = builder.Build()
     diagram.set_name(f"mns_{phase}")
     return MnsDiagram(diagram, scene, schedule, phase, loggers, visualizer,
-                      stsp, f5, pf, stsa, aip)
+                      stsp, f5, pf, stsa, aip, share_columns=tuple(shared))
 

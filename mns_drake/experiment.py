@@ -24,6 +24,7 @@ import cv2
 from pydrake.common.yaml import yaml_dump_typed
 from pydrake.geometry import Meshcat
 
+from mns_drake.babbling import BabblingData, babbling_data, snapshot_times
 from mns_drake.build import BuildMnsDiagram, Learned, MnsDiagram
 from mns_drake.figures import (
     early_figure, noise_figure, significance_figure, trajectory_figure,
@@ -38,7 +39,7 @@ from mns_drake.scenario import Scenario
 from mns_drake.scoring.motor import score_association, score_f5
 from mns_drake.scoring.recall import recall_data, score_recall
 from mns_drake.scoring.segmentation import score_segmentation
-from mns_drake.scoring.truth import true_primitives
+from mns_drake.scoring.truth import true_primitives, truth_of
 from mns_drake import shards
 from mns_drake.signals import save_signals
 from mns_drake.simulation import (
@@ -61,27 +62,25 @@ def _write_diagram(mns: MnsDiagram, out_dir, name: str) -> None:
         write_atomically(out_dir / f"{name}.svg", svg)
 
 
-def _babbling_files(out_dir, mns: MnsDiagram, context, scenario, truth,
-                    times, q_sensed, f5_report, snapshots, meshcat) -> None:
+def _babbling_files(out_dir, mns: MnsDiagram, data: BabblingData, scenario,
+                    truth, times, q_sensed, f5_report) -> None:
     """The babbling phase's figures, frames, replay, diagram and truth."""
     figures = out_dir / "figures"
     true_frames = [(g.start, g.end) for g in truth]
-    for view, area in mns.stsp.items():
-        _, zeta = mns.log(context, f"stsp_{view}.significance_ratio")
-        _, smoothed = mns.log(context,
-                              f"stsp_{view}.smoothed_significance_ratio")
+    for view, channel in data.stsp.items():
+        _, zeta = data.logs[f"stsp_{view}.significance_ratio"]
+        _, smoothed = data.logs[f"stsp_{view}.smoothed_significance_ratio"]
         significance_figure(
             figures / f"significance_{view}.png", view=view,
             times=times, zeta=zeta[:, 0], smoothed=smoothed[:, 0],
             tau=scenario.stsp.tau, tau_end=scenario.stsp.tau_end,
             look_ahead=scenario.stsp.look_ahead,
             true_segments=true_frames,
-            found_segments=area.channel(
-                area.GetMyContextFromRoot(context)).segmenter_.segments_,
+            found_segments=channel.segmenter_.segments_,
             fps=scenario.camera.fps)
     vigilance_figure(figures / "f5_vigilance.png",
                      f5_report["vigilance_sweep"])
-    f5_state = mns.f5.state(mns.f5.GetMyContextFromRoot(context))
+    f5_state = data.f5
     if f5_state.learned:
         first, last, c = f5_state.learned[0]
         demo = q_sensed[first:last + 1, ARM_INDICES]
@@ -94,15 +93,15 @@ def _babbling_files(out_dir, mns: MnsDiagram, context, scenario, truth,
                   "(solid) and generated (dashed)")
 
     # Frames: every camera at the end of the first raise.
-    _, images = snapshots[0]
+    _, images = data.snapshots[0]
     for view, image in images.items():
         cv2.imwrite(str(out_dir / "frames" / f"{view}.png"),
                     cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
     cv2.imwrite(str(out_dir / "frames" / "contact_sheet.png"),
                 cv2.cvtColor(contact_sheet(images), cv2.COLOR_RGB2BGR))
 
-    write_atomically(out_dir / "recording.html",
-                     meshcat.StaticHtml().encode())
+    if data.recording is not None:
+        write_atomically(out_dir / "recording.html", data.recording.encode())
     _write_diagram(mns, out_dir, "diagram")
 
     g = scenario.ground_truth
@@ -116,20 +115,20 @@ def _babbling_files(out_dir, mns: MnsDiagram, context, scenario, truth,
                      json.dumps(segments, indent=1).encode())
 
 
-def _babbling_report(mns: MnsDiagram, context, scenario, times, q_sensed,
-                     truth) -> dict:
+def _babbling_report(data: BabblingData, schedule, scenario, times,
+                     q_sensed, truth) -> dict:
     """The report's ``babbling`` part: frames, foreground shares, and the
     commanded primitives against the sensed ones."""
-    _, desired = mns.log(context, "motor_babbling.desired_state")
-    _, share = mns.log(context, "cameras.foreground_share")
+    _, desired = data.logs["motor_babbling.desired_state"]
+    _, share = data.logs["cameras.foreground_share"]
     g = scenario.ground_truth
     commanded = joint_segments(times, desired[:, :q_sensed.shape[1]],
-                               mns.schedule,
+                               schedule,
                                speed_threshold=g.speed_threshold_rad_s,
                                min_frames=g.min_frames)
     c = scenario.camera
     return {
-        "primitives": len(mns.schedule.primitives),
+        "primitives": len(schedule.primitives),
         "frames": int(len(times)),
         "camera": {"width": c.width, "height": c.height, "fps": c.fps},
         "views": {v: {"mean_foreground_share": float(share[:, i].mean()),
@@ -145,39 +144,38 @@ def run_recall(*, scenario: Scenario, learned: Learned, class_names: dict,
                out_dir, meshcat: Meshcat | None = None,
                realtime_rate: float = 0.0, progress: bool = False,
                signals: dict | None = None, model_path=None,
-               workers: int = 1, scheduler: str | None = None,
-               plugins=()) -> dict:
+               client=None, plugins=()) -> dict:
     """The recall phase on what was learned: returns the report's recall
     parts and writes its figures, recording and diagram into ``out_dir``;
     its logged signals go into ``signals`` (phase -> ...).
 
-    With ``workers`` > 1 (or a ``scheduler``) and the model saved at
-    ``model_path``, the phase is simulated in shards on a Dask cluster
+    With a Dask ``client`` (``shards.engine``) and the model saved at
+    ``model_path``, the phase is simulated in shards, one a worker
     (``mns_drake/shards.py``: the same report but for its timing); in
     real time (watched live in Meshcat) it is one process."""
     out_dir = pathlib.Path(out_dir)
     (out_dir / "figures").mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     schedule = phase_schedule(scenario, "recall")
-    recall_shards = shards.recall_shards(scenario, workers) if (
-        workers > 1 or scheduler) and model_path is not None \
+    recall_shards = shards.recall_shards(scenario, shards.n_shards(client)) \
+        if client is not None and model_path is not None \
         and realtime_rate == 0 else []
     # One shard is the one process's diagram: no cluster for it.
     sharded = len(recall_shards) > 1
     if sharded:
-        parts = shards.run_sharded_recall(
-            model_path=model_path, scenario_yaml=yaml_dump_typed(scenario),
-            shards=recall_shards, workers=workers, scheduler=scheduler,
-            plugins=plugins)
+        parts = shards.run_shards(
+            client, "recall", scenario_yaml=yaml_dump_typed(scenario),
+            shards=recall_shards, model_path=model_path, plugins=plugins,
+            progress=progress)
         # The whole diagram, built not simulated: its cameras' order and
         # its drawing.
         mns = BuildMnsDiagram(scenario=scenario, schedule=schedule,
                               phase="recall", learned=learned)
-        data = shards.merge([p["data"] for p in parts],
-                            list(mns.scene.cameras))
+        data = shards.merge_recall([p["data"] for p in parts],
+                                   list(mns.scene.cameras))
         logged = shards.merge_signals(
             [p["signals"] for p in parts], list(mns.loggers),
-            [p["data"].views for p in parts], data.views)
+            [p["share_columns"] for p in parts], list(mns.share_columns))
         recording = parts[0]["recording"]
     else:
         if meshcat is not None:
@@ -196,6 +194,8 @@ def run_recall(*, scenario: Scenario, learned: Learned, class_names: dict,
     result["recall_wall_s"] = time.perf_counter() - t0
     result["recall_sim_s"] = schedule.end_time
     result["recall_shards"] = len(recall_shards) if sharded else 1
+    result["recall_shard_wall_s"] = [p["wall_s"] for p in parts] \
+        if sharded else [result["recall_wall_s"]]
     noise_figure(out_dir / "figures" / "recall_noise.png", result["noise"])
     early_figure(out_dir / "figures" / "early_recognition.png",
                  result["early_recognition"]["fractions"])
@@ -258,12 +258,13 @@ def recall_only(*, model_path, scenario: Scenario, out_dir,
     learned, names, _ = load_learned(model_path)
     scenario = recall_scenario(scenario, learned)
     signals = {}
-    result = run_recall(scenario=scenario, learned=learned,
-                        class_names=names, out_dir=out_dir, meshcat=meshcat,
-                        realtime_rate=realtime_rate, progress=progress,
-                        signals=signals, model_path=model_path,
-                        workers=workers, scheduler=scheduler,
-                        plugins=plugins)
+    with shards.engine(workers=workers, scheduler=scheduler) as client:
+        result = run_recall(scenario=scenario, learned=learned,
+                            class_names=names, out_dir=out_dir,
+                            meshcat=meshcat, realtime_rate=realtime_rate,
+                            progress=progress, signals=signals,
+                            model_path=model_path, client=client,
+                            plugins=plugins)
     save_signals(out_dir / "signals.npz", signals, scenario.camera.fps)
     return write_report(out_dir, scenario, {
         "model": str(model_path),
@@ -271,8 +272,38 @@ def recall_only(*, model_path, scenario: Scenario, out_dir,
                    "sim_s": result.pop("recall_sim_s"),
                    "learning_wall_s": 0.0,
                    "recall_wall_s": result.pop("recall_wall_s"),
-                   "recall_shards": result.pop("recall_shards")},
+                   "recall_shards": result.pop("recall_shards"),
+                   "recall_shard_wall_s": result.pop("recall_shard_wall_s")},
         **result})
+
+
+def run_babbling(*, scenario: Scenario, meshcat: Meshcat | None = None,
+                 realtime_rate: float = 0.0, progress: bool = False,
+                 client=None, plugins=()) -> tuple:
+    """Babbling before the mirror: STSp and F5 learn. Returns (the phase's
+    diagram, its ``BabblingData``, each shard's wall s). With a Dask
+    ``client`` (and not in real time) the cameras are split into shards,
+    one a worker (``shards.babbling_shards``); the diagram is then the
+    whole one, built, not simulated."""
+    schedule = phase_schedule(scenario, "babbling")
+    parts = shards.babbling_shards(scenario, shards.n_shards(client)) \
+        if client is not None and realtime_rate == 0 else []
+    if len(parts) > 1:
+        results = shards.run_shards(
+            client, "babbling", scenario_yaml=yaml_dump_typed(scenario),
+            shards=parts, plugins=plugins, progress=progress)
+        mns = BuildMnsDiagram(scenario=scenario, schedule=schedule,
+                              phase="babbling")
+        return mns, shards.merge_babbling(
+            [r["data"] for r in results], mns), [r["wall_s"] for r in results]
+    t0 = time.perf_counter()
+    mns = BuildMnsDiagram(scenario=scenario, schedule=schedule,
+                          phase="babbling", meshcat=meshcat)
+    context, snapshots = simulate(
+        mns, snapshot_times=snapshot_times(schedule),
+        realtime_rate=realtime_rate, progress=progress)
+    return (mns, babbling_data(mns, context, snapshots, meshcat),
+            [time.perf_counter() - t0])
 
 
 def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
@@ -289,8 +320,9 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
     contact sheet), ``recording.html`` (the Meshcat replay of babbling;
     ``recording_recall.html`` of recall) and ``diagram.dot`` (and
     ``diagram.svg`` where Graphviz is installed; ``diagram_recall.*`` for
-    the recall phase). With ``workers`` > 1 (or a ``scheduler``) the
-    recall phase is sharded (``run_recall``); ``plugins`` are the modules
+    the recall phase). With ``workers`` > 1 (or a ``scheduler``) babbling
+    and recall are sharded over a Dask cluster (``shards.py``; the report
+    is the one process's but for its timing); ``plugins`` are the modules
     its workers import. Returns the report.
     """
     preflight(scenario)
@@ -298,27 +330,30 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
     for folder in ("frames", "figures"):
         (out_dir / folder).mkdir(exist_ok=True)
     t_start = time.perf_counter()
+    with shards.engine(workers=workers, scheduler=scheduler) as client:
+        return _run(scenario, out_dir, meshcat=meshcat or make_meshcat(),
+                    realtime_rate=realtime_rate, progress=progress,
+                    client=client, plugins=plugins, t_start=t_start)
 
+
+def _run(scenario, out_dir, *, meshcat, realtime_rate, progress, client,
+         plugins, t_start) -> dict:
     # Babbling before the mirror: STSp and F5 learn.
-    schedule = phase_schedule(scenario, "babbling")
-    meshcat = meshcat or make_meshcat()
-    mns = BuildMnsDiagram(scenario=scenario, schedule=schedule,
-                          phase="babbling", meshcat=meshcat)
-    context, snapshots = simulate(
-        mns, snapshot_times=[schedule.primitives[0].t1 + 0.1],
-        realtime_rate=realtime_rate, progress=progress)
+    mns, babbled, babbling_walls = run_babbling(
+        scenario=scenario, meshcat=meshcat, realtime_rate=realtime_rate,
+        progress=progress, client=client, plugins=plugins)
+    schedule = mns.schedule
     babbling_wall_s = time.perf_counter() - t_start
-    times, q_sensed, truth = true_primitives(mns, context, scenario,
-                                             "observer")
-    segmentation = score_segmentation(mns, context, truth,
+    times, q_sensed, truth = truth_of(babbled.logs["observer.q_sensed"],
+                                      schedule, scenario, "observer")
+    segmentation = score_segmentation(babbled.stsp, truth,
                                       measure_visibility(scenario))
-    f5_report = score_f5(mns, context, truth, q_sensed, scenario)
-    _babbling_files(out_dir, mns, context, scenario, truth, times, q_sensed,
-                    f5_report, snapshots, meshcat)
-    f5_state = mns.f5.state(mns.f5.GetMyContextFromRoot(context))
+    f5_report = score_f5(babbled.f5, truth, q_sensed, scenario)
+    _babbling_files(out_dir, mns, babbled, scenario, truth, times, q_sensed,
+                    f5_report)
 
     # The association phase: STSp and F5 frozen, PF, STSa and AIP learn.
-    learned = mns.learned(context)
+    learned = Learned(stsp=babbled.stsp, f5=babbled.f5.repertoire)
     t_association = time.perf_counter()
     association = BuildMnsDiagram(
         scenario=scenario, schedule=phase_schedule(scenario, "association"),
@@ -328,22 +363,21 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
                                   stsp=learned.stsp)
     association_report = score_association(association, a_context)
     association_wall_s = time.perf_counter() - t_association
-    signals = {"babbling": _phase_signals(mns, context, truth),
+    signals = {"babbling": (babbled.logs, [(g.start, g.end) for g in truth]),
                "association": _phase_signals(
                    association, a_context, true_primitives(
                        association, a_context, scenario, "observer")[2])}
     learning_wall_s = time.perf_counter() - t_start
     names = {int(c): n for c, n in f5_report["class_names"].items()
              if n is not None}
-    _save(out_dir, scenario, learned, names, f5_state.learned)
+    _save(out_dir, scenario, learned, names, babbled.f5.learned)
 
     # Recall: a partner performs, every view recalls, the observer imitates.
     recall = run_recall(scenario=scenario, learned=learned,
                         class_names=names, out_dir=out_dir, meshcat=meshcat,
                         realtime_rate=realtime_rate, progress=progress,
                         signals=signals, model_path=out_dir / "model.npz",
-                        workers=workers, scheduler=scheduler,
-                        plugins=plugins)
+                        client=client, plugins=plugins)
     save_signals(out_dir / "signals.npz", signals, scenario.camera.fps)
 
     return write_report(out_dir, scenario, {
@@ -353,18 +387,20 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
                    "learning_wall_s": learning_wall_s,
                    "babbling_wall_s": babbling_wall_s,
                    "babbling_sim_s": schedule.end_time,
+                   "babbling_shards": len(babbling_walls),
+                   "babbling_shard_wall_s": babbling_walls,
                    "association_wall_s": association_wall_s,
                    "recall_wall_s": recall.pop("recall_wall_s"),
-                   "recall_shards": recall.pop("recall_shards")},
-        "babbling": _babbling_report(mns, context, scenario, times,
+                   "recall_shards": recall.pop("recall_shards"),
+                   "recall_shard_wall_s": recall.pop("recall_shard_wall_s")},
+        "babbling": _babbling_report(babbled, schedule, scenario, times,
                                      q_sensed, truth),
         "segmentation": segmentation,
         "f5": f5_report,
         "association": association_report,
         **recall,
         "rejected_inputs": {
-            "camera_frames": {
-                view: area.channel(area.GetMyContextFromRoot(context))
-                .rejected_frames_ for view, area in mns.stsp.items()},
-            "joint_frames": f5_state.rejected_frames},
+            "camera_frames": {view: channel.rejected_frames_
+                              for view, channel in babbled.stsp.items()},
+            "joint_frames": babbled.f5.rejected_frames},
     })

@@ -1,28 +1,41 @@
-"""The recall phase split over worker processes, on the Dask engine of
-the sweeps (``sweeps/cluster.py``).
+"""A run's phases split over worker processes, on the Dask engine of the
+sweeps (``sweeps/cluster.py``).
 
-Given the saved model, the views and noisy streams of the recall phase do
-not depend on each other: a view's STSp, its STSa stream and AIP's answer
-read nothing of another view's. So each worker simulates a shard
-(``build.RecallShard``): the recall diagram with the same plant and
-partner, the self view with its STSp, PF and F5 (F5's imitation moves the
-observer, whom other cameras may see, so every shard has it), and a share
-of the other perspectives and noisy streams (``recall_shards``).
-Rendering and every area are deterministic functions of the plant's
-state and their inputs, so the merged ``RecallData`` and signals are
-those of the single process and so is the report, but for its timing
-(``tests/test_shards.py``). The first shard records the Meshcat replay.
+Babbling: the observer's babbling depends on nothing learned, and a view's
+STSp reads only its own cameras. So each worker simulates a shard
+(``build.Shard``) of the same plant and schedule with a share of the
+trained perspectives (their fixed and moving cameras and STSp channels);
+the first also has the self view's STSp and F5 (which learns from its
+segments). The learned channels, F5 and the logs are put together into
+one ``babbling.BabblingData`` (``merge_babbling``).
+
+Recall: given the saved model, the views and noisy streams do not depend
+on each other: a view's STSp, its STSa stream and AIP's answer read
+nothing of another view's. Each shard is the recall diagram with the same
+plant and partner, the self view with its STSp, PF and F5 (F5's imitation
+moves the observer, whom other cameras may see, so every shard has it),
+and a share of the other perspectives and noisy streams
+(``recall_shards``).
+
+Rendering and every area are deterministic functions of the plant's state
+and their inputs, so the merged data and signals are those of the single
+process and so is the report, but for its timing (``tests/test_shards.py``,
+``tests/test_run.py``). The association phase is one process: PF, STSa
+and AIP learn from every view at once. The first shard of a phase records
+the Meshcat replay.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import time
 import traceback
 
 import numpy as np
 
-from mns_drake.build import RecallShard
+from mns_drake.babbling import BabblingData
+from mns_drake.build import Shard
 from mns_drake.scoring.recall import RecallData
 
 
@@ -31,34 +44,64 @@ from mns_drake.scoring.recall import RecallData
 # stream, 22 s a denoised one, whose switching median dominates; every
 # shard also pays 34 s for the plant, the partner and the self view).
 COST = {"view": 1.0, "noise": 0.5, "denoised": 3.0}
+# The same of babbling, in fixed perspectives: one with a moving camera
+# renders twice and learns a second, larger dictionary; the self view
+# (with F5) is always the first shard's.
+BABBLING_COST = {"view": 1.0, "moving": 3.0, "self_view": 1.5}
 
 
-def recall_shards(scenario, n: int) -> list[RecallShard]:
-    """``n`` shards (fewer if there is less to share) of the recall phase
-    of ``scenario``: its perspectives and noisy streams, the costliest
-    first, each to the shard that costs least so far (``COST``)."""
-    units = [(COST["view"], "view", p.name) for p in scenario.perspectives]
-    for name, (density, median) in scenario.noise_streams().items():
-        cost = COST["denoised"] if median and density > 0 else COST["noise"]
-        units.append((cost, "noise", name))
-    n = max(1, min(n, len(units)))
-    shares = [{"cost": 0.0, "view": [], "noise": []} for _ in range(n)]
+def _deal(units, n: int, first: float = 0.0) -> list[dict]:
+    """Units (cost, kind, name) dealt over ``n`` shares, the costliest
+    first, each to the share that costs least so far; the first share
+    starts at ``first``."""
+    shares = [{"cost": first if i == 0 else 0.0, "view": [], "noise": []}
+              for i in range(n)]
     for cost, kind, name in sorted(units, key=lambda u: -u[0]):
         share = min(shares, key=lambda s: s["cost"])
         share["cost"] += cost
         share[kind].append(name)
     order = {name: i for i, (_, _, name) in enumerate(units)}
-    return [RecallShard(views=tuple(sorted(s["view"], key=order.get)),
-                        noise=tuple(sorted(s["noise"], key=order.get)))
-            for s in shares]
+    for share in shares:
+        for kind in ("view", "noise"):
+            share[kind] = tuple(sorted(share[kind], key=order.get))
+    return shares
 
 
-def simulate_shard(model_path: str, scenario_yaml: str, shard: RecallShard,
-                   plugins=(), record: bool = False) -> dict:
-    """Simulates one shard of the recall phase (on a worker, after
-    importing ``plugins``): its ``RecallData``, logged signals and, with
+def recall_shards(scenario, n: int) -> list[Shard]:
+    """``n`` shards (fewer if there is less to share) of the recall phase
+    of ``scenario``: its perspectives and noisy streams (``COST``)."""
+    units = [(COST["view"], "view", p.name) for p in scenario.perspectives]
+    for name, (density, median) in scenario.noise_streams().items():
+        cost = COST["denoised"] if median and density > 0 else COST["noise"]
+        units.append((cost, "noise", name))
+    return [Shard(views=s["view"], noise=s["noise"])
+            for s in _deal(units, max(1, min(n, len(units))))]
+
+
+def babbling_shards(scenario, n: int) -> list[Shard]:
+    """``n`` shards (fewer if there is less to share) of the babbling
+    phase of ``scenario``: its trained perspectives; the first has the
+    self view (``BABBLING_COST``)."""
+    moving = scenario.viewpoint_variety.active("babbling")
+    units = [(BABBLING_COST["moving" if moving and p.kind == "camera"
+                            else "view"], "view", p.name)
+             for p in scenario.perspectives if p.trained]
+    # The self view is a share's worth too: one view, two shards.
+    shares = _deal(units, max(1, min(n, len(units) + 1)),
+                   first=BABBLING_COST["self_view"])
+    return [Shard(views=s["view"], self_view=i == 0)
+            for i, s in enumerate(shares)]
+
+
+def simulate_shard(phase: str, scenario_yaml: str, shard: Shard, *,
+                   model_path: str | None = None, plugins=(),
+                   record: bool = False) -> dict:
+    """Simulates one shard of ``phase`` (on a worker, after importing
+    ``plugins``; the recall phase on the model at ``model_path``): its
+    ``BabblingData`` or ``RecallData`` and logged signals and, with
     ``record``, the Meshcat replay; or the one-line error it failed
     with."""
+    from mns_drake.babbling import babbling_data, snapshot_times
     from mns_drake.blocks import load_plugins
     from mns_drake.build import BuildMnsDiagram
     from mns_drake.experiment import load_learned, recall_scenario
@@ -69,18 +112,27 @@ def simulate_shard(model_path: str, scenario_yaml: str, shard: RecallShard,
     t0 = time.perf_counter()
     try:
         load_plugins(plugins)
-        learned, _, _ = load_learned(model_path)
-        scenario = recall_scenario(load_scenario(
-            extra=[("the run's scenario", scenario_yaml)]), learned)
+        scenario = load_scenario(extra=[("the run's scenario",
+                                         scenario_yaml)])
+        learned = None
+        if phase == "recall":
+            learned, _, _ = load_learned(model_path)
+            scenario = recall_scenario(scenario, learned)
         meshcat = make_meshcat() if record else None
-        mns = BuildMnsDiagram(scenario=scenario,
-                              schedule=phase_schedule(scenario, "recall"),
-                              phase="recall", learned=learned,
+        schedule = phase_schedule(scenario, phase)
+        mns = BuildMnsDiagram(scenario=scenario, schedule=schedule,
+                              phase=phase, learned=learned,
                               meshcat=meshcat, shard=shard)
+        if phase == "babbling":
+            context, snapshots = simulate(
+                mns, snapshot_times=snapshot_times(schedule))
+            return {"ok": True, "wall_s": time.perf_counter() - t0,
+                    "data": babbling_data(mns, context, snapshots, meshcat)}
         context, _ = simulate(mns)
         return {"ok": True, "data": recall_data(mns, context, scenario),
                 "signals": {name: mns.log(context, name)
                             for name in mns.loggers},
+                "share_columns": list(mns.share_columns),
                 "recording": meshcat.StaticHtml() if record else None,
                 "wall_s": time.perf_counter() - t0}
     except Exception as e:          # noqa: BLE001 - reported, not raised
@@ -89,7 +141,7 @@ def simulate_shard(model_path: str, scenario_yaml: str, shard: RecallShard,
                 "traceback": traceback.format_exc()}
 
 
-def merge(parts: list[RecallData], views: list) -> RecallData:
+def merge_recall(parts: list[RecallData], views: list) -> RecallData:
     """One ``RecallData`` from the shards' (in shard order), its views in
     the order ``views`` (the single process's cameras)."""
     first = parts[0]
@@ -109,47 +161,101 @@ def merge(parts: list[RecallData], views: list) -> RecallData:
         segments=union("segments"))
 
 
-def merge_signals(parts: list[dict], names: list, part_views: list,
-                  views: list) -> dict:
-    """Signal name -> (t, x) of every shard (the self view's, which every
-    shard logs alike, from the first), in the order ``names`` (the single
-    process's loggers). The foreground share has a column per camera of
-    its shard (``part_views``): its columns are put together in the order
-    ``views``."""
+def merge_signals(parts: list[dict], names: list, part_columns: list,
+                  columns: list) -> dict:
+    """Signal name -> (t, x) of every shard (the plant's and the self
+    view's, which shards log alike, from the first that has them), in the
+    order ``names`` (the single process's loggers). The foreground share
+    has a column per camera of its shard (``part_columns``): they are put
+    together in the order ``columns``."""
     merged = {}
     for part in parts:
         for name, value in part.items():
             merged.setdefault(name, value)
     share = "cameras.foreground_share"
     if share in merged:
-        columns = {}
-        for part, cameras in zip(parts, part_views):
+        by_camera = {}
+        for part, cameras in zip(parts, part_columns):
             t, x = part[share]
-            for i, view in enumerate(cameras):
-                columns.setdefault(view, x[:, i])
+            for i, camera in enumerate(cameras):
+                by_camera.setdefault(camera, x[:, i])
         merged[share] = (merged[share][0],
-                         np.column_stack([columns[v] for v in views]))
+                         np.column_stack([by_camera[c] for c in columns]))
     return {name: merged[name] for name in names}
 
 
-def run_sharded_recall(*, model_path, scenario_yaml: str, shards,
-                       workers: int | None = None,
-                       scheduler: str | None = None, plugins=()):
-    """Simulates ``shards`` on a local cluster of ``workers`` (or on
-    ``scheduler``); returns their results in shard order. Raises
-    ``RuntimeError`` with a shard's error if one fails."""
-    from mns_drake.sweeps.cluster import dask_client, map_tasks
+def merge_babbling(parts: list[BabblingData], mns) -> BabblingData:
+    """One ``BabblingData`` from the shards' (the first has the self
+    view), in the order of ``mns``, the whole babbling diagram (built, not
+    simulated): its views, loggers and foreground share columns."""
+    stsp = {}
+    for part in parts:
+        stsp.update(part.stsp)
+    snapshots = []
+    for k, (t, _) in enumerate(parts[0].snapshots):
+        images = {}
+        for part in parts:
+            for view, image in part.snapshots[k][1].items():
+                images.setdefault(view, image)
+        snapshots.append((t, {v: images[v] for v in mns.scene.cameras}))
+    return BabblingData(
+        stsp={v: stsp[v] for v in mns.stsp}, f5=parts[0].f5,
+        logs=merge_signals([p.logs for p in parts], list(mns.loggers),
+                           [p.share_columns for p in parts],
+                           list(mns.share_columns)),
+        snapshots=snapshots, share_columns=list(mns.share_columns),
+        recording=parts[0].recording)
+
+
+@contextlib.contextmanager
+def engine(*, workers: int = 1, scheduler: str | None = None):
+    """The Dask client a run's shards go to (``workers`` local processes,
+    or the cluster at ``scheduler``), or None with one worker and no
+    scheduler: then each phase is the one process's diagram."""
+    if workers <= 1 and not scheduler:
+        yield None
+        return
+    from mns_drake.sweeps.cluster import dask_client
+    with dask_client(workers=workers, scheduler=scheduler) as client:
+        yield client
+
+
+def n_shards(client) -> int:
+    """How many shards a phase is cut into on ``client``: one a worker."""
+    return max(1, len(client.scheduler_info()["workers"]))
+
+
+def run_shards(client, phase: str, *, scenario_yaml: str, shards,
+               model_path=None, plugins=(), progress: bool = False
+               ) -> list[dict]:
+    """Simulates ``shards`` of ``phase`` on ``client``; returns their
+    results in shard order (with ``progress``, a bar on stderr counts the
+    shards done). Raises ``RuntimeError`` with a shard's error if one
+    fails."""
+    import tqdm
+
+    from mns_drake.sweeps.cluster import map_tasks
     from mns_drake.sweeps.runs import plugin_paths
 
     plugins = plugin_paths(plugins)
+    model_path = None if model_path is None else str(model_path)
+    jobs = [(phase, scenario_yaml, shard, model_path, plugins, i == 0)
+            for i, shard in enumerate(shards)]
     results = [None] * len(shards)
-    with dask_client(workers=workers, scheduler=scheduler) as client:
-        jobs = [(str(model_path), scenario_yaml, shard, plugins, i == 0)
-                for i, shard in enumerate(shards)]
-        for i, result in map_tasks(client, simulate_shard, jobs,
-                                   key_prefix="recall-shard"):
+    with tqdm.tqdm(total=len(shards), desc=phase, disable=not progress,
+                   leave=False, bar_format="{desc}: {n}/{total} shards "
+                   "done |{bar}|") as bar:
+        for i, result in map_tasks(client, _simulate_job, jobs,
+                                   key_prefix=f"{phase}-shard"):
             if not result["ok"]:
-                raise RuntimeError(f"recall shard {i} failed: "
+                raise RuntimeError(f"{phase} shard {i} failed: "
                                    f"{result['error']}")
             results[i] = result
+            bar.update(1)
     return results
+
+
+def _simulate_job(phase, scenario_yaml, shard, model_path, plugins, record):
+    # map_tasks passes positional arguments only.
+    return simulate_shard(phase, scenario_yaml, shard, model_path=model_path,
+                          plugins=plugins, record=record)

@@ -1,14 +1,21 @@
-"""The recall phase in shards: how it is dealt, and what a shard builds.
-(That a sharded run reports what one process does is in test_run.py:
+"""Babbling and recall in shards: how they are dealt, what a shard
+builds, and that a sharded babbling learns and logs what one process does.
+(That a sharded recall reports what one process does is in test_run.py:
 its quick run is sharded over two workers, its recall command is not.)"""
 
+import os
 import pathlib
 import unittest
 
-from mns_drake.build import BuildMnsDiagram, RecallShard, untrained
+import dask
+import numpy as np
+
+from mns_drake import experiment, shards
+from mns_drake.build import BuildMnsDiagram, Shard, untrained
 from mns_drake.scenario import Scenario, load_scenario
-from mns_drake.shards import COST, recall_shards
+from mns_drake.shards import COST, babbling_shards, recall_shards
 from mns_drake.simulation import phase_schedule
+from mns_drake.sweeps.cluster import dask_client
 
 TINY = pathlib.Path(__file__).parent / "sweeps" / "tiny.yaml"
 
@@ -39,7 +46,7 @@ class TestRecallShards(unittest.TestCase):
         scenario = load_scenario([str(TINY)], overrides=(
             "{recall: {salt_pepper: [0.0, 0.2]}}"))
         learned = untrained(scenario)
-        shard = RecallShard(views=(), noise=("v0_sp20_median3",))
+        shard = Shard(views=(), noise=("v0_sp20_median3",))
         mns = BuildMnsDiagram(scenario=scenario, phase="recall",
                               learned=learned, shard=shard,
                               schedule=phase_schedule(scenario, "recall"))
@@ -50,10 +57,106 @@ class TestRecallShards(unittest.TestCase):
         self.assertIn("recall_v0_sp20_median3_clean_cut",
                       [mns.pf.get_output_port(i).get_name()
                        for i in range(mns.pf.num_output_ports())])
-        with self.assertRaisesRegex(ValueError, "recall phase"):
-            BuildMnsDiagram(scenario=scenario, phase="babbling",
-                            shard=shard,
-                            schedule=phase_schedule(scenario, "babbling"))
+        with self.assertRaisesRegex(ValueError, "self view"):
+            BuildMnsDiagram(scenario=scenario, phase="recall",
+                            learned=learned, shard=Shard(self_view=False),
+                            schedule=phase_schedule(scenario, "recall"))
+        with self.assertRaisesRegex(ValueError, "association phase"):
+            BuildMnsDiagram(scenario=scenario, phase="association",
+                            learned=learned, shard=shard,
+                            schedule=phase_schedule(scenario,
+                                                    "association"))
+
+
+# Two perspectives with moving cameras: in two shards the self view and
+# v2 are one, v1 the other (v2 is the second camera to move).
+TWO_VIEWS = ("{perspectives: [{name: v1, azimuth_deg: 90.0}, "
+             "{name: v2, azimuth_deg: 180.0}], "
+             "viewpoint_variety: {azimuth_deg: 15.0, elevation_deg: 5.0}}")
+
+
+class TestBabblingShards(unittest.TestCase):
+    def test_every_trained_view_once_the_self_view_first(self):
+        scenario = Scenario()
+        trained = [p.name for p in scenario.perspectives if p.trained]
+        for n in (1, 2, 3):
+            parts = babbling_shards(scenario, n)
+            self.assertEqual(len(parts), n)
+            self.assertEqual(sorted(v for s in parts for v in s.views),
+                             sorted(trained))
+            self.assertEqual([s.self_view for s in parts],
+                             [True] + [False] * (n - 1))
+        # One shard a view, and one for the self view, at most.
+        self.assertEqual(len(babbling_shards(scenario, 100)),
+                         len(trained) + 1)
+
+    def test_a_shard_without_the_self_view(self):
+        scenario = load_scenario([str(TINY)], overrides=TWO_VIEWS)
+        schedule = phase_schedule(scenario, "babbling")
+        whole = BuildMnsDiagram(scenario=scenario, schedule=schedule)
+        first, other = babbling_shards(scenario, 2)
+        self.assertEqual((first.views, other.views), (("v2",), ("v1",)))
+        mns = BuildMnsDiagram(scenario=scenario, schedule=schedule,
+                              shard=other)
+        self.assertIsNone(mns.f5)
+        self.assertEqual(list(mns.stsp), ["v1"])
+        # The head camera is never rendered there.
+        self.assertEqual(mns.share_columns, ("v1", "v1_moving"))
+        self.assertEqual(whole.share_columns,
+                         ("v0", "v1", "v2", "v1_moving", "v2_moving"))
+        # v2 moves as it does in the whole diagram, though it is the only
+        # camera that moves in its shard.
+        mine = BuildMnsDiagram(scenario=scenario, schedule=schedule,
+                               shard=first)
+        viewpoints = [m.diagram.GetSubsystemByName("moving_viewpoints")
+                      for m in (whole, mine)]
+        for frame in (1, 7, 300):
+            np.testing.assert_array_equal(
+                viewpoints[0].pose(1, frame).GetAsMatrix4(),
+                viewpoints[1].pose(0, frame).GetAsMatrix4())
+
+    def test_sharded_babbling_learns_what_one_process_does(self):
+        scenario = load_scenario([str(TINY)], overrides=TWO_VIEWS)
+        _, one, walls_one = experiment.run_babbling(scenario=scenario)
+        with shards.engine(workers=2) as client:
+            mns, many, walls = experiment.run_babbling(scenario=scenario,
+                                                       client=client)
+        self.assertEqual((len(walls_one), len(walls)), (1, 2))
+        self.assertEqual(list(many.stsp), ["v0", "v1", "v2"])
+        self.assertEqual(list(many.logs), list(one.logs))
+        for name, (t, x) in one.logs.items():
+            np.testing.assert_array_equal(many.logs[name][0], t, err_msg=name)
+            np.testing.assert_array_equal(many.logs[name][1], x, err_msg=name)
+        for view, channel in one.stsp.items():
+            other = many.stsp[view]
+            self.assertEqual(other.segmenter_.segments_,
+                             channel.segmenter_.segments_, view)
+            np.testing.assert_array_equal(other.model.W_, channel.model.W_)
+            if channel.tolerant_model is not None:
+                np.testing.assert_array_equal(other.tolerant_model.W_,
+                                              channel.tolerant_model.W_)
+        self.assertTrue(len(one.f5.learned) > 0)
+        self.assertEqual(many.f5.learned, one.f5.learned)
+        for (t1, a), (t2, b) in zip(one.snapshots, many.snapshots):
+            self.assertEqual(list(a), list(b))
+            for view in a:
+                np.testing.assert_array_equal(a[view], b[view])
+        self.assertIn("<html", many.recording.lower())
+
+
+def _worker_settings():
+    return (os.environ.get("MALLOC_TRIM_THRESHOLD_"),
+            os.environ.get("OMP_NUM_THREADS"),
+            dask.config.get("distributed.worker.profile.enabled"))
+
+
+class TestLocalCluster(unittest.TestCase):
+    def test_workers_neither_profile_nor_trim_the_heap(self):
+        # Either cost a recall shard half its time again (measured:
+        # 86 -> 130 s), so the shards must not have them.
+        with dask_client(workers=1) as client:
+            settings = list(client.run(_worker_settings).values())
+        self.assertEqual(settings, [(None, "1", False)])
 
 
 if __name__ == "__main__":

@@ -128,20 +128,24 @@ class MovingViewpoints(LeafSystem):
     from these frames become invariant to it (slow feature analysis keeps
     what changes slowly); poses that changed only between primitives would
     be the slowest thing in the input, and what the features encode. Draws
-    come from ``seed`` and the frame number, so a run is repeatable.
+    come from ``seed``, the frame number and the perspective's ``draws``
+    index (default: its place in ``perspectives``), so a run is
+    repeatable and a shard with some of the cameras moves them alike.
 
     A geometry source of ``scene_graph``: a frame per camera, which the
     camera's ``RgbdSensor`` is mounted on; output ``geometry_pose``.
     """
 
     def __init__(self, scene_graph: SceneGraph, perspectives, *, target,
-                 variety, period: float, seed):
+                 variety, period: float, seed, draws=None):
         super().__init__()
         self._source = scene_graph.RegisterSource("moving_viewpoints")
         self.frames = {p.name: scene_graph.RegisterFrame(
             self._source, GeometryFrame(f"viewpoint_{p.name}"))
             for p in perspectives}
         self._perspectives = list(perspectives)
+        self._draws = list(range(len(self._perspectives))) if draws is None \
+            else list(draws)
         self._target = np.asarray(target, float)
         self._variety = variety
         self._period = period
@@ -156,7 +160,7 @@ class MovingViewpoints(LeafSystem):
         """X_WC of perspective ``k`` at camera frame ``frame``."""
         p, v = self._perspectives[k], self._variety
         u = np.zeros(4) if frame == 0 else np.random.default_rng(
-            [*self._seed, k, frame]).uniform(-1.0, 1.0, 4)
+            [*self._seed, self._draws[k], frame]).uniform(-1.0, 1.0, 4)
         lo, hi = v.distance_scale
         scale = lo + (hi - lo) * (u[2] + 1) / 2
         return perspective_pose(
@@ -271,7 +275,8 @@ def add_cameras(builder, plant, scene_graph, camera, perspectives, *,
         viewpoints = builder.AddNamedSystem("moving_viewpoints",
                                             MovingViewpoints(
             scene_graph, movers, target=target, variety=variety,
-            period=1.0 / camera.fps, seed=seed))
+            period=1.0 / camera.fps, seed=seed,
+            draws=[list(moving).index(p.name) for p in movers]))
         builder.Connect(viewpoints.get_output_port(),
                         scene_graph.get_source_pose_port(
                             viewpoints.source_id()))

@@ -75,15 +75,19 @@ def ensure_display() -> str:
 def make_render_engine(renderer_class: str, background_rgb):
     """A new render engine of ``renderer_class`` (see ``RENDERERS``)
     clearing to ``background_rgb`` (0-1)."""
+    if renderer_class not in RENDERERS:
+        raise ValueError(f"camera.renderer_class must be one of "
+                         f"{RENDERERS}, not {renderer_class!r}")
+    # llvmpipe's worker threads cost more than they save at these image
+    # sizes, and they take the core a second worker process would use
+    # (measured, the default scenario's cameras at 320 x 240: GL 0.87 ->
+    # 0.93 real time and 22.4 -> 17.5 CPU seconds for 10 simulated; VTK
+    # 0.93 -> 1.37 real time at 160 x 120). Mesa reads it when the engine
+    # makes its context, so it is set before.
+    os.environ.setdefault("LP_NUM_THREADS", "0")
     if renderer_class == "RenderEngineGl":
         ensure_display()
         return MakeRenderEngineGl(RenderEngineGlParams(
             default_clear_color=Rgba(*background_rgb, 1.0)))
-    if renderer_class == "RenderEngineVtk":
-        # llvmpipe's worker threads cost more than they save at these
-        # image sizes (measured: 0.93 -> 1.37 real time at 160 x 120).
-        os.environ.setdefault("LP_NUM_THREADS", "0")
-        return MakeRenderEngineVtk(RenderEngineVtkParams(
+    return MakeRenderEngineVtk(RenderEngineVtkParams(
             default_clear_color=list(background_rgb)))
-    raise ValueError(f"camera.renderer_class must be one of {RENDERERS}, "
-                     f"not {renderer_class!r}")

@@ -185,7 +185,9 @@ def AddMirrorScene(builder: DiagramBuilder, *, plant_config:
     did while it performed that action. ``perspectives`` are
     ``scenario.Perspective`` records; each named in ``moving`` also has a
     camera whose pose changes every frame within ``variety``
-    (``MovingViewpoints``, drawn from ``seed``), in ``moving_cameras``.
+    (``MovingViewpoints``, drawn from ``seed`` and its place in
+    ``moving``, which may name perspectives of other shards), in
+    ``moving_cameras``.
     """
     if demonstrator not in ("twin", "partner"):
         raise ValueError(f"demonstrator must be 'twin' or 'partner', "

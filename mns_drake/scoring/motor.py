@@ -7,17 +7,17 @@ import dataclasses
 
 import numpy as np
 
-from mns_drake.areas.f5 import make_repertoire
+from mns_drake.areas.f5 import F5State, make_repertoire
 from mns_drake.build import MnsDiagram
 from mns_drake.robot.darwin_op import ARM_INDICES
 from mns_drake.scoring.metrics import aligned_rms
 from mns_drake.scoring.truth import mean, true_label
 
 
-def score_f5(mns: MnsDiagram, context, truth, q_sensed, scenario) -> dict:
-    """F5's motor classes against the true actions, regeneration error,
-    and the compression/error sweep over vigilance (Figs 13-14)."""
-    state = mns.f5.state(mns.f5.GetMyContextFromRoot(context))
+def score_f5(state: F5State, truth, q_sensed, scenario) -> dict:
+    """F5's motor classes (its ``state`` after babbling) against the true
+    actions, regeneration error, and the compression/error sweep over
+    vigilance (Figs 13-14)."""
     repertoire = state.repertoire
     segments = [(first, last, c, true_label(first, last, truth))
                 for first, last, c in state.learned]

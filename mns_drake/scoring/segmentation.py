@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
-from mns_drake.build import MnsDiagram
 from mns_drake.scoring.metrics import segmentation_scores
 from mns_drake.scoring.truth import mean
 from mns_drake.visibility import Visibility
 
 
-def score_segmentation(mns: MnsDiagram, context, truth,
+def score_segmentation(stsp: dict, truth,
                        visibility: Visibility | None = None) -> dict:
-    """Table 1: each view's found primitives against the joint-based truth,
+    """Table 1: each view's found primitives (``stsp``: view -> its learned
+    STSp channel) against the joint-based truth,
     per view and per action, for STSp and for the raw-difference baseline.
     ``visibility``: what each camera can see (``visibility``); each view's
     accuracies are also given over what it sees (``visible_*``): a start
@@ -23,15 +23,14 @@ def score_segmentation(mns: MnsDiagram, context, truth,
     result = {"per_view": {}, "per_action": {}, "per_view_action": {},
               "hidden_actions": {view: sorted(set(hidden.get(view, ()))
                                               & set(labels))
-                                 for view in mns.stsp},
+                                 for view in stsp},
               "hidden_boundaries": {
                   view: {side: sorted(set(labels_) & set(labels))
                          for side, labels_ in boundaries[view].items()}
-                  for view in mns.stsp if view in boundaries},
+                  for view in stsp if view in boundaries},
               "baseline_raw_difference": {"per_view": {}}}
     per_action = {}
-    for view, area in mns.stsp.items():
-        channel = area.channel(area.GetMyContextFromRoot(context))
+    for view, channel in stsp.items():
         for found, table in ((channel.segmenter_.segments_, result),
                              (channel.baseline_.segments_,
                               result["baseline_raw_difference"])):

@@ -18,12 +18,19 @@ def mean(values) -> float:
 def true_primitives(mns: MnsDiagram, context, scenario, actor: str):
     """(times, q in the observer's convention, joint-based truth) of the
     robot ``actor`` that performed the phase's schedule."""
-    times, q = mns.log(context, f"{actor}.q_sensed")
+    return truth_of(mns.log(context, f"{actor}.q_sensed"), mns.schedule,
+                    scenario, actor)
+
+
+def truth_of(q_sensed_log, schedule, scenario, actor: str):
+    """``true_primitives`` of ``actor``'s logged sensed joint angles
+    (times, q) and the phase's ``schedule``."""
+    times, q = q_sensed_log
     if actor == "partner":
         # The partner moves the mirror of its command (an involution).
         q = q @ mirror_matrix().T
     g = scenario.ground_truth
-    truth = joint_segments(times, q, mns.schedule,
+    truth = joint_segments(times, q, schedule,
                            speed_threshold=g.speed_threshold_rad_s,
                            min_frames=g.min_frames)
     return times, q, truth

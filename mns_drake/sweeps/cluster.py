@@ -20,6 +20,19 @@ import dask
 # Times a task may lose its worker before the sweep gives it up.
 ALLOWED_FAILURES = 3
 
+# The local cluster's workers run one simulation each, all Python
+# callbacks and large arrays: Dask's statistical profiler (a stack sample
+# every 10 ms) and its nanny's MALLOC_TRIM_THRESHOLD_ of 64 KiB (every
+# freed frame returned to the kernel, and paged in again) cost a recall
+# shard 86 -> 130 s here; BLAS stays on one thread as Dask sets it.
+_CONFIG = {
+    "distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
+    "distributed.worker.profile.enabled": False,
+    "distributed.nanny.pre-spawn-environ": {
+        "OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1,
+        "OPENBLAS_NUM_THREADS": 1},
+}
+
 
 def _display_plugin():
     from distributed import WorkerPlugin
@@ -51,8 +64,7 @@ def dask_client(*, workers: int | None = None, scheduler: str | None = None):
     logging.getLogger("distributed").setLevel(logging.ERROR)
     warnings.filterwarnings("ignore", message="Port .* is already in use",
                             category=UserWarning)
-    with dask.config.set({"distributed.scheduler.allowed-failures":
-                          ALLOWED_FAILURES}):
+    with dask.config.set(_CONFIG):
         if scheduler:
             with Client(scheduler) as client:
                 client.register_plugin(_display_plugin(), name="display")

@@ -5,3 +5,4 @@ stsa:
   own_view_end_vigilance: 0.85
   known_view_path_vigilance: 0.0
   new_direction_end_vigilance: [0.85]
+  new_direction_path_vigilance: 0.0

@@ -108,6 +108,7 @@ stsa:
   own_view_end_vigilance: 0.95       # a trained camera's own STSp
   known_view_path_vigilance: 0.72    # ... and one framing registers (0 = off)
   new_direction_end_vigilance: [0.85, 0.75]   # a view in another direction
+  new_direction_path_vigilance: 0.65          # ... and its path (0 = off)
 recall:
   schedule:
     actions: []

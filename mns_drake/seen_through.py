@@ -67,5 +67,6 @@ def stsa_tests(scenario: Scenario, seen_through: dict) -> dict:
         elif np.allclose(direction(view), direction(seen)):
             tests[view] = ((), path)
         else:
-            tests[view] = (tuple(c.new_direction_end_vigilance), None)
+            tests[view] = (tuple(c.new_direction_end_vigilance),
+                           c.new_direction_path_vigilance or None)
     return tests

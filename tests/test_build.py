@@ -38,7 +38,7 @@ class TestFeatureViews(unittest.TestCase):
             self.assertEqual(tests[view], ((), path), view)
         # Between trained cameras (v7, v8) and higher (v9).
         for view in ("v7", "v8", "v9"):
-            self.assertEqual(tests[view], ((0.85, 0.75), None), view)
+            self.assertEqual(tests[view], ((0.85, 0.75), 0.65), view)
         before = load_scenario([pathlib.Path(__file__).parents[1] /
                                 "diagrams" / "ablation_recall_tests.yaml"])
         self.assertEqual(stsa_tests(before, feature_views(before))["v7"],

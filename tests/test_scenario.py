@@ -122,6 +122,8 @@ class TestScenario(unittest.TestCase):
                 "stsa.known_view_path_vigilance",
             "stsa: {new_direction_end_vigilance: [0.8, 0.0]}":
                 "stsa.new_direction_end_vigilance",
+            "stsa: {new_direction_path_vigilance: 1.0}":
+                "stsa.new_direction_path_vigilance",
             "log_signals: [f5]": r"log_signals\[0\]",
             "log_signals: [brain.x]": r"log_signals\[0\]",
         }

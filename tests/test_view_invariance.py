@@ -7,8 +7,9 @@ model recalled again); the open set; `mns-drake views` on the saved model.
 
 Measured on this scenario (seed 1), of 8 primitives: both levers: every
 trained view 8, 'between' (15 degrees from v1) 8, 'farther' (1.25x) 8,
-'rolled' (10 degrees) 8, 'wider' (25 degrees) 7, 'outside' 0, no wrong
-answer; without the recall tests 'wider' 4; framing alone: 'between' 0,
+'rolled' (10 degrees) 8, 'wider' (25 degrees) 6 (7 before the path test
+for a view in another direction), 'outside' 0, no wrong answer; without
+the recall tests 'wider' 4; framing alone: 'between' 0,
 'farther' 7, 'rolled' 8; neither: 0 on each view never trained, every
 failure explicit (in both, v2 7 of 8: the trained camera's stricter tests
 without view-tolerant classes behind them). Every primitive never babbled failed, but on 'wider'

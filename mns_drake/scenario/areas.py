@@ -228,10 +228,12 @@ class STSa(PF):
     # such test). A camera in another direction (a view never trained
     # between or above trained ones): its view-tolerant classes' end
     # frames tested at each of new_direction_end_vigilance in turn until
-    # a class passes. The memory's vigilance everywhere (own 0.85, path 0,
-    # new [0.85]) is the rule before these tests
-    # (diagrams/ablation_recall_tests.yaml).
+    # a class passes, and its frames on the whole at
+    # new_direction_path_vigilance (0: no such test). The memory's
+    # vigilance everywhere (own 0.85, paths 0, new [0.85]) is the rule
+    # before these tests (diagrams/ablation_recall_tests.yaml).
     own_view_end_vigilance: float = 0.95
     known_view_path_vigilance: float = 0.72
     new_direction_end_vigilance: list[float] = dataclasses.field(
         default_factory=lambda: [0.85, 0.75])
+    new_direction_path_vigilance: float = 0.65

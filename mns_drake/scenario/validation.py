@@ -188,10 +188,11 @@ def validate(s: Scenario) -> None:
              and 0 < a.own_view_end_vigilance < 1,
              "stsa.own_view_end_vigilance", a.own_view_end_vigilance,
              "(0, 1)")
-    require(finite(a.known_view_path_vigilance)
-             and 0 <= a.known_view_path_vigilance < 1,
-             "stsa.known_view_path_vigilance", a.known_view_path_vigilance,
-             "[0, 1) (0: no path test)")
+    for name in ("known_view_path_vigilance",
+                 "new_direction_path_vigilance"):
+        value = getattr(a, name)
+        require(finite(value) and 0 <= value < 1, f"stsa.{name}", value,
+                "[0, 1) (0: no path test)")
     require(all(finite(v) and 0 < v < 1
                 for v in a.new_direction_end_vigilance),
              "stsa.new_direction_end_vigilance",

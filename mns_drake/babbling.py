@@ -17,8 +17,10 @@ import dataclasses
 
 from mns_drake.areas.f5 import F5State
 
+
 @dataclasses.dataclass
 class BabblingData:
+    """What a babbling diagram (or a shard of it) learned and logged."""
     # View -> its learned STSp channel.
     stsp: dict
     # F5's state; None in a shard without the self view.

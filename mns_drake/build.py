@@ -254,10 +254,11 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
 
     # The foreground share first: it has every camera render ahead of the
     # areas (see ForegroundShare); moving cameras come after the views.
-    # A shard without the self view leaves the head camera out, so it is
-    # never rendered.
-    shared = {**{v: port for v, port in scene.cameras.items()
-                 if v != "v0" or self_view},
+    # A shard without the self view leaves the head camera out (no STSp,
+    # no foreground share), so it is never rendered.
+    seen = {v: port for v, port in scene.cameras.items()
+            if v != "v0" or self_view}
+    shared = {**seen,
               **{f"{v}_moving": port
                  for v, port in scene.moving_cameras.items()}}
     share = builder.AddNamedSystem("foreground_share", ForegroundShare(
@@ -276,8 +277,7 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         median_filter=scenario.stsp.self_view_median_filter)
     stsp = {view: add_stsp(view, port, seen_through[view],
                            head if view == "v0" else scenario.stsp)
-            for view, port in scene.cameras.items()
-            if view != "v0" or self_view}
+            for view, port in seen.items()}
     if phase == "association":
         # Viewpoint variety: what STSa memorizes is seen by the moving
         # camera, through the view's own STSp.

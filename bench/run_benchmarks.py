@@ -22,7 +22,8 @@ are noisy):
 - shards (issue #18, ``--only shards``, on ``--model`` or a model the
   scenario's run writes first): the recall phase in one process and
   sharded over ``--workers`` (default 2), one after the other (target
-  >= 1.7 for 2), the same of the babbling phase (reported); the fixed cost every shard pays (plant, partner, the self
+  >= 1.7 for 2), the same of the babbling and association phases
+  (reported); the fixed cost every shard pays (plant, partner, the self
   view, F5 and PF: a shard of no views), and from it the recall phase
   projected on N workers, fixed + (one process - fixed) / N. With
   --full-run also the whole run, 1 worker then ``--workers`` (target >=
@@ -219,6 +220,24 @@ def babbling_walls(scenario, workers: int) -> dict:
     return walls
 
 
+def association_walls(scenario, model_path, workers: int) -> dict:
+    """Wall s of the association phase on the STSp and F5 of
+    ``model_path``: one process, then sharded over ``workers`` (the
+    cluster started before the clock; the pathways' replay included)."""
+    from mns_drake import shards
+    from mns_drake.build import Learned
+    saved, _, _ = experiment.load_learned(model_path)
+    learned = Learned(stsp=saved.stsp, f5=saved.f5)
+    walls = {}
+    for name, n in (("one process", 1), ("sharded", workers)):
+        with shards.engine(workers=n) as client:
+            t0 = time.perf_counter()
+            experiment.run_association(scenario=scenario, learned=learned,
+                                       client=client)
+            walls[name] = time.perf_counter() - t0
+    return walls
+
+
 def main(argv=None):
     # Everything timed runs as a simulation does: BLAS on one thread.
     with simulation.single_threaded_blas():
@@ -270,6 +289,7 @@ def _main(argv=None):
                 experiment.run(scenario=scenario, out_dir=out)
                 model = pathlib.Path(out) / "model.npz"
             walls = recall_walls(scenario, model, args.workers)
+            association = association_walls(scenario, model, args.workers)
         one, many, fixed = (walls[k] for k in ("one process", "sharded",
                                                "fixed"))
         n = args.workers
@@ -277,6 +297,9 @@ def _main(argv=None):
         b1, bn = babbling["one process"], babbling["sharded"]
         row(f"babbling phase, 1 / {n} workers",
             f"{b1 / bn:.2f}x ({b1:.0f} s / {bn:.0f} s)", "(reported)", True)
+        a1, an = association["one process"], association["sharded"]
+        row(f"association phase, 1 / {n} workers",
+            f"{a1 / an:.2f}x ({a1:.0f} s / {an:.0f} s)", "(reported)", True)
         row(f"recall phase, 1 / {n} workers",
             f"{one / many:.2f}x ({one:.0f} s / {many:.0f} s)",
             ">= 1.7" if n == 2 else "(reported)", one / many >= 1.7)

@@ -118,7 +118,9 @@ class Memory(typing.Protocol):
     path tested at those vigilances when given), or (None, best
     resonance); ``recall_hetero(key)`` the response most
     associated with a key (None if none). ``memory_`` maps each label
-    learned to its sub-network."""
+    learned to its sub-network. Optional: ``sharing_copy(label)``, a copy
+    to learn ``label`` in that shares what learning it leaves alone
+    (without it, the area copies the whole memory before it learns)."""
     memory_: dict
 
     def memorize(self, V, label) -> None: ...

@@ -1,8 +1,10 @@
 """Scenario -> Diagram: the one place the blocks of mns-drake are wired.
 
 ``BuildMnsDiagram`` adds, in this order: the mirror scene (plant, robots,
-cameras), the motor command sources, the signal loggers and, when given a
-Meshcat, its visualizer. What the outside may use is exported with dotted
+cameras), the motor command sources, STSp and F5 (``_add_senses``; in an
+association replay, what they output played back), the pathways (PF,
+STSa, AIP), the signal loggers and, when given a Meshcat, its
+visualizer. What the outside may use is exported with dotted
 names (``observer.q_sensed``, ``camera.v0.rgba_image``); callers never reach
 into subsystems for signals.
 """
@@ -27,6 +29,7 @@ from mns_drake.areas.stsp import STSp, make_channel
 from mns_drake.areas.visual_memory import Stream
 from mns_drake.learning.tgar_am import TGARAM
 from mns_drake.learning.motor_classes import MotorClasses
+from mns_drake.playback import Playback
 from mns_drake.robot.actions import Schedule
 from mns_drake.robot.darwin_op import (
     ARM_INDICES, JOINT_NAMES, NUM_JOINTS, URDF_PATH, rest_pose)
@@ -53,6 +56,10 @@ def clean_cut(stream: str) -> str:
 # The foreground share is a check, not a signal: measured and logged at
 # 5 Hz (at 30 Hz it cost 3 % of a run).
 SHARE_PERIOD_S = 0.2
+
+# What the pathways read of each STSp (with F5's motor segments): what an
+# association shard logs for them to learn from (``pathway_inputs``).
+PATHWAY_INPUTS = ("slow_features", "tolerant_slow_features", "last_segment")
 
 
 @dataclasses.dataclass
@@ -83,10 +90,22 @@ class Shard:
     """The part of a phase one worker simulates (``mns_drake/shards.py``):
     these perspectives and (recall) noisy streams of the self view, and
     the self view with its STSp and F5 if ``self_view`` (always in recall:
-    F5's imitation moves the observer, whom other cameras may see)."""
+    F5's imitation moves the observer, whom other cameras may see). An
+    association shard has the frozen areas only (see ``Replay``)."""
     views: tuple = ()
     noise: tuple = ()
     self_view: bool = True
+
+
+@dataclasses.dataclass(frozen=True)
+class Replay:
+    """The association phase's frozen senses as its shards logged them:
+    what the pathways read (``pathway_inputs``), which a diagram of the
+    pathways alone learns from (``mns_drake/association.py``)."""
+    # The cameras, in the whole diagram's order.
+    views: tuple
+    # "stsp_<name>.<port>" and "f5.motor_segment" -> (times, values).
+    signals: dict
 
 
 @dataclasses.dataclass
@@ -101,14 +120,16 @@ class LoggedSignal:
 class MnsDiagram:
     """A built diagram and the handles a run needs."""
     diagram: Diagram
-    scene: Scene
+    # None in an association replay (the pathways alone).
+    scene: Scene | None
     schedule: Schedule
     phase: str
     # Signal name -> LoggedSignal (sampled at the camera rate, the
     # foreground share at its own).
     loggers: dict
     visualizer: MeshcatVisualizer | None
-    # View (or noisy stream) name -> its STSp channel.
+    # View (or noisy stream) name -> its STSp channel (a replay's: the
+    # playback of what it output).
     stsp: dict
     f5: F5 | None
     pf: PF | None = None
@@ -123,18 +144,29 @@ class MnsDiagram:
             return system.GetMyContextFromRoot(root_context)
 
         views = [v for v in self.stsp if v in self.scene.cameras]
-        learned = Learned(
+        return Learned(
             stsp={v: self.stsp[v].channel(mine(self.stsp[v]))
                   for v in views},
-            f5=self.f5.state(mine(self.f5)).repertoire)
+            f5=self.f5.state(mine(self.f5)).repertoire,
+            **self.memories(root_context))
+
+    def memories(self, root_context) -> dict:
+        """What the pathways hold in ``root_context``: ``Learned``'s pf,
+        stsa, stsa_units and aip (None where the diagram has no such
+        area)."""
+        memories = {"pf": None, "stsa": None, "stsa_units": {}, "aip": None}
         if self.pf is not None:
-            learned.pf = self.pf.state(mine(self.pf)).memory
+            memories["pf"] = self.pf.state(
+                self.pf.GetMyContextFromRoot(root_context)).memory
         if self.stsa is not None:
-            state = self.stsa.state(mine(self.stsa))
-            learned.stsa, learned.stsa_units = state.memory, state.responses
+            state = self.stsa.state(
+                self.stsa.GetMyContextFromRoot(root_context))
+            memories["stsa"] = state.memory
+            memories["stsa_units"] = state.responses
         if self.aip is not None:
-            learned.aip = self.aip.memory(mine(self.aip))
-        return learned
+            memories["aip"] = self.aip.memory(
+                self.aip.GetMyContextFromRoot(root_context))
+        return memories
 
     def log(self, root_context, name: str):
         """(times, values frames x n) of logged signal ``name``."""
@@ -162,10 +194,27 @@ def area_ports(areas) -> dict:
     return ports
 
 
+@dataclasses.dataclass
+class _Senses:
+    """What a diagram's scene, frozen or learning STSp and F5 give the
+    rest of it."""
+    scene: Scene | None
+    # View (or noisy stream) name -> its STSp channel (or its playback).
+    stsp: dict
+    f5: F5 | None
+    # The cameras, in the diagram's order.
+    views: list
+    # Signal name -> port of the scene's signals.
+    signals: dict
+    # The cameras whose foreground share is logged.
+    shared: tuple = ()
+
+
 def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                     phase: str = "babbling", learned: Learned | None = None,
                     meshcat: Meshcat | None = None,
-                    shard: Shard | None = None) -> MnsDiagram:
+                    shard: Shard | None = None,
+                    replay: Replay | None = None) -> MnsDiagram:
     """Builds the diagram of one phase.
 
     ``babbling``: the observer performs ``schedule`` before its mirror twin;
@@ -176,14 +225,22 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     ``schedule`` before every camera (views never trained included); each
     view is recalled on its own (STSp -> STSa -> AIP, and STSp -> PF for
     the self view and its noisy copies), and F5 plays the class PF recalls
-    from the self view on the observer's actuators (imitation). A babbling
-    or recall ``shard`` builds only its perspectives and noisy streams,
-    and the self view if it has it (``mns_drake/shards.py``).
+    from the self view on the observer's actuators (imitation).
+
+    A ``shard`` builds only its perspectives and noisy streams, and the
+    self view if it has it (``mns_drake/shards.py``); an association
+    shard has no pathways, and logs what they would read
+    (``pathway_inputs``). An association ``replay`` is the pathways alone,
+    fed what the shards logged (``mns_drake/association.py``).
     """
     if phase not in PHASES:
         raise ValueError(f"phase must be one of {PHASES}, not {phase!r}")
     if phase != "babbling" and learned is None:
         raise ValueError(f"the {phase} phase needs what babbling learned")
+    if shard is not None and phase == "recall" and not shard.self_view:
+        raise ValueError("a recall shard has the self view (F5 imitates)")
+    if replay is not None and (phase != "association" or shard is not None):
+        raise ValueError("only the association phase is replayed, whole")
     builder = DiagramBuilder()
 
     def area_block(area, shipped, **kwargs):
@@ -191,15 +248,96 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         return make_area(area, scenario.area_blocks.get(area), shipped,
                          **kwargs)
 
+    period = 1.0 / scenario.camera.fps
+    if replay is None:
+        senses = _add_senses(builder, scenario, schedule, phase, learned,
+                             shard, area_block)
+    else:
+        senses = _add_playback(builder, replay, period)
+    stsp, f5, scene = senses.stsp, senses.f5, senses.scene
+
+    # Add the pathways: PF on the self view, STSa on every view and AIP.
+    pf = stsa = aip = None
+    if phase == "recall" or (phase == "association" and shard is None):
+        pf, stsa, aip = _add_pathways(builder, scenario, phase, learned,
+                                      shard, senses, area_block)
+    if phase == "recall":
+        builder.Connect(pf.GetOutputPort("recall_v0"),
+                        f5.GetInputPort("recalled_class"))
+        builder.Connect(f5.GetOutputPort("desired_state"),
+                        scene.desired_state["observer"])
+
+    # Add the loggers, sampled at the camera rate: the scene's signals and
+    # the areas' outputs the scenario asks for (the figures need STSp's
+    # significance ratios); an association shard's also what the
+    # pathways would read.
+    signals = dict(senses.signals)
+    areas = [pf, stsa, aip] if replay is not None else [
+        *stsp.values(), f5, pf, stsa, aip]
+    for name, port in area_ports([a for a in areas if a is not None]
+                                 ).items():
+        if any(fnmatch.fnmatchcase(name, pattern)
+               for pattern in scenario.log_signals) or port.get_name() in (
+                   "significance_ratio", "smoothed_significance_ratio"):
+            signals[name] = port
+    if phase == "association" and shard is not None:
+        signals.update(pathway_inputs(stsp, f5))
+    loggers = _add_loggers(builder, signals, period)
+
+    visualizer = None
+    if scene is not None:
+        # Export what the outside may use.
+        for name, port in scene.q_sensed.items():
+            builder.ExportOutput(port, f"{name}.q_sensed")
+        for view, port in scene.cameras.items():
+            builder.ExportOutput(port, f"camera.{view}.rgba_image")
+        # Add the Meshcat visualizer (a shard's replay is the self
+        # view's).
+        if meshcat is not None and (shard is None or shard.self_view):
+            visualizer = _add_meshcat(builder, scenario, phase, learned,
+                                      meshcat, scene, stsp, pf, period)
+
+    diagram = builder.Build()
+    diagram.set_name(f"mns_{phase}")
+    return MnsDiagram(diagram, scene, schedule, phase, loggers, visualizer,
+                      stsp, f5, pf, stsa, aip, share_columns=senses.shared)
+
+
+def pathway_inputs(stsp: dict, f5) -> dict:
+    """Signal name -> port of what PF, STSa and AIP read of the frozen
+    areas in the association phase (``PATHWAY_INPUTS`` of each STSp, F5's
+    motor segments): what an association shard logs for them."""
+    ports = {}
+    for area in stsp.values():
+        for name in PATHWAY_INPUTS:
+            if area.HasOutputPort(name):
+                ports[f"{area.get_name()}.{name}"] = area.GetOutputPort(name)
+    if f5 is not None:
+        ports["f5.motor_segment"] = f5.GetOutputPort("motor_segment")
+    return ports
+
+
+def _add_playback(builder, replay: Replay, period: float) -> _Senses:
+    # A playback in place of each STSp and of F5, named and ported as
+    # they are, so the pathways are wired as in the whole diagram.
+    by_system = {}
+    for name, signal in replay.signals.items():
+        system, port = name.split(".", 1)
+        by_system.setdefault(system, {})[port] = signal
+    playback = {system: builder.AddNamedSystem(system, Playback(
+        signals, period=period)) for system, signals in by_system.items()}
+    stsp = {system.removeprefix("stsp_"): p for system, p in playback.items()
+            if system.startswith("stsp_")}
+    return _Senses(scene=None, stsp=stsp, f5=playback["f5"],
+                   views=list(replay.views), signals={})
+
+
+def _add_senses(builder, scenario, schedule, phase, learned, shard,
+                area_block) -> _Senses:
     # Add the mirror scene: both robots and every camera. Views never
     # trained are only rendered in the recall phase.
     demonstrator = "partner" if phase == "recall" else "twin"
     robot = scenario.robot
-    if shard is not None and phase == "association":
-        raise ValueError("the association phase is not built in shards: "
-                         "PF, STSa and AIP learn from every view at once")
-    if shard is not None and phase == "recall" and not shard.self_view:
-        raise ValueError("a recall shard has the self view (F5 imitates)")
     self_view = shard is None or shard.self_view
     perspectives = [p for p in scenario.perspectives
                     if (p.trained or phase == "recall")
@@ -230,7 +368,6 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     period = 1.0 / scenario.camera.fps
     seen_through = feature_views(scenario)
     width, height = scenario.camera.width, scenario.camera.height
-    n = scenario.stsp.n_components
 
     def add_stsp(name, image_port, channel_of, config=scenario.stsp,
                  **segmentation):
@@ -323,109 +460,109 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         builder.Connect(stsp["v0"].GetOutputPort("last_segment"),
                         f5.GetInputPort("segment"))
 
-    # Add the pathways: PF on the self view, STSa on every view and AIP.
-    pf = stsa = aip = None
-    if phase != "babbling":
-        learning = phase == "association"
-
-        def connect_streams(area, streams, segment_of=lambda s: s.name,
-                            features_of=lambda s: stsp[s.name].GetOutputPort(
-                                "slow_features")):
-            for s in streams:
-                builder.Connect(features_of(s),
-                                area.GetInputPort(f"slow_features_{s.name}"))
-                builder.Connect(
-                    stsp[segment_of(s)].GetOutputPort("last_segment"),
-                    area.GetInputPort(f"segment_{s.name}"))
-            if learning:
-                builder.Connect(f5.GetOutputPort("motor_segment"),
-                                area.GetInputPort("motor_segment"))
-
-        # Each noisy copy is cut by its own STSp; the same features cut
-        # by the clean self view's segments are a diagnostic beside it.
-        noisy = [s for s in scenario.noise_streams() if shard is None
-                 or s in shard.noise] if phase == "recall" else []
-        pf_streams = [Stream("v0", "v0")] + [
-            Stream(name, "v0") for name in noisy] + [
-            Stream(clean_cut(name), "v0") for name in noisy]
-        pf = builder.AddNamedSystem("pf", area_block(
-            "pf", PF, config=scenario.pf, streams=pf_streams, n_features=n,
-            period=period, learning=learning, memory=learned.pf))
-        connect_streams(
-            pf, pf_streams,
-            segment_of=lambda s: "v0" if s.name.endswith(CLEAN_CUT)
-            else s.name,
-            features_of=lambda s: stsp[s.name.removesuffix(
-                CLEAN_CUT)].GetOutputPort("slow_features"))
-        if scenario.stsa.enabled:
-            views = list(scene.cameras)
-            # A view whose STSp has view-tolerant features (viewpoint
-            # variety) is memorized in both sets; what its own classes do
-            # not recall, its view-tolerant ones may.
-            tolerant = {v for v in views if stsp[v].HasOutputPort(
-                "tolerant_slow_features")}
-            tests = stsa_tests(scenario, seen_through)
-            streams = []
-            for v in views:
-                ends, path = tests[v]
-                if v in tolerant:
-                    streams += [
-                        Stream(v, seen_through[v], fallback=f"{v}_tolerant",
-                               end_vigilance=ends, path_vigilance=path),
-                        Stream(f"{v}_tolerant", f"{seen_through[v]}_tolerant",
-                               fallback_only=True)]
-                else:
-                    streams.append(Stream(v, seen_through[v],
-                                          end_vigilance=ends,
-                                          path_vigilance=path))
-            stsa = builder.AddNamedSystem("stsa", area_block(
-                "stsa", STSa, config=scenario.stsa, streams=streams,
-                n_features=n, period=period, learning=learning,
-                memory=learned.stsa, responses=learned.stsa_units))
-            # A view's segments are its fixed camera's; with a moving
-            # camera (association with viewpoint variety) it is what STSa
-            # learns from over those segments.
-            def stsa_features(s):
-                view = s.name.removesuffix("_tolerant")
-                seen = f"{view}_moving" if f"{view}_moving" in stsp else view
-                return stsp[seen].GetOutputPort(
-                    "tolerant_slow_features" if s.fallback_only
-                    else "slow_features")
-
-            connect_streams(stsa, streams,
-                            segment_of=lambda s: s.name.removesuffix(
-                                "_tolerant"),
-                            features_of=stsa_features)
-            aip = builder.AddNamedSystem("aip", area_block(
-                "aip", AIP, streams=views, period=period, learning=learning,
-                memory=learned.aip))
-            for v in views:
-                builder.Connect(stsa.GetOutputPort(f"recall_{v}"),
-                                aip.GetInputPort(f"unit_{v}"))
-            if learning:
-                builder.Connect(stsa.GetOutputPort("learned_pair"),
-                                aip.GetInputPort("learned_pair"))
-    if phase == "recall":
-        builder.Connect(pf.GetOutputPort("recall_v0"),
-                        f5.GetInputPort("recalled_class"))
-        builder.Connect(f5.GetOutputPort("desired_state"),
-                        scene.desired_state["observer"])
-
-    # Add the loggers, sampled at the camera rate.
     signals = {
         "observer.q_sensed": scene.q_sensed["observer"],
         f"{demonstrator}.q_sensed": scene.q_sensed[demonstrator],
         "motor_babbling.desired_state": babbling.get_output_port(),
         "cameras.foreground_share": share.get_output_port(),
     }
-    # The areas' outputs the scenario asks for (the figures need STSp's
-    # significance ratios).
-    areas = [a for a in [*stsp.values(), f5, pf, stsa, aip] if a is not None]
-    for name, port in area_ports(areas).items():
-        if any(fnmatch.fnmatchcase(name, pattern)
-               for pattern in scenario.log_signals) or port.get_name() in (
-                   "significance_ratio", "smoothed_significance_ratio"):
-            signals[name] = port
+    return _Senses(scene=scene, stsp=stsp, f5=f5, views=list(scene.cameras),
+                   signals=signals, shared=tuple(shared))
+
+
+def _add_pathways(builder, scenario, phase, learned, shard, senses,
+                  area_block):
+    """PF on the self view, STSa on every view and AIP, wired to
+    ``senses``' STSp and F5."""
+    stsp, f5 = senses.stsp, senses.f5
+    period = 1.0 / scenario.camera.fps
+    seen_through = feature_views(scenario)
+    n = scenario.stsp.n_components
+    learning = phase == "association"
+    stsa = aip = None
+
+    def connect_streams(area, streams, segment_of=lambda s: s.name,
+                        features_of=lambda s: stsp[s.name].GetOutputPort(
+                            "slow_features")):
+        for s in streams:
+            builder.Connect(features_of(s),
+                            area.GetInputPort(f"slow_features_{s.name}"))
+            builder.Connect(
+                stsp[segment_of(s)].GetOutputPort("last_segment"),
+                area.GetInputPort(f"segment_{s.name}"))
+        if learning:
+            builder.Connect(f5.GetOutputPort("motor_segment"),
+                            area.GetInputPort("motor_segment"))
+
+    # Each noisy copy is cut by its own STSp; the same features cut
+    # by the clean self view's segments are a diagnostic beside it.
+    noisy = [s for s in scenario.noise_streams() if shard is None
+             or s in shard.noise] if phase == "recall" else []
+    pf_streams = [Stream("v0", "v0")] + [
+        Stream(name, "v0") for name in noisy] + [
+        Stream(clean_cut(name), "v0") for name in noisy]
+    pf = builder.AddNamedSystem("pf", area_block(
+        "pf", PF, config=scenario.pf, streams=pf_streams, n_features=n,
+        period=period, learning=learning, memory=learned.pf))
+    connect_streams(
+        pf, pf_streams,
+        segment_of=lambda s: "v0" if s.name.endswith(CLEAN_CUT)
+        else s.name,
+        features_of=lambda s: stsp[s.name.removesuffix(
+            CLEAN_CUT)].GetOutputPort("slow_features"))
+    if scenario.stsa.enabled:
+        views = senses.views
+        # A view whose STSp has view-tolerant features (viewpoint
+        # variety) is memorized in both sets; what its own classes do
+        # not recall, its view-tolerant ones may.
+        tolerant = {v for v in views if stsp[v].HasOutputPort(
+            "tolerant_slow_features")}
+        tests = stsa_tests(scenario, seen_through)
+        streams = []
+        for v in views:
+            ends, path = tests[v]
+            if v in tolerant:
+                streams += [
+                    Stream(v, seen_through[v], fallback=f"{v}_tolerant",
+                           end_vigilance=ends, path_vigilance=path),
+                    Stream(f"{v}_tolerant", f"{seen_through[v]}_tolerant",
+                           fallback_only=True)]
+            else:
+                streams.append(Stream(v, seen_through[v],
+                                      end_vigilance=ends,
+                                      path_vigilance=path))
+        stsa = builder.AddNamedSystem("stsa", area_block(
+            "stsa", STSa, config=scenario.stsa, streams=streams,
+            n_features=n, period=period, learning=learning,
+            memory=learned.stsa, responses=learned.stsa_units))
+        # A view's segments are its fixed camera's; with a moving
+        # camera (association with viewpoint variety) it is what STSa
+        # learns from over those segments.
+        def stsa_features(s):
+            view = s.name.removesuffix("_tolerant")
+            seen = f"{view}_moving" if f"{view}_moving" in stsp else view
+            return stsp[seen].GetOutputPort(
+                "tolerant_slow_features" if s.fallback_only
+                else "slow_features")
+
+        connect_streams(stsa, streams,
+                        segment_of=lambda s: s.name.removesuffix(
+                            "_tolerant"),
+                        features_of=stsa_features)
+        aip = builder.AddNamedSystem("aip", area_block(
+            "aip", AIP, streams=views, period=period, learning=learning,
+            memory=learned.aip))
+        for v in views:
+            builder.Connect(stsa.GetOutputPort(f"recall_{v}"),
+                            aip.GetInputPort(f"unit_{v}"))
+        if learning:
+            builder.Connect(stsa.GetOutputPort("learned_pair"),
+                            aip.GetInputPort("learned_pair"))
+    return pf, stsa, aip
+
+
+def _add_loggers(builder, signals: dict, period: float) -> dict:
+    """Signal name -> ``LoggedSignal`` of ``signals`` (name -> port)."""
     # One logger per rate, its signals stacked by a multiplexer: a logger
     # is a system, and the simulator asks every system for its next event
     # at every plant step (the default run logs over 50 ports).
@@ -445,49 +582,42 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         logger.set_name(f"log every {publish_period:.3g} s")
         for (name, _), end, size in zip(members, np.cumsum(sizes), sizes):
             loggers[name] = LoggedSignal(logger, slice(end - size, end))
+    return loggers
 
-    # Export what the outside may use.
-    for name, port in scene.q_sensed.items():
-        builder.ExportOutput(port, f"{name}.q_sensed")
-    for view, port in scene.cameras.items():
-        builder.ExportOutput(port, f"camera.{view}.rgba_image")
 
-    # Add the Meshcat visualizer (a shard's replay is the self view's).
-    visualizer = None
-    if meshcat is not None and self_view:
-        params = MeshcatVisualizerParams(
-            publish_period=scenario.visualization.publish_period,
-            delete_on_initialization_event=(
-                scenario.visualization.delete_on_initialization_event))
-        visualizer = MeshcatVisualizer.AddToBuilder(
-            builder, scene.scene_graph, meshcat, params)
-        c = scenario.camera
-        d = 2 * robot.mirror_distance_m
-        stage_scene(
-            meshcat, observer_xyz=[0, 0, TORSO_HEIGHT_M],
-            demonstrator_xyz=[d, 0, TORSO_HEIGHT_M],
-            perspectives={p.name: perspective_pose(
-                target=[d, 0, CHEST_HEIGHT_M], azimuth_deg=p.azimuth_deg,
-                elevation_deg=p.elevation_deg, distance_m=p.distance_m,
-                roll_deg=p.roll_deg)
-                for p in scenario.perspectives if p.kind == "camera"
-                and (p.trained or phase == "recall")},
-            fov_y_rad=2 * np.arctan(c.height / 2 / c.focal_y()),
-            aspect=c.width / c.height)
-        # Over the demonstrator's head (it stands at twice the mirror
-        # distance): STSp's segment state and PF's recalled class.
-        markers = builder.AddNamedSystem("area_markers", AreaMarkers(
-            meshcat, position=[2 * robot.mirror_distance_m, 0, 0.62],
-            n_classes=len(learned.f5.classes_) if learned else 0,
-            period=period))
-        builder.Connect(stsp["v0"].GetOutputPort("segment_state"),
-                        markers.GetInputPort("segment_state"))
-        if pf is not None:
-            builder.Connect(pf.GetOutputPort("recall_v0"),
-                            markers.GetInputPort("recall"))
-
-    diagram = builder.Build()
-    diagram.set_name(f"mns_{phase}")
-    return MnsDiagram(diagram, scene, schedule, phase, loggers, visualizer,
-                      stsp, f5, pf, stsa, aip, share_columns=tuple(shared))
-
+def _add_meshcat(builder, scenario, phase, learned, meshcat, scene, stsp, pf,
+                 period):
+    """Meshcat's visualizer of ``scene``, the cameras staged and the areas'
+    markers over the demonstrator."""
+    robot = scenario.robot
+    params = MeshcatVisualizerParams(
+        publish_period=scenario.visualization.publish_period,
+        delete_on_initialization_event=(
+            scenario.visualization.delete_on_initialization_event))
+    visualizer = MeshcatVisualizer.AddToBuilder(
+        builder, scene.scene_graph, meshcat, params)
+    c = scenario.camera
+    d = 2 * robot.mirror_distance_m
+    stage_scene(
+        meshcat, observer_xyz=[0, 0, TORSO_HEIGHT_M],
+        demonstrator_xyz=[d, 0, TORSO_HEIGHT_M],
+        perspectives={p.name: perspective_pose(
+            target=[d, 0, CHEST_HEIGHT_M], azimuth_deg=p.azimuth_deg,
+            elevation_deg=p.elevation_deg, distance_m=p.distance_m,
+            roll_deg=p.roll_deg)
+            for p in scenario.perspectives if p.kind == "camera"
+            and (p.trained or phase == "recall")},
+        fov_y_rad=2 * np.arctan(c.height / 2 / c.focal_y()),
+        aspect=c.width / c.height)
+    # Over the demonstrator's head (it stands at twice the mirror
+    # distance): STSp's segment state and PF's recalled class.
+    markers = builder.AddNamedSystem("area_markers", AreaMarkers(
+        meshcat, position=[2 * robot.mirror_distance_m, 0, 0.62],
+        n_classes=len(learned.f5.classes_) if learned else 0,
+        period=period))
+    builder.Connect(stsp["v0"].GetOutputPort("segment_state"),
+                    markers.GetInputPort("segment_state"))
+    if pf is not None:
+        builder.Connect(pf.GetOutputPort("recall_v0"),
+                        markers.GetInputPort("recall"))
+    return visualizer

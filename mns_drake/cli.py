@@ -61,12 +61,12 @@ def _parser() -> argparse.ArgumentParser:
                              help="no progress bar")
         command.add_argument(
             "--workers", type=int, metavar="N", default=os.cpu_count() or 1,
-            help="worker processes babbling and recall are sharded over "
+            help="worker processes the phases are sharded over "
                  "(a local Dask cluster; default: the machine's cores, "
                  "%(default)s; 1: one process)")
         command.add_argument(
             "--scheduler", metavar="ADDRESS",
-            help="a Dask scheduler to shard babbling and recall on instead "
+            help="a Dask scheduler to shard the phases on instead "
                  "(tcp://HOST:8786; the output folder must be shared)")
         _plugin_option(command)
     views = commands.add_parser(

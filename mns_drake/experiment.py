@@ -24,6 +24,7 @@ import cv2
 from pydrake.common.yaml import yaml_dump_typed
 from pydrake.geometry import Meshcat
 
+from mns_drake.association import association_data
 from mns_drake.babbling import BabblingData, babbling_data, snapshot_times
 from mns_drake.build import BuildMnsDiagram, Learned, MnsDiagram
 from mns_drake.figures import (
@@ -36,21 +37,15 @@ from mns_drake.report import write_report
 from mns_drake.robot.actions import joint_segments
 from mns_drake.robot.darwin_op import ARM_JOINTS, ARM_INDICES
 from mns_drake.scenario import Scenario
-from mns_drake.scoring.motor import score_association, score_f5
+from mns_drake.scoring.motor import score_f5
 from mns_drake.scoring.recall import recall_data, score_recall
 from mns_drake.scoring.segmentation import score_segmentation
-from mns_drake.scoring.truth import true_primitives, truth_of
+from mns_drake.scoring.truth import truth_of
 from mns_drake import shards
 from mns_drake.signals import save_signals
 from mns_drake.simulation import (
     contact_sheet, make_meshcat, phase_schedule, simulate)
 from mns_drake.visibility import measure_visibility
-
-
-def _phase_signals(mns: MnsDiagram, context, truth) -> tuple:
-    """(every logged signal -> (t, x), the true primitives' frames)."""
-    return ({name: mns.log(context, name) for name in mns.loggers},
-            [(g.start, g.end) for g in truth])
 
 
 def _write_diagram(mns: MnsDiagram, out_dir, name: str) -> None:
@@ -306,6 +301,38 @@ def run_babbling(*, scenario: Scenario, meshcat: Meshcat | None = None,
             [time.perf_counter() - t0])
 
 
+def run_association(*, scenario: Scenario, learned: Learned,
+                    progress: bool = False, client=None, plugins=()
+                    ) -> tuple:
+    """The association phase on what babbling ``learned``: STSp and F5
+    frozen, PF, STSa and AIP learn. Returns (the phase's diagram, its
+    ``AssociationData``, each shard's wall s, the replay's wall s or
+    None). With a Dask ``client`` the
+    cameras are split into shards as babbling's, and the pathways learn
+    in this process from what the shards logged
+    (``shards.replay_association``); the diagram is then the whole one,
+    built, not simulated."""
+    schedule = phase_schedule(scenario, "association")
+    parts = shards.babbling_shards(scenario, shards.n_shards(client),
+                                   phase="association") \
+        if client is not None else []
+    mns = BuildMnsDiagram(scenario=scenario, schedule=schedule,
+                          phase="association", learned=learned)
+    if len(parts) > 1:
+        results = shards.run_shards(
+            client, "association", scenario_yaml=yaml_dump_typed(scenario),
+            shards=parts, learned=learned, plugins=plugins,
+            progress=progress)
+        t0 = time.perf_counter()
+        data = shards.replay_association(results, mns, scenario, learned)
+        return (mns, data, [r["wall_s"] for r in results],
+                time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    context, _ = simulate(mns, progress=progress)
+    return (mns, association_data(mns, context), [time.perf_counter() - t0],
+            None)
+
+
 def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
         realtime_rate: float = 0.0, progress: bool = False,
         workers: int = 1, scheduler: str | None = None,
@@ -353,20 +380,20 @@ def _run(scenario, out_dir, *, meshcat, realtime_rate, progress, client,
                     f5_report)
 
     # The association phase: STSp and F5 frozen, PF, STSa and AIP learn.
-    learned = Learned(stsp=babbled.stsp, f5=babbled.f5.repertoire)
     t_association = time.perf_counter()
-    association = BuildMnsDiagram(
-        scenario=scenario, schedule=phase_schedule(scenario, "association"),
-        phase="association", learned=learned)
-    a_context, _ = simulate(association, progress=progress)
-    learned = dataclasses.replace(association.learned(a_context),
-                                  stsp=learned.stsp)
-    association_report = score_association(association, a_context)
+    association, associated, association_walls, replay_s = run_association(
+        scenario=scenario, learned=Learned(stsp=babbled.stsp,
+                                           f5=babbled.f5.repertoire),
+        progress=progress, client=client, plugins=plugins)
+    learned = Learned(stsp=babbled.stsp, f5=associated.f5,
+                      pf=associated.pf, stsa=associated.stsa,
+                      stsa_units=associated.stsa_units, aip=associated.aip)
     association_wall_s = time.perf_counter() - t_association
+    a_truth = truth_of(associated.logs["observer.q_sensed"],
+                       association.schedule, scenario, "observer")[2]
     signals = {"babbling": (babbled.logs, [(g.start, g.end) for g in truth]),
-               "association": _phase_signals(
-                   association, a_context, true_primitives(
-                       association, a_context, scenario, "observer")[2])}
+               "association": (associated.logs,
+                               [(g.start, g.end) for g in a_truth])}
     learning_wall_s = time.perf_counter() - t_start
     names = {int(c): n for c, n in f5_report["class_names"].items()
              if n is not None}
@@ -390,6 +417,9 @@ def _run(scenario, out_dir, *, meshcat, realtime_rate, progress, client,
                    "babbling_shards": len(babbling_walls),
                    "babbling_shard_wall_s": babbling_walls,
                    "association_wall_s": association_wall_s,
+                   "association_shards": len(association_walls),
+                   "association_shard_wall_s": association_walls,
+                   "association_replay_wall_s": replay_s,
                    "recall_wall_s": recall.pop("recall_wall_s"),
                    "recall_shards": recall.pop("recall_shards"),
                    "recall_shard_wall_s": recall.pop("recall_shard_wall_s")},
@@ -397,7 +427,7 @@ def _run(scenario, out_dir, *, meshcat, realtime_rate, progress, client,
                                      q_sensed, truth),
         "segmentation": segmentation,
         "f5": f5_report,
-        "association": association_report,
+        "association": associated.report,
         **recall,
         "rejected_inputs": {
             "camera_frames": {view: channel.rejected_frames_

@@ -9,6 +9,11 @@ the first also has the self view's STSp and F5 (which learns from its
 segments). The learned channels, F5 and the logs are put together into
 one ``babbling.BabblingData`` (``merge_babbling``).
 
+Association: the same shares of the cameras, STSp and F5 frozen; each
+shard logs what the pathways read of them, and PF, STSa and AIP, which
+learn from every view at once, then learn in one process from those logs
+(``replay_association``, ``association.py``).
+
 Recall: given the saved model, the views and noisy streams do not depend
 on each other: a view's STSp, its STSa stream and AIP's answer read
 nothing of another view's. Each shard is the recall diagram with the same
@@ -20,9 +25,8 @@ and a share of the other perspectives and noisy streams
 Rendering and every area are deterministic functions of the plant's state
 and their inputs, so the merged data and signals are those of the single
 process and so is the report, but for its timing (``tests/test_shards.py``,
-``tests/test_run.py``). The association phase is one process: PF, STSa
-and AIP learn from every view at once. The first shard of a phase records
-the Meshcat replay.
+``tests/test_run.py``). The first shard of a phase records the Meshcat
+replay.
 """
 
 from __future__ import annotations
@@ -34,8 +38,9 @@ import traceback
 
 import numpy as np
 
+from mns_drake.association import AssociationData, association_data
 from mns_drake.babbling import BabblingData
-from mns_drake.build import Shard
+from mns_drake.build import BuildMnsDiagram, Replay, Shard, pathway_inputs
 from mns_drake.scoring.recall import RecallData
 
 
@@ -79,11 +84,12 @@ def recall_shards(scenario, n: int) -> list[Shard]:
             for s in _deal(units, max(1, min(n, len(units))))]
 
 
-def babbling_shards(scenario, n: int) -> list[Shard]:
-    """``n`` shards (fewer if there is less to share) of the babbling
-    phase of ``scenario``: its trained perspectives; the first has the
-    self view (``BABBLING_COST``)."""
-    moving = scenario.viewpoint_variety.active("babbling")
+def babbling_shards(scenario, n: int, phase: str = "babbling"
+                    ) -> list[Shard]:
+    """``n`` shards (fewer if there is less to share) of the babbling (or
+    association) phase of ``scenario``: its trained perspectives; the
+    first has the self view (``BABBLING_COST``)."""
+    moving = scenario.viewpoint_variety.active(phase)
     units = [(BABBLING_COST["moving" if moving and p.kind == "camera"
                             else "view"], "view", p.name)
              for p in scenario.perspectives if p.trained]
@@ -95,16 +101,16 @@ def babbling_shards(scenario, n: int) -> list[Shard]:
 
 
 def simulate_shard(phase: str, scenario_yaml: str, shard: Shard, *,
-                   model_path: str | None = None, plugins=(),
+                   model_path: str | None = None, learned=None, plugins=(),
                    record: bool = False) -> dict:
     """Simulates one shard of ``phase`` (on a worker, after importing
-    ``plugins``; the recall phase on the model at ``model_path``): its
-    ``BabblingData`` or ``RecallData`` and logged signals and, with
-    ``record``, the Meshcat replay; or the one-line error it failed
-    with."""
+    ``plugins``; the association phase on what babbling ``learned``, the
+    recall phase on the model at ``model_path``): its ``BabblingData``,
+    or its logged signals (association: with what the pathways read, and
+    F5; recall: with its ``RecallData`` and, with ``record``, the Meshcat
+    replay); or the one-line error it failed with."""
     from mns_drake.babbling import babbling_data, snapshot_times
     from mns_drake.blocks import load_plugins
-    from mns_drake.build import BuildMnsDiagram
     from mns_drake.experiment import load_learned, recall_scenario
     from mns_drake.scenario import load_scenario
     from mns_drake.scoring.recall import recall_data
@@ -115,7 +121,6 @@ def simulate_shard(phase: str, scenario_yaml: str, shard: Shard, *,
         load_plugins(plugins)
         scenario = load_scenario(extra=[("the run's scenario",
                                          scenario_yaml)])
-        learned = None
         if phase == "recall":
             learned, _, _ = load_learned(model_path)
             scenario = recall_scenario(scenario, learned)
@@ -130,6 +135,14 @@ def simulate_shard(phase: str, scenario_yaml: str, shard: Shard, *,
             return {"ok": True, "wall_s": time.perf_counter() - t0,
                     "data": babbling_data(mns, context, snapshots, meshcat)}
         context, _ = simulate(mns)
+        if phase == "association":
+            return {"ok": True, "wall_s": time.perf_counter() - t0,
+                    "signals": {name: mns.log(context, name)
+                                for name in mns.loggers},
+                    "inputs": list(pathway_inputs(mns.stsp, mns.f5)),
+                    "share_columns": list(mns.share_columns),
+                    "f5": None if mns.f5 is None else mns.f5.state(
+                        mns.f5.GetMyContextFromRoot(context)).repertoire}
         return {"ok": True, "data": recall_data(mns, context, scenario),
                 "signals": {name: mns.log(context, name)
                             for name in mns.loggers},
@@ -177,6 +190,8 @@ def merge_signals(parts: list[dict], names: list, part_columns: list,
     if share in merged:
         by_camera = {}
         for part, cameras in zip(parts, part_columns):
+            if share not in part:
+                continue            # an association replay's
             t, x = part[share]
             for i, camera in enumerate(cameras):
                 by_camera.setdefault(camera, x[:, i])
@@ -208,6 +223,32 @@ def merge_babbling(parts: list[BabblingData], mns) -> BabblingData:
         recording=parts[0].recording)
 
 
+def replay_association(results: list[dict], mns, scenario, learned
+                       ) -> AssociationData:
+    """The association phase's ``AssociationData`` from its shards'
+    results (the first has the self view): PF, STSa and AIP learn in this
+    process from what the shards logged of STSp and F5 (``build.Replay``).
+    ``mns`` is the whole association diagram (built, not simulated): its
+    cameras, loggers and foreground share columns."""
+    from mns_drake.simulation import simulate
+
+    recorded = {}
+    for result in results:
+        recorded.update({name: result["signals"][name]
+                         for name in result["inputs"]})
+    replay = BuildMnsDiagram(
+        scenario=scenario, schedule=mns.schedule, phase="association",
+        learned=learned, replay=Replay(views=tuple(mns.scene.cameras),
+                                       signals=recorded))
+    context, _ = simulate(replay)
+    logs = merge_signals(
+        [r["signals"] for r in results]
+        + [{name: replay.log(context, name) for name in replay.loggers}],
+        list(mns.loggers), [r["share_columns"] for r in results] + [[]],
+        list(mns.share_columns))
+    return association_data(replay, context, f5=results[0]["f5"], logs=logs)
+
+
 @contextlib.contextmanager
 def engine(*, workers: int = 1, scheduler: str | None = None):
     """The Dask client a run's shards go to (``workers`` local processes,
@@ -227,9 +268,10 @@ def n_shards(client) -> int:
 
 
 def run_shards(client, phase: str, *, scenario_yaml: str, shards,
-               model_path=None, plugins=(), progress: bool = False
-               ) -> list[dict]:
-    """Simulates ``shards`` of ``phase`` on ``client``; returns their
+               model_path=None, learned=None, plugins=(),
+               progress: bool = False) -> list[dict]:
+    """Simulates ``shards`` of ``phase`` on ``client`` (the association
+    phase on ``learned``, sent to every worker once); returns their
     results in shard order (with ``progress``, a bar on stderr counts the
     shards done). Raises ``RuntimeError`` with a shard's error if one
     fails."""
@@ -240,7 +282,11 @@ def run_shards(client, phase: str, *, scenario_yaml: str, shards,
 
     plugins = plugin_paths(plugins)
     model_path = None if model_path is None else str(model_path)
-    jobs = [(phase, scenario_yaml, shard, model_path, plugins, i == 0)
+    if learned is not None:
+        learned = client.scatter(learned, broadcast=True)
+    # The first shard records the Meshcat replay (association has none).
+    jobs = [(phase, scenario_yaml, shard, model_path, learned, plugins,
+             i == 0 and phase != "association")
             for i, shard in enumerate(shards)]
     results = [None] * len(shards)
     with tqdm.tqdm(total=len(shards), desc=phase, disable=not progress,
@@ -256,7 +302,8 @@ def run_shards(client, phase: str, *, scenario_yaml: str, shards,
     return results
 
 
-def _simulate_job(phase, scenario_yaml, shard, model_path, plugins, record):
+def _simulate_job(phase, scenario_yaml, shard, model_path, learned, plugins,
+                  record):
     # map_tasks passes positional arguments only.
     return simulate_shard(phase, scenario_yaml, shard, model_path=model_path,
-                          plugins=plugins, record=record)
+                          learned=learned, plugins=plugins, record=record)

@@ -48,6 +48,8 @@ def make_simulator(mns: MnsDiagram) -> Simulator:
     simulator = Simulator(mns.diagram)
     context = simulator.get_mutable_context()
     schedule, scene = mns.schedule, mns.scene
+    if scene is None:
+        return simulator            # an association replay: no robots
     q0, _ = schedule.desired_state(0.0)
     actor, other = (("partner", "observer") if mns.phase == "recall"
                     else ("observer", "twin"))

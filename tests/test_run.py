@@ -61,10 +61,15 @@ class TestQuickRun(unittest.TestCase):
         self.assertRegex(report["drake_version"], r"^1\.\d+")
         self.assertGreater(report["timing"]["sim_s"], 10)
         self.assertGreater(report["timing"]["wall_s"], 0)
-        # Run over two workers: babbling in two shards too (what they
-        # learn is tested against one process in test_shards.py).
-        self.assertEqual(report["timing"]["babbling_shards"], 2)
-        self.assertEqual(len(report["timing"]["babbling_shard_wall_s"]), 2)
+        # Run over two workers: babbling and association in two shards
+        # too (what they learn is tested against one process in
+        # test_shards.py).
+        timing = report["timing"]
+        self.assertEqual(timing["babbling_shards"], 2)
+        self.assertEqual(len(timing["babbling_shard_wall_s"]), 2)
+        self.assertEqual(timing["association_shards"], 2)
+        self.assertEqual(len(timing["association_shard_wall_s"]), 2)
+        self.assertGreater(timing["association_replay_wall_s"], 0)
         babbling = report["babbling"]
         self.assertEqual(babbling["primitives"], 12)
         self.assertEqual(set(babbling["views"]), {"v0", "v1", "v2"})

@@ -1,19 +1,23 @@
-"""Babbling and recall in shards: how they are dealt, what a shard
-builds, and that a sharded babbling learns and logs what one process does.
+"""Babbling, association and recall in shards: how they are dealt, what
+a shard builds, and that a sharded babbling and association learn and log
+what one process does.
 (That a sharded recall reports what one process does is in test_run.py:
 its quick run is sharded over two workers, its recall command is not.)"""
 
 import os
 import pathlib
+import pickle
 import unittest
 
 import dask
 import numpy as np
 
 from mns_drake import experiment, shards
-from mns_drake.build import BuildMnsDiagram, Shard, untrained
+from mns_drake.build import (
+    BuildMnsDiagram, Learned, Replay, Shard, untrained)
 from mns_drake.scenario import Scenario, load_scenario
 from mns_drake.shards import COST, babbling_shards, recall_shards
+from mns_drake.playback import Playback
 from mns_drake.simulation import phase_schedule
 from mns_drake.sweeps.cluster import dask_client
 
@@ -61,11 +65,10 @@ class TestRecallShards(unittest.TestCase):
             BuildMnsDiagram(scenario=scenario, phase="recall",
                             learned=learned, shard=Shard(self_view=False),
                             schedule=phase_schedule(scenario, "recall"))
-        with self.assertRaisesRegex(ValueError, "association phase"):
-            BuildMnsDiagram(scenario=scenario, phase="association",
-                            learned=learned, shard=shard,
-                            schedule=phase_schedule(scenario,
-                                                    "association"))
+        with self.assertRaisesRegex(ValueError, "only the association"):
+            BuildMnsDiagram(scenario=scenario, phase="recall",
+                            learned=learned, replay=Replay((), {}),
+                            schedule=phase_schedule(scenario, "recall"))
 
 
 # Two perspectives with moving cameras: in two shards the self view and
@@ -142,6 +145,72 @@ class TestBabblingShards(unittest.TestCase):
             for view in a:
                 np.testing.assert_array_equal(a[view], b[view])
         self.assertIn("<html", many.recording.lower())
+
+
+class TestAssociationShards(unittest.TestCase):
+    # Viewpoint variety in both phases: the shards' moving cameras and the
+    # views' view-tolerant features are replayed too.
+    SCENARIO = TWO_VIEWS[:-1] + (
+        ", viewpoint_variety: {azimuth_deg: 15.0, elevation_deg: 5.0, "
+        "phases: [babbling, association]}}")
+
+    def test_a_playback_answers_with_the_sample_of_the_step(self):
+        period = 1 / 30
+        t = np.arange(5) * period
+        x = np.arange(10.0).reshape(5, 2)
+        playback = Playback({"y": (t, x)}, period=period)
+        context = playback.CreateDefaultContext()
+        for step, jitter in ((0, 0.0), (3, 1e-9), (3, -1e-9), (9, 0.0)):
+            context.SetTime(step * period + jitter)
+            np.testing.assert_array_equal(
+                playback.GetOutputPort("y").Eval(context), x[min(step, 4)])
+        with self.assertRaisesRegex(ValueError, "'y' is not sampled"):
+            Playback({"y": (t[[0, 1, 3]], x[:3])}, period=period)
+
+    def test_a_shard_has_the_frozen_areas_and_logs_their_outputs(self):
+        scenario = load_scenario([str(TINY)], overrides=self.SCENARIO)
+        learned = untrained(scenario)
+        schedule = phase_schedule(scenario, "association")
+        first, other = babbling_shards(scenario, 2, phase="association")
+        mns = BuildMnsDiagram(scenario=scenario, schedule=schedule,
+                              phase="association", learned=learned,
+                              shard=other)
+        self.assertEqual((mns.pf, mns.stsa, mns.aip, mns.f5),
+                         (None,) * 4)
+        self.assertEqual(list(mns.stsp), ["v1", "v1_moving"])
+        self.assertLessEqual({"stsp_v1.slow_features",
+                              "stsp_v1.last_segment",
+                              "stsp_v1_moving.slow_features"},
+                             set(mns.loggers))
+        mine = BuildMnsDiagram(scenario=scenario, schedule=schedule,
+                               phase="association", learned=learned,
+                               shard=first)
+        self.assertIn("f5.motor_segment", mine.loggers)
+
+    def test_sharded_association_learns_what_one_process_does(self):
+        scenario = load_scenario([str(TINY)], overrides=self.SCENARIO)
+        _, babbled, _ = experiment.run_babbling(scenario=scenario)
+        learned = Learned(stsp=babbled.stsp, f5=babbled.f5.repertoire)
+        _, one, walls_one, replay_one = experiment.run_association(
+            scenario=scenario, learned=learned)
+        with shards.engine(workers=2) as client:
+            _, many, walls, replay_s = experiment.run_association(
+                scenario=scenario, learned=learned, client=client)
+        self.assertEqual((len(walls_one), len(walls)), (1, 2))
+        self.assertIsNone(replay_one)
+        self.assertGreater(replay_s, 0)
+        self.assertGreater(one.report["stsa"]["pairs_learned"], 0)
+        self.assertEqual(many.report, one.report)
+        self.assertEqual(list(many.logs), list(one.logs))
+        for name, (t, x) in one.logs.items():
+            np.testing.assert_array_equal(many.logs[name][0], t, err_msg=name)
+            np.testing.assert_array_equal(many.logs[name][1], x, err_msg=name)
+        self.assertEqual(many.stsa_units, one.stsa_units)
+        # Every learned number alike: the memories pickle to the same
+        # bytes.
+        for area in ("pf", "stsa", "aip", "f5"):
+            self.assertEqual(pickle.dumps(getattr(many, area)),
+                             pickle.dumps(getattr(one, area)), area)
 
 
 def _worker_settings():

@@ -1,6 +1,7 @@
 """TGAR-AM: memory layer, association layer, auto- and hetero-recall."""
 
 import copy
+import pickle
 import unittest
 
 import numpy as np
@@ -111,6 +112,19 @@ class TestTGARAM(unittest.TestCase):
             self.am.rememorize("side", [halves[0], np.full((5, 3), np.nan)])
         np.testing.assert_array_equal(self.am.memory_["side"].map_.means_,
                                       kept.map_.means_)
+
+    def test_a_sharing_copy_learns_as_a_deep_copy_and_leaves_it_alone(self):
+        before = pickle.dumps(self.am)
+        shared, deep = self.am.sharing_copy("up"), copy.deepcopy(self.am)
+        for memory in (shared, deep):
+            memory.memorize(sequence(*self.up, 30, 0.01,
+                                     np.random.default_rng(1)), "up")
+            memory.associate("up", "LOWER")
+            memory.memorize(sequence(*self.side, 30), "new")
+        self.assertEqual(pickle.dumps(shared), pickle.dumps(deep))
+        self.assertEqual(pickle.dumps(self.am), before)
+        # What it did not learn, it shares.
+        self.assertIs(shared.memory_["down"], self.am.memory_["down"])
 
 
 if __name__ == "__main__":

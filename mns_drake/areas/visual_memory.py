@@ -297,7 +297,11 @@ class VisualMemory(LeafSystem):
         if len(V) < 2:
             st.unpaired += 1
             return
-        st.memory = copy.deepcopy(st.memory)
+        # Copy on write; a memory that cannot share its unchanged parts
+        # (a plugin's) is copied whole.
+        share = getattr(st.memory, "sharing_copy", None)
+        st.memory = share(label) if share is not None \
+            else copy.deepcopy(st.memory)
         if k is None:
             entries.append((key, first, last, V, len(st.learned)))
             st.memory.memorize(V, label)

@@ -31,6 +31,8 @@ have no path.
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
 from mns_drake.learning.base import Estimator
@@ -63,6 +65,22 @@ class TGARAM(Estimator):
         self.recall_match = recall_match
         self.memory_ = {}
         self.associations_ = {}
+
+    def sharing_copy(self, label) -> "TGARAM":
+        """A copy to learn ``label`` in while this memory stays as it was:
+        ``label``'s sub-network and the association layer are copied, every
+        other sub-network is shared (learning a label never touches
+        another's). What a diagram's copy-on-write state needs: a deep
+        copy of the whole memory at every pairing cost an association
+        phase about a third of its time (measured: 6.2 s of 32 s of the
+        default's, from 60 s on)."""
+        other = copy.copy(self)
+        other.memory_ = dict(self.memory_)
+        if label in other.memory_:
+            other.memory_[label] = copy.deepcopy(other.memory_[label])
+        other.associations_ = {k: dict(v)
+                               for k, v in self.associations_.items()}
+        return other
 
     def memorize(self, V, label) -> None:
         """Learns a sequence of vectors V (rows) into ``label``'s

@@ -9,9 +9,13 @@ field or file and exits with status 2, before any output is written.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import functools
 import json
 import os
+import signal
 import sys
+import threading
 
 from mns_drake.blocks import BlockError, load_plugins
 from mns_drake.persistence import (
@@ -143,16 +147,42 @@ def _parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    out = getattr(args, "out", None)
+    message = "mns-drake: interrupted" + (
+        f"; '{out}' holds what was written before" if out else "")
+    # Signal handlers belong to the main thread (main() may run in another).
+    handle = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, functools.partial(
+        _interrupted, message)) if handle else None
     try:
         return _main(args)
     except KeyboardInterrupt:
         # Every file is written atomically: what an interrupted run leaves
         # is whole, and a model file from before is as it was.
-        out = getattr(args, "out", None)
-        print("mns-drake: interrupted" + (
-            f"; '{out}' holds what was written before" if out else ""),
-            file=sys.stderr)
+        print(message, file=sys.stderr)
         return 130
+    finally:
+        if handle:
+            signal.signal(signal.SIGINT, previous)
+
+
+def _interrupted(message, signum, frame):
+    """Ctrl-C. With child processes (a Dask cluster's workers, the virtual
+    display) they are killed and the run leaves at once: interrupted while
+    it starts or stops, Dask's cluster swallowed the KeyboardInterrupt (a
+    quick run ran on) or printed its own tracebacks. Files are written
+    atomically, so nothing written before is lost; the temporary file of a
+    write under way stays (hidden, beside its target)."""
+    import psutil
+    children = psutil.Process().children(recursive=True)
+    if not children:
+        raise KeyboardInterrupt
+    for child in children:
+        with contextlib.suppress(psutil.Error):
+            child.kill()
+    sys.stderr.write(f"\n{message}\n")
+    sys.stderr.flush()
+    os._exit(130)
 
 
 def _main(args) -> int:

@@ -13,6 +13,7 @@ import time
 import unittest
 
 import numpy as np
+import psutil
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 # The output folder is checked first: no model (nor run) need exist.
@@ -124,6 +125,14 @@ class TestBadInput(unittest.TestCase):
 
 class TestInterruptedRun(unittest.TestCase):
     def test_an_interrupted_run_exits_130_and_keeps_the_old_model(self):
+        # Early, while the Dask cluster starts (Dask swallowed the
+        # interrupt there, or printed its own tracebacks), and later,
+        # while the shards babble.
+        for delay in (0.5, 4.0):
+            with self.subTest(delay=delay):
+                self._interrupt_after(delay)
+
+    def _interrupt_after(self, delay):
         out = pathlib.Path(tempfile.mkdtemp())
         self.addCleanup(shutil.rmtree, out, True)
         # What an earlier run left (its content does not matter here).
@@ -137,14 +146,17 @@ class TestInterruptedRun(unittest.TestCase):
         deadline = time.monotonic() + 60
         while not (out / "figures").exists() and time.monotonic() < deadline:
             time.sleep(0.2)
-        time.sleep(2.0)
+        time.sleep(delay)
+        children = psutil.Process(process.pid).children(recursive=True)
         os.kill(process.pid, signal.SIGINT)
         _, stderr = process.communicate(timeout=60)
         self.assertEqual(process.returncode, 130, stderr)
         self.assertIn("mns-drake: interrupted", stderr)
         self.assertNotIn("Traceback", stderr)
         self.assertEqual((out / "model.npz").read_bytes(), before)
-
+        # No worker outlives it.
+        _, alive = psutil.wait_procs(children, timeout=10)
+        self.assertEqual(alive, [])
 
 if __name__ == "__main__":
     unittest.main()

@@ -15,7 +15,7 @@ import dataclasses
 import fnmatch
 
 import numpy as np
-from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
+from pydrake.geometry import Meshcat, MeshcatVisualizer
 from pydrake.systems.framework import Diagram, DiagramBuilder, PortDataType
 from pydrake.systems.primitives import (
     LogVectorOutput, Multiplexer, VectorLogSink)
@@ -33,15 +33,13 @@ from mns_drake.playback import Playback
 from mns_drake.robot.actions import Schedule
 from mns_drake.robot.darwin_op import (
     ARM_INDICES, JOINT_NAMES, NUM_JOINTS, URDF_PATH, rest_pose)
-from mns_drake.robot.cameras import (
-    ForegroundShare, SaltPepperNoise, perspective_pose)
-from mns_drake.robot.scene import (
-    CHEST_HEIGHT_M, TORSO_HEIGHT_M, AddMirrorScene, MotorBabbling, Scene)
+from mns_drake.robot.cameras import ForegroundShare, SaltPepperNoise
+from mns_drake.robot.scene import AddMirrorScene, MotorBabbling, Scene
 from mns_drake.robot.urdf import joint_limits
 from mns_drake.scenario import Scenario
 from mns_drake.seeds import stream
 from mns_drake.seen_through import feature_views, stsa_tests
-from mns_drake.visualization import AreaMarkers, stage_scene
+from mns_drake.visualization import add_meshcat_visualizer
 
 PHASES = ("babbling", "association", "recall")
 
@@ -294,7 +292,7 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         # Add the Meshcat visualizer (a shard's replay is the self
         # view's).
         if meshcat is not None and (shard is None or shard.self_view):
-            visualizer = _add_meshcat(builder, scenario, phase, learned,
+            visualizer = add_meshcat_visualizer(builder, scenario, phase, learned,
                                       meshcat, scene, stsp, pf, period)
 
     diagram = builder.Build()
@@ -584,40 +582,3 @@ def _add_loggers(builder, signals: dict, period: float) -> dict:
             loggers[name] = LoggedSignal(logger, slice(end - size, end))
     return loggers
 
-
-def _add_meshcat(builder, scenario, phase, learned, meshcat, scene, stsp, pf,
-                 period):
-    """Meshcat's visualizer of ``scene``, the cameras staged and the areas'
-    markers over the demonstrator."""
-    robot = scenario.robot
-    params = MeshcatVisualizerParams(
-        publish_period=scenario.visualization.publish_period,
-        delete_on_initialization_event=(
-            scenario.visualization.delete_on_initialization_event))
-    visualizer = MeshcatVisualizer.AddToBuilder(
-        builder, scene.scene_graph, meshcat, params)
-    c = scenario.camera
-    d = 2 * robot.mirror_distance_m
-    stage_scene(
-        meshcat, observer_xyz=[0, 0, TORSO_HEIGHT_M],
-        demonstrator_xyz=[d, 0, TORSO_HEIGHT_M],
-        perspectives={p.name: perspective_pose(
-            target=[d, 0, CHEST_HEIGHT_M], azimuth_deg=p.azimuth_deg,
-            elevation_deg=p.elevation_deg, distance_m=p.distance_m,
-            roll_deg=p.roll_deg)
-            for p in scenario.perspectives if p.kind == "camera"
-            and (p.trained or phase == "recall")},
-        fov_y_rad=2 * np.arctan(c.height / 2 / c.focal_y()),
-        aspect=c.width / c.height)
-    # Over the demonstrator's head (it stands at twice the mirror
-    # distance): STSp's segment state and PF's recalled class.
-    markers = builder.AddNamedSystem("area_markers", AreaMarkers(
-        meshcat, position=[2 * robot.mirror_distance_m, 0, 0.62],
-        n_classes=len(learned.f5.classes_) if learned else 0,
-        period=period))
-    builder.Connect(stsp["v0"].GetOutputPort("segment_state"),
-                    markers.GetInputPort("segment_state"))
-    if pf is not None:
-        builder.Connect(pf.GetOutputPort("recall_v0"),
-                        markers.GetInputPort("recall"))
-    return visualizer

@@ -13,9 +13,14 @@ from __future__ import annotations
 import colorsys
 
 import numpy as np
-from pydrake.geometry import Box, Mesh, Meshcat, Rgba, Sphere
+from pydrake.geometry import (
+    Box, Mesh, Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba,
+    Sphere)
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem
+
+from mns_drake.robot.cameras import perspective_pose
+from mns_drake.robot.scene import CHEST_HEIGHT_M, TORSO_HEIGHT_M
 
 PREFIX = "/mns_markers"
 
@@ -146,3 +151,41 @@ def stage_scene(meshcat: Meshcat, *, observer_xyz, demonstrator_xyz,
         meshcat.SetObject(f"{path}/label", Mesh(_label_mesh(folder, name)))
         meshcat.SetTransform(f"{path}/label",
                              RigidTransform(apex + [0, 0, 0.05]))
+
+
+def add_meshcat_visualizer(builder, scenario, phase, learned, meshcat, scene,
+                           stsp, pf, period):
+    """Meshcat's visualizer of ``scene``, the cameras staged and the areas'
+    markers over the demonstrator."""
+    robot = scenario.robot
+    params = MeshcatVisualizerParams(
+        publish_period=scenario.visualization.publish_period,
+        delete_on_initialization_event=(
+            scenario.visualization.delete_on_initialization_event))
+    visualizer = MeshcatVisualizer.AddToBuilder(
+        builder, scene.scene_graph, meshcat, params)
+    c = scenario.camera
+    d = 2 * robot.mirror_distance_m
+    stage_scene(
+        meshcat, observer_xyz=[0, 0, TORSO_HEIGHT_M],
+        demonstrator_xyz=[d, 0, TORSO_HEIGHT_M],
+        perspectives={p.name: perspective_pose(
+            target=[d, 0, CHEST_HEIGHT_M], azimuth_deg=p.azimuth_deg,
+            elevation_deg=p.elevation_deg, distance_m=p.distance_m,
+            roll_deg=p.roll_deg)
+            for p in scenario.perspectives if p.kind == "camera"
+            and (p.trained or phase == "recall")},
+        fov_y_rad=2 * np.arctan(c.height / 2 / c.focal_y()),
+        aspect=c.width / c.height)
+    # Over the demonstrator's head (it stands at twice the mirror
+    # distance): STSp's segment state and PF's recalled class.
+    markers = builder.AddNamedSystem("area_markers", AreaMarkers(
+        meshcat, position=[2 * robot.mirror_distance_m, 0, 0.62],
+        n_classes=len(learned.f5.classes_) if learned else 0,
+        period=period))
+    builder.Connect(stsp["v0"].GetOutputPort("segment_state"),
+                    markers.GetInputPort("segment_state"))
+    if pf is not None:
+        builder.Connect(pf.GetOutputPort("recall_v0"),
+                        markers.GetInputPort("recall"))
+    return visualizer

@@ -109,6 +109,8 @@ stsa:
   known_view_path_vigilance: 0.72    # ... and one framing registers (0 = off)
   new_direction_end_vigilance: [0.85, 0.75]   # a view in another direction
   new_direction_path_vigilance: 0.65          # ... and its path (0 = off)
+  new_direction_loose_ends: 1        # ends that may pass a looser test alone
+  rolled_view_as_own: true           # a trained camera only rolled: own tests
 recall:
   schedule:
     actions: []

@@ -115,7 +115,8 @@ class Memory(typing.Protocol):
     strengthens an edge; ``recall_auto(V, labels=None, partial=False,
     end_vigilance=None, path_vigilance=None)`` gives (label, resonance) of
     the label recalling V among ``labels`` (its end frames and its whole
-    path tested at those vigilances when given), or (None, best
+    path tested at those vigilances when given; ``end_vigilance`` may
+    be a pair, one end's and the other's), or (None, best
     resonance); ``recall_hetero(key)`` the response most
     associated with a key (None if none). ``memory_`` maps each label
     learned to its sub-network. Optional: ``sharing_copy(label)``, a copy
@@ -127,7 +128,7 @@ class Memory(typing.Protocol):
     def rememorize(self, label, sequences) -> None: ...
     def associate(self, key, response) -> None: ...
     def recall_auto(self, V, *, labels=None, partial: bool = False,
-                    end_vigilance: float | None = None,
+                    end_vigilance: float | tuple[float, float] | None = None,
                     path_vigilance: float | None = None): ...
     def recall_hetero(self, key): ...
 
@@ -395,6 +396,7 @@ def check_memory(name: str, memory, n_features: int) -> None:
         labels = ["v0:0", "v0:1"]
         memory.recall_auto(V1, labels=labels, end_vigilance=0.9,
                            path_vigilance=0.5)
+        memory.recall_auto(V1, labels=labels, end_vigilance=(0.9, 0.8))
         return (memory.recall_auto(V1, labels=labels),
                 memory.recall_auto(V1[:5], labels=labels, partial=True),
                 memory.recall_hetero("v0:0"), memory.recall_hetero("v9:9"),

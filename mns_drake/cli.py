@@ -63,15 +63,7 @@ def _parser() -> argparse.ArgumentParser:
         command.add_argument("--meshcat-port", type=int, default=None)
         command.add_argument("--quiet", action="store_true",
                              help="no progress bar")
-        command.add_argument(
-            "--workers", type=int, metavar="N", default=os.cpu_count() or 1,
-            help="worker processes the phases are sharded over "
-                 "(a local Dask cluster; default: the machine's cores, "
-                 "%(default)s; 1: one process)")
-        command.add_argument(
-            "--scheduler", metavar="ADDRESS",
-            help="a Dask scheduler to shard the phases on instead "
-                 "(tcp://HOST:8786; the output folder must be shared)")
+        _shard_options(command)
         _plugin_option(command)
     views = commands.add_parser(
         "views", help="the view-tuning curve of a saved model: recall from "
@@ -98,6 +90,7 @@ def _parser() -> argparse.ArgumentParser:
                             "%(default)s)")
     views.add_argument("--quiet", action="store_true",
                        help="no progress lines")
+    _shard_options(views)
     _plugin_option(views)
     compare = commands.add_parser(
         "compare", help="the headline numbers of runs (or of sweeps: each "
@@ -226,7 +219,7 @@ def _main(args) -> int:
         from mns_drake import experiment, simulation
         if args.command in ("recall", "views"):
             experiment.load_learned(args.model)
-        if args.command != "views" and args.workers < 1:
+        if args.workers < 1:
             raise ScenarioError(f"--workers {args.workers} must be >= 1")
     except (ScenarioError, ModelFileError, OutputError, BlockError) as e:
         print(f"mns-drake: error: {e}", file=sys.stderr)
@@ -252,13 +245,31 @@ def _main(args) -> int:
         print(f"mns-drake: error: {e}", file=sys.stderr)
         return 2
     except (OSError, TimeoutError) as e:
-        if not args.scheduler:
-            raise
-        print(f"mns-drake: error: --scheduler {args.scheduler}: {e}",
-              file=sys.stderr)
-        return 2
+        return _scheduler_failed(args, e)
     print(json.dumps({"out": args.out, "timing": report["timing"]}))
     return 0
+
+
+def _scheduler_failed(args, error) -> int:
+    """An OS error or timeout with ``--scheduler``: most often the
+    scheduler unreachable, said in one line (exit 2); without, raised."""
+    if not args.scheduler:
+        raise error
+    print(f"mns-drake: error: --scheduler {args.scheduler}: {error}",
+          file=sys.stderr)
+    return 2
+
+
+def _shard_options(command) -> None:
+    command.add_argument(
+        "--workers", type=int, metavar="N", default=os.cpu_count() or 1,
+        help="worker processes the phases are sharded over "
+             "(a local Dask cluster; default: the machine's cores, "
+             "%(default)s; 1: one process)")
+    command.add_argument(
+        "--scheduler", metavar="ADDRESS",
+        help="a Dask scheduler to shard the phases on instead "
+             "(tcp://HOST:8786; the output folder must be shared)")
 
 
 def _views(args, scenario) -> int:
@@ -276,10 +287,13 @@ def _views(args, scenario) -> int:
         result = view_tuning(model_path=args.model, scenario=scenario,
                              out_dir=args.out, step_deg=args.step,
                              around=args.around, batch=args.batch,
-                             progress=not args.quiet)
+                             progress=not args.quiet, workers=args.workers,
+                             scheduler=args.scheduler, plugins=args.plugin)
     except ValueError as e:
         print(f"mns-drake: error: {e}", file=sys.stderr)
         return 2
+    except (OSError, TimeoutError) as e:
+        return _scheduler_failed(args, e)
     print(json.dumps({"out": args.out,
                       "half_max_width_deg": result["half_max_width_deg"],
                       "wall_s": round(result["wall_s"], 1)}))

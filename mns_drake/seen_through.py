@@ -2,8 +2,9 @@
 
 A trained camera has its own STSp channel; a camera never trained is seen
 through the channel of the trained perspective nearest in direction
-(``feature_views``). How the camera relates to that channel (its own, the
-same direction at another distance or roll, or another direction) sets
+(``feature_views``). How the camera relates to that channel (its own or
+a rolled copy of it, the same direction at another distance or roll, or
+another direction) sets
 STSa's recall tests for its stream (``stsa_tests``;
 docs/view_invariance.md, "Recall tests").
 """
@@ -47,9 +48,15 @@ def feature_views(scenario: Scenario) -> dict:
 def stsa_tests(scenario: Scenario, seen_through: dict) -> dict:
     """View -> (end vigilances, path vigilance) of its STSa stream
     (``visual_memory.Stream``), by how the camera relates to the STSp it
-    is seen through (``scenario.stsa``'s recall tests): its own; another
-    in the same direction (azimuth and elevation; an image rotation is the
-    head camera's); or another direction."""
+    is seen through (``scenario.stsa``'s recall tests): its own, or with
+    ``rolled_view_as_own`` a perspective camera where it is, only rolled
+    (body framing turns the demonstrator upright: measured, the rolled
+    camera's known primitives end as close to their classes as the
+    camera's own, the never-learned ones do not); another in the same
+    direction (azimuth and elevation; an image rotation is the head
+    camera's); or another direction, whose looser end tests past the
+    first let only ``new_direction_loose_ends`` of the two end frames pass
+    them alone (a pair for ``LeftToRightHMM.resonance``)."""
     c = scenario.stsa
     by_name = {p.name: p for p in scenario.perspectives}
 
@@ -59,14 +66,23 @@ def stsa_tests(scenario: Scenario, seen_through: dict) -> dict:
             return (0.0, 0.0)
         return (p.azimuth_deg % 360.0, p.elevation_deg)
 
+    def rolled_copy(view, seen):
+        p, q = by_name.get(view), by_name.get(seen)
+        return (c.rolled_view_as_own and p is not None and q is not None
+                and p.kind == q.kind == "camera"
+                and np.allclose(direction(view), direction(seen))
+                and np.isclose(p.distance_m, q.distance_m))
+
     path = c.known_view_path_vigilance or None
     tests = {}
     for view, seen in seen_through.items():
-        if view == seen:
+        if view == seen or rolled_copy(view, seen):
             tests[view] = ((c.own_view_end_vigilance,), path)
         elif np.allclose(direction(view), direction(seen)):
             tests[view] = ((), path)
         else:
-            tests[view] = (tuple(c.new_direction_end_vigilance),
-                           c.new_direction_path_vigilance or None)
+            ends = tuple(c.new_direction_end_vigilance)
+            if c.new_direction_loose_ends == 1:
+                ends = ends[:1] + tuple((ends[0], rho) for rho in ends[1:])
+            tests[view] = (ends, c.new_direction_path_vigilance or None)
     return tests

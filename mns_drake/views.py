@@ -11,9 +11,10 @@ each trained camera of the ring, the span of azimuth over which recall
 stays at or above half its value at the camera (Perrett et al. 1991
 measured 45-70 degrees for most head-view cells of the macaque STS).
 
-Views are simulated in batches (``batch`` cameras a diagram), each batch
-one recall phase with every trained camera, so that a long sweep does not
-hold every camera in one diagram.
+Views are simulated in batches (at most ``batch`` cameras a diagram),
+each batch one recall phase with every trained camera, so that a long
+sweep does not hold every camera in one diagram; the batches are spread
+over the workers of a Dask cluster (``--workers``, ``--scheduler``).
 """
 
 from __future__ import annotations
@@ -143,13 +144,19 @@ def half_max_width(azimuths, recall, centre_deg: float) -> float:
 
 def view_tuning(*, model_path, scenario: Scenario, out_dir,
                 step_deg: float = 7.5, around: str | None = None,
-                batch: int = 24, progress: bool = False) -> dict:
+                batch: int = 24, progress: bool = False, workers: int = 1,
+                scheduler: str | None = None, plugins=()) -> dict:
     """Runs the tuning views on the model at ``model_path`` (``scenario``
     is the model's, with any files laid over it) and writes
     ``view_tuning.json``, ``view_tuning.md`` and
-    ``figures/view_tuning.png`` into ``out_dir``; returns the result."""
+    ``figures/view_tuning.png`` into ``out_dir``; returns the result.
+    The batches are recalls of their own, spread over ``workers`` (or
+    the cluster at ``scheduler``): the same result but for ``wall_s``."""
     # Imported here: the command line checks its input before pydrake.
-    from mns_drake.experiment import load_learned, run_recall
+    from pydrake.common.yaml import yaml_dump_typed
+
+    from mns_drake import shards
+    from mns_drake.experiment import load_learned
     from mns_drake.figures import view_tuning_figure
 
     t0 = time.perf_counter()
@@ -175,17 +182,37 @@ def view_tuning(*, model_path, scenario: Scenario, out_dir,
     recall = {}
     # Noise is another question: only the clean streams.
     quiet = dataclasses.replace(scenario.recall, salt_pepper=[0.0])
-    for start in range(0, len(to_run), batch):
-        part = to_run[start:start + batch]
-        if progress:
-            print(f"views {start + 1}-{start + len(part)} of {len(to_run)}",
-                  flush=True)
-        s = dataclasses.replace(scenario, perspectives=trained + part,
-                                recall=quiet)
-        with tempfile.TemporaryDirectory() as scratch:
-            result = run_recall(scenario=s, learned=learned,
-                                class_names=names, out_dir=scratch)
-        recall.update(result["recall"]["per_view"])
+    with shards.engine(workers=workers, scheduler=scheduler) as client:
+        n_workers = 1 if client is None else shards.n_shards(client)
+        # At most ``batch`` cameras a diagram, in a multiple of the
+        # workers' number of batches of near-equal size: each batch pays
+        # the plant's and the trained cameras' fixed cost once.
+        n = len(to_run)
+        n_batches = -(-n // batch) if n else 0
+        n_batches = -(-n_batches // n_workers) * n_workers
+        cut = np.linspace(0, n, n_batches + 1).round().astype(int)
+        batches = [to_run[a:b] for a, b in zip(cut[:-1], cut[1:]) if b > a]
+        jobs = [(yaml_dump_typed(dataclasses.replace(
+            scenario, perspectives=trained + part, recall=quiet)),
+            str(model_path), list(plugins)) for part in batches]
+        if client is None:
+            done = ((i, _recall_batch(*job, loaded=(learned, names)))
+                    for i, job in enumerate(jobs))
+        else:
+            from mns_drake.sweeps.cluster import map_tasks
+            from mns_drake.sweeps.runs import plugin_paths
+            jobs = [(y, m, plugin_paths(plugins)) for y, m, _ in jobs]
+            done = map_tasks(client, _recall_batch, jobs,
+                             key_prefix="views-batch")
+        for k, (i, result) in enumerate(done):
+            if not result["ok"]:
+                raise RuntimeError(f"views batch {i} failed: "
+                                   f"{result['error']}")
+            recall.update(result["per_view"])
+            if progress:
+                print(f"views: {k + 1} of {len(batches)} batches done "
+                      f"({sum(len(b) for b in batches)} cameras)",
+                      flush=True)
     rows = {sweep: [] for sweep in SWEEPS}
     # The sweeps pass through the trained camera they are around.
     views = views + [(sweep, value, dataclasses.replace(centre, trained=False))
@@ -240,6 +267,30 @@ def view_tuning(*, model_path, scenario: Scenario, out_dir,
                      tuning_markdown(result).encode())
     view_tuning_figure(out_dir / "figures" / "view_tuning.png", result)
     return result
+
+
+def _recall_batch(scenario_yaml: str, model_path: str, plugins, *,
+                  loaded=None) -> dict:
+    """One batch of views recalled in one process (on a worker, after
+    importing ``plugins``; on the model ``loaded`` already, else the one at
+    ``model_path``): its per-view recall, or the one-line error it failed
+    with."""
+    from mns_drake.blocks import load_plugins
+    from mns_drake.experiment import load_learned, run_recall
+    from mns_drake.scenario import load_scenario
+
+    try:
+        load_plugins(plugins)
+        scenario = load_scenario(extra=[("the views' scenario",
+                                         scenario_yaml)])
+        learned, names = loaded or load_learned(model_path)[:2]
+        with tempfile.TemporaryDirectory() as scratch:
+            result = run_recall(scenario=scenario, learned=learned,
+                                class_names=names, out_dir=scratch)
+        return {"ok": True, "per_view": result["recall"]["per_view"]}
+    except Exception as e:      # noqa: BLE001 - reported to the caller
+        return {"ok": False,
+                "error": f"{type(e).__name__}: {e}".splitlines()[0]}
 
 
 def tuning_markdown(result: dict) -> str:

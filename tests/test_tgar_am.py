@@ -68,6 +68,23 @@ class TestTGARAM(unittest.TestCase):
         self.assertIs(self.am.recall_auto(clean, end_vigilance=0.99)[0],
                       FAILED)
 
+    def test_a_pair_of_end_vigilances_lets_one_end_only_be_loose(self):
+        # One end 0.4 off (d_Y^2 0.53), the other clean: within (0.85 at
+        # one end, 0.5 at the other), as within 0.5 at both.
+        one_off = sequence(self.up[0], [2.4, 2, 0], 40)
+        for rho in ((0.85, 0.5), (0.5, 0.85)):
+            self.assertEqual(self.am.recall_auto(
+                one_off, end_vigilance=rho)[0], "up")
+        # Both ends 0.4 off pass 0.5 at both, not the pair.
+        both_off = sequence([-0.4, 0, 0], [2.4, 2, 0], 40)
+        self.assertEqual(self.am.recall_auto(both_off, end_vigilance=0.5)[0],
+                         "up")
+        self.assertIs(self.am.recall_auto(
+            both_off, end_vigilance=(0.85, 0.5))[0], FAILED)
+        # The pair's looser test still holds at the other end.
+        self.assertIs(self.am.recall_auto(
+            one_off, end_vigilance=(0.85, 0.7))[0], FAILED)
+
     def test_path_vigilance_refuses_a_middle_that_does_not_match(self):
         # The ends of a raise, bowed 0.3 out of its plane in the middle:
         # mean d_Y^2 = 0.045 / 0.3 = 0.15, exp(-0.075) = 0.93.

@@ -180,9 +180,29 @@ class TestViewInvariance(unittest.TestCase):
         roll = {r["value"]: r for r in tuning["sweeps"]["roll"]}
         self.assertGreaterEqual(roll[10.0]["recall_pct"], 75.0)
 
+    def test_views_in_shards_equal_one_process(self):
+        # The curve above (its batches over the default two workers) and
+        # the same in one process, one batch.
+        if not (VIEWS / "view_tuning.json").exists():
+            self.test_views_command_draws_the_tuning_curve()
+        one = ARTIFACTS / "view_tuning_one_process"
+        shutil.rmtree(one, ignore_errors=True)
+        run = subprocess.run(
+            cli("views", "--model", BOTH / "model.npz", "--out", one,
+                "--step", "45", "--batch", "100", "--workers", "1",
+                "--quiet"),
+            cwd=ROOT, capture_output=True, text=True, timeout=900)
+        self.assertEqual(run.returncode, 0, run.stderr)
+        results = [json.loads((out / "view_tuning.json").read_text())
+                   for out in (VIEWS, one)]
+        for r in results:
+            del r["wall_s"]
+        self.assertEqual(results[0], results[1])
+
     def test_a_bad_views_request_is_refused(self):
         for args, message in ((("--step", "7"), "--step 7 must divide"),
-                              (("--around", "v9"), "not a trained camera")):
+                              (("--around", "v9"), "not a trained camera"),
+                              (("--workers", "0"), "--workers 0 must be")):
             result = subprocess.run(
                 cli("views", "--model", BOTH / "model.npz", "--out",
                     ARTIFACTS / "views_refused", *args, "--quiet"),

@@ -76,12 +76,13 @@ class Stream:
     (``TGARHMM.resonance``). The stream's own classes test its end frames
     at ``end_vigilance[0]``, its fallback's at each in turn until a class
     passes (looser tests for a view that is farther from what was
-    learned); () is the memory's own vigilance, None no path test."""
+    learned; an entry may be a pair, one end frame's test and the
+    other's); () is the memory's own vigilance, None no path test."""
     name: str
     feature_view: str
     fallback: str | None = None
     fallback_only: bool = False
-    end_vigilance: tuple[float, ...] = ()
+    end_vigilance: tuple = ()
     path_vigilance: float | None = None
 
 

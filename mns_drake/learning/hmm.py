@@ -143,7 +143,7 @@ class LeftToRightHMM(Estimator):
         return viterbi(log_b, log_pi, safe_log(self.transmat_))
 
     def resonance(self, O, *, partial: bool = False,
-                  end_vigilance: float | None = None,
+                  end_vigilance: float | tuple[float, float] | None = None,
                   path_vigilance: float | None = None) -> float:
         """The match (Eq 15) of the frames with their Viterbi states, as the
         geometric mean over frames, exp(-1/2 mean d_M^2): one frame far from
@@ -151,7 +151,10 @@ class LeftToRightHMM(Estimator):
         exists, or if the first or last frame fails the vigilance test
         against its state under Y (a raise to 90 deg is not the first half
         of a raise to 180), at ``end_vigilance`` if given, else the model's
-        own. With ``path_vigilance``, the frames must also resonate with
+        own; a pair (one, other): one end frame must pass ``one`` and both
+        ``other`` (a looser test allowed at one end only: where a segment
+        was cut moves one end, a primitive never learned often moves both).
+        With ``path_vigilance``, the frames must also resonate with
         their states under Y on the whole, exp(-1/2 mean d_Y^2) >= it (the
         vigilance test of Eq 23 taken over the path: a primitive whose ends
         match a class's but whose middle does not is not that class). With
@@ -170,9 +173,10 @@ class LeftToRightHMM(Estimator):
         ends = ((O[0], means[0]),) if partial else \
             ((O[0], means[0]), (O[-1], means[-1]))
         rho = self.vigilance if end_vigilance is None else end_vigilance
-        for o, m in ends:
-            if np.exp(-0.5 * (o - m) @ Y_inv @ (o - m)) < rho:
-                return 0.0
+        one, other = (rho, rho) if np.ndim(rho) == 0 else rho
+        match = [np.exp(-0.5 * (o - m) @ Y_inv @ (o - m)) for o, m in ends]
+        if min(match) < min(one, other) or max(match) < max(one, other):
+            return 0.0
         d = O - means
         if path_vigilance is not None and np.exp(-0.5 * np.mean(
                 np.einsum("ti,ij,tj->t", d, Y_inv, d))) < path_vigilance:

@@ -114,7 +114,7 @@ class TGARAM(Estimator):
         responses[response] = responses.get(response, 0) + 1
 
     def recall_auto(self, V, *, labels=None, partial: bool = False,
-                    end_vigilance: float | None = None,
+                    end_vigilance: float | tuple[float, float] | None = None,
                     path_vigilance: float | None = None):
         """(label, resonance) of the sub-network that recalls sequence V,
         or (FAILED, best resonance) when none reaches ``recall_match``.
@@ -122,7 +122,8 @@ class TGARAM(Estimator):
         ``labels`` restricts recall to those sub-networks (e.g. the visual
         classes of one view); ``partial``: V is the beginning of a sequence
         still under way (early recognition); ``end_vigilance``: the
-        vigilance of the end frames' test in place of ``vigilance``;
+        vigilance of the end frames' test in place of ``vigilance`` (a pair:
+        one end's and the other's, ``LeftToRightHMM.resonance``);
         ``path_vigilance``: the whole path's too (``TGARHMM.resonance``)."""
         V = np.atleast_2d(np.asarray(V, float))
         memory = self.memory_ if labels is None else {

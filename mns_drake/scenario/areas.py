@@ -221,19 +221,25 @@ class STSa(PF):
     enabled: bool = True
     # Recall's vigilance tests by how a camera relates to the STSp it is
     # seen through (docs/view_invariance.md, "Recall tests"). A trained
-    # camera's own: its end frames tested at own_view_end_vigilance. A
+    # camera's own: its end frames tested at own_view_end_vigilance (and,
+    # with rolled_view_as_own, a camera where a trained one is, only
+    # rolled: body framing turns the demonstrator upright). A
     # camera in a direction STSp knows (its own, or one at another
     # distance or roll, which framing registers): its frames must resonate
     # with their states on the whole, at known_view_path_vigilance (0: no
     # such test). A camera in another direction (a view never trained
     # between or above trained ones): its view-tolerant classes' end
     # frames tested at each of new_direction_end_vigilance in turn until
-    # a class passes, and its frames on the whole at
-    # new_direction_path_vigilance (0: no such test). The memory's
-    # vigilance everywhere (own 0.85, paths 0, new [0.85]) is the rule
-    # before these tests (diagrams/ablation_recall_tests.yaml).
+    # a class passes (past the first, only new_direction_loose_ends of
+    # the two end frames may pass the looser test alone, 1 or 2), and its
+    # frames on the whole at new_direction_path_vigilance (0: no such
+    # test). The memory's vigilance everywhere (own 0.85, paths 0, new
+    # [0.85], no rolled view as own) is the rule before these tests
+    # (diagrams/ablation_recall_tests.yaml).
     own_view_end_vigilance: float = 0.95
     known_view_path_vigilance: float = 0.72
     new_direction_end_vigilance: list[float] = dataclasses.field(
         default_factory=lambda: [0.85, 0.75])
     new_direction_path_vigilance: float = 0.65
+    new_direction_loose_ends: int = 1
+    rolled_view_as_own: bool = True

@@ -198,6 +198,13 @@ def validate(s: Scenario) -> None:
              "stsa.new_direction_end_vigilance",
              a.new_direction_end_vigilance,
              "vigilances in (0, 1), tried in turn ([]: the memory's)")
+    require(a.new_direction_loose_ends in (1, 2)
+             and not isinstance(a.new_direction_loose_ends, bool),
+             "stsa.new_direction_loose_ends", a.new_direction_loose_ends,
+             "1 or 2 (end frames that may pass a looser test alone)")
+    require(isinstance(a.rolled_view_as_own, bool),
+             "stsa.rolled_view_as_own", a.rolled_view_as_own,
+             "true or false")
     r = s.recall
     require(len(r.salt_pepper) > 0 and all(
         finite(d) and 0 <= d < 1 for d in r.salt_pepper),

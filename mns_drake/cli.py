@@ -86,8 +86,9 @@ def _parser() -> argparse.ArgumentParser:
                             "and roll sweeps are around (default: the "
                             "first at the ring's elevation)")
     views.add_argument("--batch", type=int, default=24, metavar="N",
-                       help="cameras per simulated diagram (default: "
-                            "%(default)s)")
+                       help="at most N cameras per simulated diagram "
+                            "(default: %(default)s; the batches are spread "
+                            "over the workers)")
     views.add_argument("--quiet", action="store_true",
                        help="no progress lines")
     _shard_options(views)

@@ -28,6 +28,10 @@ are noisy):
   projected on N workers, fixed + (one process - fixed) / N. With
   --full-run also the whole run, 1 worker then ``--workers`` (target >=
   1.5).
+- views (``--only views``, on ``--model`` or the scenario's run's): the
+  view-tuning curve (``mns-drake views``, ring step ``--views-step``) in
+  one process and over ``--workers``, one after the other (reported; the
+  two curves must be equal).
 
 Everything runs with BLAS on one thread, as ``simulation.simulate`` does.
 """
@@ -238,6 +242,30 @@ def association_walls(scenario, model_path, workers: int) -> dict:
     return walls
 
 
+def views_walls(model_path, workers: int, step_deg: float) -> dict:
+    """Wall s of the view-tuning curve of ``model_path`` (its own
+    scenario): one process, then over ``workers``; raises if the two
+    curves differ."""
+    from mns_drake.persistence import load_model
+    from mns_drake.views import view_tuning
+    _, yaml_text = load_model(model_path)
+    scenario = load_scenario(base=("the model's scenario", yaml_text))
+    walls, curves = {}, []
+    for name, n in (("one process", 1), ("sharded", workers)):
+        with tempfile.TemporaryDirectory() as out:
+            t0 = time.perf_counter()
+            curve = view_tuning(model_path=model_path, scenario=scenario,
+                                out_dir=out, step_deg=step_deg, workers=n)
+            walls[name] = time.perf_counter() - t0
+        del curve["wall_s"]
+        curves.append(curve)
+    if curves[0] != curves[1]:
+        raise AssertionError("the curve over the workers differs from the "
+                             "one process's")
+    walls["views"] = sum(len(r) for r in curves[0]["sweeps"].values())
+    return walls
+
+
 def main(argv=None):
     # Everything timed runs as a simulation does: BLAS on one thread.
     with simulation.single_threaded_blas():
@@ -251,9 +279,12 @@ def _main(argv=None):
     parser.add_argument("--frames", type=int, default=50_000)
     parser.add_argument("--full-run", action="store_true")
     parser.add_argument("--only", choices=("scenario", "inc_ksfa",
-                                           "tgar_hmm", "shards"),
+                                           "tgar_hmm", "shards", "views"),
                         help="one group of rows")
-    parser.add_argument("--model", help="model.npz for the shards rows")
+    parser.add_argument("--model",
+                        help="model.npz for the shards and views rows")
+    parser.add_argument("--views-step", type=float, default=7.5,
+                        help="the views row's ring step (deg)")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
     files = [ROOT / "diagrams" / "quick.yaml"] if args.scenario == "quick" \
@@ -320,6 +351,17 @@ def _main(argv=None):
                 f"{run_walls[1] / run_walls[n]:.2f}x ({run_walls[1]:.0f} s "
                 f"/ {run_walls[n]:.0f} s)", ">= 1.5",
                 run_walls[1] / run_walls[n] >= 1.5)
+    if args.only in (None, "views"):
+        with tempfile.TemporaryDirectory() as out:
+            model = args.model
+            if model is None:
+                experiment.run(scenario=scenario, out_dir=out)
+                model = pathlib.Path(out) / "model.npz"
+            walls = views_walls(model, args.workers, args.views_step)
+        v1, vn = walls["one process"], walls["sharded"]
+        row(f"view-tuning curve ({walls['views']} views), 1 / "
+            f"{args.workers} workers",
+            f"{v1 / vn:.2f}x ({v1:.0f} s / {vn:.0f} s)", "(reported)", True)
     if args.only in (None, "inc_ksfa"):
         early, late, at5k, mb1k, mbn, batch = inc_ksfa_scaling(args.frames)
         row(f"Inc-KSFA ms/frame at {args.frames:,} / at 1,000",

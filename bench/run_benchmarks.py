@@ -39,6 +39,7 @@ Everything runs with BLAS on one thread, as ``simulation.simulate`` does.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import pathlib
 import sys
 import tempfile
@@ -273,6 +274,11 @@ def main(argv=None):
 
 
 def _main(argv=None):
+    with contextlib.ExitStack() as scratch:
+        _benchmarks(argv, scratch)
+
+
+def _benchmarks(argv, scratch: contextlib.ExitStack):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", choices=("quick", "default"),
                         default="default")
@@ -294,6 +300,18 @@ def _main(argv=None):
           "met |")
     print("|---|---|---|---|", flush=True)
 
+    saved = {}
+
+    def model():
+        """``--model``, or the model a run of the scenario writes (once)."""
+        if args.model is not None:
+            return args.model
+        if "path" not in saved:
+            out = scratch.enter_context(tempfile.TemporaryDirectory())
+            experiment.run(scenario=scenario, out_dir=out)
+            saved["path"] = pathlib.Path(out) / "model.npz"
+        return saved["path"]
+
     def row(name, value, target, met):
         print(f"| {name} | {value} | {target} | {'yes' if met else 'NO'} |",
               flush=True)
@@ -314,13 +332,8 @@ def _main(argv=None):
             row(f"whole run ({args.scenario})", f"{wall:.0f} s", "< 600 s",
                 wall < 600)
     if args.only in (None, "shards"):
-        with tempfile.TemporaryDirectory() as out:
-            model = args.model
-            if model is None:
-                experiment.run(scenario=scenario, out_dir=out)
-                model = pathlib.Path(out) / "model.npz"
-            walls = recall_walls(scenario, model, args.workers)
-            association = association_walls(scenario, model, args.workers)
+        walls = recall_walls(scenario, model(), args.workers)
+        association = association_walls(scenario, model(), args.workers)
         one, many, fixed = (walls[k] for k in ("one process", "sharded",
                                                "fixed"))
         n = args.workers
@@ -352,12 +365,7 @@ def _main(argv=None):
                 f"/ {run_walls[n]:.0f} s)", ">= 1.5",
                 run_walls[1] / run_walls[n] >= 1.5)
     if args.only in (None, "views"):
-        with tempfile.TemporaryDirectory() as out:
-            model = args.model
-            if model is None:
-                experiment.run(scenario=scenario, out_dir=out)
-                model = pathlib.Path(out) / "model.npz"
-            walls = views_walls(model, args.workers, args.views_step)
+        walls = views_walls(model(), args.workers, args.views_step)
         v1, vn = walls["one process"], walls["sharded"]
         row(f"view-tuning curve ({walls['views']} views), 1 / "
             f"{args.workers} workers",

@@ -158,6 +158,8 @@ def view_tuning(*, model_path, scenario: Scenario, out_dir,
     from mns_drake import shards
     from mns_drake.experiment import load_learned
     from mns_drake.figures import view_tuning_figure
+    from mns_drake.sweeps.cluster import map_tasks
+    from mns_drake.sweeps.runs import plugin_paths
 
     t0 = time.perf_counter()
     learned, names, _ = load_learned(model_path)
@@ -194,14 +196,11 @@ def view_tuning(*, model_path, scenario: Scenario, out_dir,
         batches = [to_run[a:b] for a, b in zip(cut[:-1], cut[1:]) if b > a]
         jobs = [(yaml_dump_typed(dataclasses.replace(
             scenario, perspectives=trained + part, recall=quiet)),
-            str(model_path), list(plugins)) for part in batches]
+            str(model_path), plugin_paths(plugins)) for part in batches]
         if client is None:
             done = ((i, _recall_batch(*job, loaded=(learned, names)))
                     for i, job in enumerate(jobs))
         else:
-            from mns_drake.sweeps.cluster import map_tasks
-            from mns_drake.sweeps.runs import plugin_paths
-            jobs = [(y, m, plugin_paths(plugins)) for y, m, _ in jobs]
             done = map_tasks(client, _recall_batch, jobs,
                              key_prefix="views-batch")
         for k, (i, result) in enumerate(done):

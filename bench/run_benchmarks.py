@@ -19,6 +19,12 @@ are noisy):
   100).
 - TGAR-HMM: a full Baum-Welch refit with hmmlearn (same number of states,
   all sequences) over one incremental update (reported).
+- floor (``--only floor``): each phase's diagram with sinks for areas,
+  over the phase's whole schedule, with its cameras and with none (the
+  plant alone), one process; from them the floor of the whole run on N
+  workers, plant + cameras / N (every shard simulates the plant; the
+  cameras divide among the shards at best). No brain can make a run
+  faster than that.
 - shards (issue #18, ``--only shards``, on ``--model`` or a model the
   scenario's run writes first): the recall phase in one process and
   sharded over ``--workers`` (default 2), one after the other (target
@@ -60,7 +66,6 @@ from mns_drake.areas.stsp import make_channel  # noqa: E402
 from mns_drake.build import BuildMnsDiagram  # noqa: E402
 from mns_drake.learning.batch_sfa import batch_kernel_sfa  # noqa: E402
 from mns_drake.learning.tgar_hmm import TGARHMM  # noqa: E402
-from mns_drake.robot.darwin_op import mirror_matrix  # noqa: E402
 from mns_drake.robot.scene import AddMirrorScene, MotorBabbling  # noqa: E402
 from mns_drake.scenario import STSp, load_scenario  # noqa: E402
 
@@ -82,37 +87,58 @@ class CameraSink(LeafSystem):
             self.get_input_port(i).Eval(context)
 
 
-def sinks_simulator(scenario, schedule) -> Simulator:
-    """The babbling diagram with the areas replaced by sinks (plant and
-    cameras only), posed where ``schedule`` starts."""
+def sinks_simulator(scenario, schedule, phase="babbling",
+                    cameras=True) -> Simulator:
+    """The diagram of ``phase`` with the areas replaced by sinks (plant and
+    the phase's cameras only: those it renders, the moving ones of
+    viewpoint variety included; none if not ``cameras``), posed where
+    ``schedule`` starts."""
     builder = DiagramBuilder()
     r = scenario.robot
-    trained = [p for p in scenario.perspectives if p.trained]
-    # The same cameras as the brain's diagram, the moving ones of
-    # viewpoint variety included.
+    seen = [p for p in scenario.perspectives
+            if p.trained or phase == "recall"]
     scene = AddMirrorScene(
         builder, plant_config=scenario.plant, motion=r.motion, kp=r.kp,
-        kd=r.kd, mirror_distance_m=r.mirror_distance_m, demonstrator="twin",
-        camera=scenario.camera, perspectives=trained,
-        moving=[p.name for p in trained if p.kind == "camera"]
-        if scenario.viewpoint_variety.active("babbling") else (),
+        kd=r.kd, mirror_distance_m=r.mirror_distance_m,
+        demonstrator="partner" if phase == "recall" else "twin",
+        camera=scenario.camera, perspectives=seen if cameras else [],
+        moving=[p.name for p in seen if p.trained and p.kind == "camera"]
+        if cameras and scenario.viewpoint_variety.active(phase) else (),
         variety=scenario.viewpoint_variety,
         seed=[scenario.random_seed, 4, 0])
     babbling = builder.AddSystem(MotorBabbling(schedule))
     builder.Connect(babbling.get_output_port(), scene.desired_state[
-        "observer"])
+        "partner" if phase == "recall" else "observer"])
     c = scenario.camera
-    ports = [*scene.cameras.values(), *scene.moving_cameras.values()]
+    ports = [*scene.cameras.values(), *scene.moving_cameras.values()] \
+        if cameras else []
     sink = builder.AddSystem(CameraSink(len(ports), c.width, c.height,
                                         1.0 / c.fps))
     for i, port in enumerate(ports):
         builder.Connect(port, sink.get_input_port(i))
     simulator = Simulator(builder.Build())
-    q0, _ = schedule.desired_state(0.0)
-    context = simulator.get_mutable_context()
-    scene.SetPositions(context, "observer", q0)
-    scene.SetPositions(context, "twin", mirror_matrix() @ q0)
+    simulation.pose_robots(scene, simulator.get_mutable_context(), schedule,
+                           phase)
     return simulator
+
+
+def floor_walls(scenario) -> dict:
+    """Phase -> (wall s of the sinks diagram, wall s of the plant alone,
+    simulated s) over the phase's whole schedule, one process: what any
+    run of the scenario pays whatever its brain costs (the recall phase's
+    noise streams render nothing more)."""
+    walls = {}
+    for phase in ("babbling", "association", "recall"):
+        schedule = simulation.phase_schedule(scenario, phase)
+        walls[phase] = []
+        for cameras in (True, False):
+            simulator = sinks_simulator(scenario, schedule, phase, cameras)
+            simulator.Initialize()
+            t0 = time.perf_counter()
+            simulator.AdvanceTo(schedule.end_time)
+            walls[phase].append(time.perf_counter() - t0)
+        walls[phase].append(schedule.end_time)
+    return walls
 
 
 def babbling_wall_times(scenario, slice_s=5.0):
@@ -198,7 +224,7 @@ def recall_walls(scenario, model_path, workers: int) -> dict:
     from pydrake.common.yaml import yaml_dump_typed
 
     from mns_drake import shards
-    from mns_drake.build import Shard
+    from mns_drake.phase_types import Shard
     walls = {}
     for name, n in (("one process", 1), ("sharded", workers)):
         with tempfile.TemporaryDirectory() as out:
@@ -230,7 +256,7 @@ def association_walls(scenario, model_path, workers: int) -> dict:
     ``model_path``: one process, then sharded over ``workers`` (the
     cluster started before the clock; the pathways' replay included)."""
     from mns_drake import shards
-    from mns_drake.build import Learned
+    from mns_drake.phase_types import Learned
     saved, _, _ = experiment.load_learned(model_path)
     learned = Learned(stsp=saved.stsp, f5=saved.f5)
     walls = {}
@@ -284,7 +310,7 @@ def _benchmarks(argv, scratch: contextlib.ExitStack):
                         default="default")
     parser.add_argument("--frames", type=int, default=50_000)
     parser.add_argument("--full-run", action="store_true")
-    parser.add_argument("--only", choices=("scenario", "inc_ksfa",
+    parser.add_argument("--only", choices=("scenario", "floor", "inc_ksfa",
                                            "tgar_hmm", "shards", "views"),
                         help="one group of rows")
     parser.add_argument("--model",
@@ -331,6 +357,17 @@ def _benchmarks(argv, scratch: contextlib.ExitStack):
             wall = time.perf_counter() - t0
             row(f"whole run ({args.scenario})", f"{wall:.0f} s", "< 600 s",
                 wall < 600)
+    if args.only in (None, "floor"):
+        floor = floor_walls(scenario)
+        for phase, (sinks, plant, sim_s) in floor.items():
+            row(f"{phase}: plant and cameras / plant alone ({sim_s:.0f} "
+                "simulated s)", f"{sinks:.0f} s / {plant:.0f} s",
+                "(reported)", True)
+        sinks, plant = (sum(f[i] for f in floor.values()) for i in (0, 1))
+        for k in (1, args.workers):
+            # Every shard pays the plant; the cameras divide at best.
+            row(f"whole run's floor on {k} workers (plant + cameras / {k})",
+                f"{plant + (sinks - plant) / k:.0f} s", "(reported)", True)
     if args.only in (None, "shards"):
         walls = recall_walls(scenario, model(), args.workers)
         association = association_walls(scenario, model(), args.workers)

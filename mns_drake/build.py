@@ -15,20 +15,19 @@ import dataclasses
 import fnmatch
 
 import numpy as np
-from pydrake.geometry import Meshcat, MeshcatVisualizer
-from pydrake.systems.framework import Diagram, DiagramBuilder, PortDataType
-from pydrake.systems.primitives import (
-    LogVectorOutput, Multiplexer, VectorLogSink)
+from pydrake.geometry import Meshcat
+from pydrake.systems.framework import DiagramBuilder, PortDataType
+from pydrake.systems.primitives import LogVectorOutput, Multiplexer
 
 from mns_drake.areas.aip import AIP
 from mns_drake.areas.contracts import make_area
-from mns_drake.areas.f5 import F5, JointLayout, make_repertoire
+from mns_drake.areas.f5 import F5, JointLayout
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
 from mns_drake.areas.stsp import STSp, make_channel
 from mns_drake.areas.visual_memory import Stream
-from mns_drake.learning.tgar_am import TGARAM
-from mns_drake.learning.motor_classes import MotorClasses
+from mns_drake.phase_types import (
+    Learned, LoggedSignal, MnsDiagram, Replay, Shard)
 from mns_drake.playback import Playback
 from mns_drake.robot.actions import Schedule
 from mns_drake.robot.darwin_op import (
@@ -58,119 +57,6 @@ SHARE_PERIOD_S = 0.2
 # What the pathways read of each STSp (with F5's motor segments): what an
 # association shard logs for them to learn from (``pathway_inputs``).
 PATHWAY_INPUTS = ("slow_features", "tolerant_slow_features", "last_segment")
-
-
-@dataclasses.dataclass
-class Learned:
-    """Everything the brain has learned, handed from phase to phase (and
-    saved in model.npz)."""
-    # View -> its STSp channel.
-    stsp: dict
-    f5: MotorClasses
-    pf: TGARAM | None = None
-    stsa: TGARAM | None = None
-    # STSa: motor class -> view-invariant unit.
-    stsa_units: dict = dataclasses.field(default_factory=dict)
-    aip: TGARAM | None = None
-
-
-def untrained(scenario: Scenario) -> Learned:
-    """What a later phase's diagram can be built from before anything is
-    learned (a diagram's structure does not depend on what is learned):
-    a new STSp channel per trained view and an empty F5."""
-    return Learned(stsp={v: make_channel(scenario.stsp)
-                         for v in scenario.view_names(trained_only=True)},
-                   f5=make_repertoire(scenario.f5))
-
-
-@dataclasses.dataclass(frozen=True)
-class Shard:
-    """The part of a phase one worker simulates (``mns_drake/shards.py``):
-    these perspectives and (recall) noisy streams of the self view, and
-    the self view with its STSp and F5 if ``self_view`` (always in recall:
-    F5's imitation moves the observer, whom other cameras may see). An
-    association shard has the frozen areas only (see ``Replay``)."""
-    views: tuple = ()
-    noise: tuple = ()
-    self_view: bool = True
-
-
-@dataclasses.dataclass(frozen=True)
-class Replay:
-    """The association phase's frozen senses as its shards logged them:
-    what the pathways read (``pathway_inputs``), which a diagram of the
-    pathways alone learns from (``mns_drake/association.py``)."""
-    # The cameras, in the whole diagram's order.
-    views: tuple
-    # "stsp_<name>.<port>" and "f5.motor_segment" -> (times, values).
-    signals: dict
-
-
-@dataclasses.dataclass
-class LoggedSignal:
-    """Where a logged signal's samples are: its logger, and its rows in
-    that logger's data."""
-    logger: VectorLogSink
-    rows: slice
-
-
-@dataclasses.dataclass
-class MnsDiagram:
-    """A built diagram and the handles a run needs."""
-    diagram: Diagram
-    # None in an association replay (the pathways alone).
-    scene: Scene | None
-    schedule: Schedule
-    phase: str
-    # Signal name -> LoggedSignal (sampled at the camera rate, the
-    # foreground share at its own).
-    loggers: dict
-    visualizer: MeshcatVisualizer | None
-    # View (or noisy stream) name -> its STSp channel (a replay's: the
-    # playback of what it output).
-    stsp: dict
-    f5: F5 | None
-    pf: PF | None = None
-    stsa: STSa | None = None
-    aip: AIP | None = None
-    # The cameras whose foreground share is logged, in its columns' order.
-    share_columns: tuple = ()
-
-    def learned(self, root_context) -> Learned:
-        """What the diagram's areas hold in ``root_context``."""
-        def mine(system):
-            return system.GetMyContextFromRoot(root_context)
-
-        views = [v for v in self.stsp if v in self.scene.cameras]
-        return Learned(
-            stsp={v: self.stsp[v].channel(mine(self.stsp[v]))
-                  for v in views},
-            f5=self.f5.state(mine(self.f5)).repertoire,
-            **self.memories(root_context))
-
-    def memories(self, root_context) -> dict:
-        """What the pathways hold in ``root_context``: ``Learned``'s pf,
-        stsa, stsa_units and aip (None where the diagram has no such
-        area)."""
-        memories = {"pf": None, "stsa": None, "stsa_units": {}, "aip": None}
-        if self.pf is not None:
-            memories["pf"] = self.pf.state(
-                self.pf.GetMyContextFromRoot(root_context)).memory
-        if self.stsa is not None:
-            state = self.stsa.state(
-                self.stsa.GetMyContextFromRoot(root_context))
-            memories["stsa"] = state.memory
-            memories["stsa_units"] = state.responses
-        if self.aip is not None:
-            memories["aip"] = self.aip.memory(
-                self.aip.GetMyContextFromRoot(root_context))
-        return memories
-
-    def log(self, root_context, name: str):
-        """(times, values frames x n) of logged signal ``name``."""
-        signal = self.loggers[name]
-        log = signal.logger.FindLog(root_context)
-        return log.sample_times().copy(), log.data()[signal.rows].T.copy()
 
 
 def joint_layout(urdf) -> JointLayout:

@@ -16,8 +16,9 @@ import subprocess
 
 import numpy as np
 
-from mns_drake.build import PHASES, BuildMnsDiagram, untrained
+from mns_drake.build import PHASES, BuildMnsDiagram
 from mns_drake.persistence import write_atomically
+from mns_drake.phase_types import untrained
 from mns_drake.robot.actions import make_schedule
 from mns_drake.scenario import load_scenario
 

@@ -26,7 +26,8 @@ from pydrake.geometry import Meshcat
 
 from mns_drake.association import association_data
 from mns_drake.babbling import BabblingData, babbling_data, snapshot_times
-from mns_drake.build import BuildMnsDiagram, Learned, MnsDiagram
+from mns_drake.build import BuildMnsDiagram
+from mns_drake.phase_types import Learned, MnsDiagram
 from mns_drake.figures import (
     early_figure, noise_figure, significance_figure, trajectory_figure,
     vigilance_figure)

@@ -3,7 +3,7 @@ sweeps (``sweeps/cluster.py``).
 
 Babbling: the observer's babbling depends on nothing learned, and a view's
 STSp reads only its own cameras. So each worker simulates a shard
-(``build.Shard``) of the same plant and schedule with a share of the
+(``phase_types.Shard``) of the same plant and schedule with a share of the
 trained perspectives (their fixed and moving cameras and STSp channels);
 the first also has the self view's STSp and F5 (which learns from its
 segments). The learned channels, F5 and the logs are put together into
@@ -40,7 +40,8 @@ import numpy as np
 
 from mns_drake.association import AssociationData, association_data
 from mns_drake.babbling import BabblingData
-from mns_drake.build import BuildMnsDiagram, Replay, Shard, pathway_inputs
+from mns_drake.build import BuildMnsDiagram, pathway_inputs
+from mns_drake.phase_types import Replay, Shard
 from mns_drake.scoring.recall import RecallData
 
 
@@ -227,7 +228,7 @@ def replay_association(results: list[dict], mns, scenario, learned
                        ) -> AssociationData:
     """The association phase's ``AssociationData`` from its shards'
     results (the first has the self view): PF, STSa and AIP learn in this
-    process from what the shards logged of STSp and F5 (``build.Replay``).
+    process from what the shards logged of STSp and F5 (``phase_types.Replay``).
     ``mns`` is the whole association diagram (built, not simulated): its
     cameras, loggers and foreground share columns."""
     from mns_drake.simulation import simulate

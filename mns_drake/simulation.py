@@ -15,7 +15,7 @@ from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 from threadpoolctl import threadpool_limits
 
-from mns_drake.build import MnsDiagram
+from mns_drake.phase_types import MnsDiagram
 from mns_drake.robot.actions import Schedule, make_schedule
 from mns_drake.robot.darwin_op import mirror_matrix, rest_pose
 from mns_drake.scenario import Scenario
@@ -50,14 +50,21 @@ def make_simulator(mns: MnsDiagram) -> Simulator:
     schedule, scene = mns.schedule, mns.scene
     if scene is None:
         return simulator            # an association replay: no robots
-    q0, _ = schedule.desired_state(0.0)
-    actor, other = (("partner", "observer") if mns.phase == "recall"
-                    else ("observer", "twin"))
-    scene.SetPositions(context, actor, q0 if actor == "observer"
-                       else mirror_matrix() @ q0)
-    scene.SetPositions(context, other, mirror_matrix() @ q0
-                       if other == "twin" else rest_pose(schedule.head_tilt))
+    pose_robots(scene, context, schedule, mns.phase)
     return simulator
+
+
+def pose_robots(scene, root_context, schedule: Schedule, phase: str) -> None:
+    """Poses both robots of ``scene`` where ``schedule`` starts: in babbling
+    and association the observer acts and the twin mirrors it; in recall
+    the partner acts and the observer stands at rest."""
+    q0, _ = schedule.desired_state(0.0)
+    actor, other = (("partner", "observer") if phase == "recall"
+                    else ("observer", "twin"))
+    scene.SetPositions(root_context, actor, q0 if actor == "observer"
+                       else mirror_matrix() @ q0)
+    scene.SetPositions(root_context, other, mirror_matrix() @ q0
+                       if other == "twin" else rest_pose(schedule.head_tilt))
 
 
 _ONE_BLAS_THREAD = {"limits": 1, "user_api": "blas"}

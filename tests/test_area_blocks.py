@@ -15,7 +15,8 @@ from mns_drake.areas.f5 import F5
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
 from mns_drake.areas.stsp import STSp
-from mns_drake.build import BuildMnsDiagram, untrained
+from mns_drake.build import BuildMnsDiagram
+from mns_drake.phase_types import untrained
 from mns_drake.learning.tgar_am import TGARAM
 from mns_drake.preflight import preflight
 from mns_drake.scenario import load_scenario

@@ -3,7 +3,8 @@
 import pathlib
 import unittest
 
-from mns_drake.build import BuildMnsDiagram, untrained
+from mns_drake.build import BuildMnsDiagram
+from mns_drake.phase_types import untrained
 from mns_drake.seen_through import feature_views, stsa_tests
 from mns_drake.scenario import (
     ImageRotation, Perspective, Recall, Scenario, load_scenario)

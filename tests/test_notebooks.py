@@ -1,6 +1,7 @@
 """The notebooks run from top to bottom (a failing cell fails the suite),
 and are what notebooks/make_notebooks.py writes."""
 
+import concurrent.futures
 import importlib.util
 import pathlib
 import unittest
@@ -28,12 +29,21 @@ class TestNotebooks(unittest.TestCase):
                              f"{path.name}: run notebooks/make_notebooks.py")
 
     def test_every_cell_runs(self):
-        for path in NOTEBOOKS:
+        # Two at a time, one a core (each runs its scenario in one
+        # process, as experiment.run does by default).
+        with concurrent.futures.ThreadPoolExecutor(2) as pool:
+            runs = {path: pool.submit(execute, path) for path in NOTEBOOKS}
+        for path, run in runs.items():
             with self.subTest(notebook=path.name):
-                notebook = nbformat.read(path, as_version=4)
-                NotebookClient(notebook, timeout=900, kernel_name="python3",
-                               resources={"metadata": {"path": str(ROOT)}}
-                               ).execute()
+                run.result()
+
+
+def execute(path):
+    """Runs every cell of the notebook at ``path`` (raises on a failing
+    one)."""
+    notebook = nbformat.read(path, as_version=4)
+    NotebookClient(notebook, timeout=900, kernel_name="python3",
+                   resources={"metadata": {"path": str(ROOT)}}).execute()
 
 
 if __name__ == "__main__":

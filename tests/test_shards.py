@@ -13,11 +13,11 @@ import dask
 import numpy as np
 
 from mns_drake import experiment, shards
-from mns_drake.build import (
-    BuildMnsDiagram, Learned, Replay, Shard, untrained)
+from mns_drake.build import BuildMnsDiagram
+from mns_drake.phase_types import Learned, Replay, Shard, untrained
+from mns_drake.playback import Playback
 from mns_drake.scenario import Scenario, load_scenario
 from mns_drake.shards import COST, babbling_shards, recall_shards
-from mns_drake.playback import Playback
 from mns_drake.simulation import phase_schedule
 from mns_drake.sweeps.cluster import dask_client
 

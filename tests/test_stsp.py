@@ -12,7 +12,8 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.sensors import ImageRgba8U
 
 from mns_drake.areas.stsp import (
-    STSp, make_channel, preprocess, stsp_input, switching_median)
+    STSp, make_channel, make_feature_model, preprocess, stsp_input,
+    switching_median)
 from mns_drake.learning.segmentation import (
     EpisodicSegmenter, SlowFeatureSegmenter, raw_frame_changes,
     segment_stream)
@@ -401,6 +402,19 @@ class TestNoisyStream(unittest.TestCase):
                 self.assertGreater(error(whole_window), 1.5 * left)
 
 
+def _count_fits(model):
+    """Counts ``model.partial_fit``'s calls (and those of its copies)."""
+    calls = []
+    fit = type(model).partial_fit
+
+    def counted(self, X):
+        calls.append(len(X))
+        return fit(self, X)
+    model.__class__ = type("Counted", (type(model),),
+                           {"partial_fit": counted})
+    return lambda: len(calls)
+
+
 class TestFrozenChannel(unittest.TestCase):
     def test_tolerant_features_learn_from_the_learning_frame(self):
         # Viewpoint variety: the tolerant features learn what the moving
@@ -410,9 +424,13 @@ class TestFrozenChannel(unittest.TestCase):
                             warm_up_frames=30, features=IncKsfa(gamma=0.5),
                             framing="none")
         channel = make_channel(config, tolerant_dictionary=40)
-        own, other = make_channel(config), make_channel(
-            dataclasses.replace(config, features=IncKsfa(gamma=0.5,
-                                                         max_dictionary=40)))
+        tolerant = dataclasses.replace(
+            config, features=IncKsfa(gamma=0.5, max_dictionary=40))
+        own, other = make_channel(config), make_channel(tolerant)
+        # The tolerant model learns in the channel's blocks (one frame
+        # during the warm-up, then block_frames), a novel frame included.
+        t, block = make_feature_model(tolerant), []
+        fits = _count_fits(channel.tolerant_model)
         features = []
         for frame in range(130):
             images = []
@@ -424,16 +442,22 @@ class TestFrozenChannel(unittest.TestCase):
             channel.step(images[0], learn_from=images[1])
             own.step(images[0])
             other.step(images[1])
-            t = other.model
+            block.append(images[1])
+            if len(block) >= (1 if frame < 30 else config.block_frames):
+                t.partial_fit(np.array(block))
+                block = []
             features.append(np.allclose(
                 channel.tolerant_features_,
                 (t.expand(images[0][None])[0] - t.mean_) @ t.W_)
                 and np.array_equal(channel.features_, own.features_))
+        self.assertEqual(fits(), 30 + 100 // config.block_frames)
         self.assertEqual(channel.segmenter_.segments_,
                          own.segmenter_.segments_)
         self.assertEqual(len(channel.segmenter_.segments_), 2)
         np.testing.assert_array_equal(channel.model.dictionary_,
                                       own.model.dictionary_)
+        # The same dictionary as a model that learns each novel frame at
+        # once.
         np.testing.assert_array_equal(channel.tolerant_model.dictionary_,
                                       other.model.dictionary_)
         self.assertEqual(len(channel.tolerant_model.dictionary_), 40)

@@ -47,10 +47,15 @@ class TestViewInvariance(unittest.TestCase):
             (BOTH, ()), (FRAMED, (NO_VARIETY,)),
             (ABLATION, (ROOT / "diagrams/ablation_view_specific.yaml",)))}
         cls.returncodes, cls.errors, cls.reports = {}, {}, {}
-        # Two at a time, one a core.
+        # Two at a time, one a core: the two runs, then the third beside
+        # the both-levers model recalled with the recall tests as before.
+        recall = cli("recall", "--model", BOTH / "model.npz",
+                     ROOT / "diagrams/ablation_recall_tests.yaml", "--out",
+                     UNTESTED, "--workers", "1", "--quiet")
         names = list(runs)
-        for batch in (names[:2], names[2:]):
+        for batch in (names[:2], names[2:] + [UNTESTED]):
             started = {out: subprocess.Popen(
+                recall if out == UNTESTED else
                 cli("run", *runs[out], "--out", out, "--quiet"), cwd=ROOT,
                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
                 for out in batch}
@@ -60,15 +65,8 @@ class TestViewInvariance(unittest.TestCase):
                 report = out / "report.json"
                 cls.reports[out] = json.loads(report.read_text()) \
                     if report.exists() else None
-        # The both-levers model recalled with the recall tests as before.
-        run = subprocess.run(
-            cli("recall", "--model", BOTH / "model.npz",
-                ROOT / "diagrams/ablation_recall_tests.yaml", "--out",
-                UNTESTED, "--workers", "1", "--quiet"),
-            cwd=ROOT, capture_output=True, text=True, timeout=900)
-        report = UNTESTED / "report.json"
-        cls.untested = (run.returncode, run.stderr, json.loads(
-            report.read_text()) if report.exists() else None)
+        cls.untested = (cls.returncodes.pop(UNTESTED),
+                        cls.errors.pop(UNTESTED), cls.reports.pop(UNTESTED))
 
     def per_view(self, out):
         return self.reports[out]["recall"]["per_view"]

@@ -302,7 +302,9 @@ class SlowFeatureSegmenter:
     model, learned from the view's own frames as without it, is what
     segments and gives ``features_``. (Learned from the moving camera's
     frames alone, the segmentation of the profile views lost boundaries:
-    quick scenario, F1 0.76 from 0.96.)
+    quick scenario, F1 0.76 from 0.96.) The second model learns in the
+    same blocks but does not learn a novel frame at once: nothing
+    segments on it, and its dictionary is the same either way.
 
     With ``change_half_width`` h > 0, the change of frame t is that of
     its slow features from frame t - h to frame t + h, per frame:
@@ -483,12 +485,16 @@ class SlowFeatureSegmenter:
         self.zeta_ = self.segmenter_.update(float(dy @ dy) / (2 * h) ** 2)
 
     def _learn_tolerant(self, y, block: int) -> None:
-        # The first model's schedule: blocks, and a novel frame at once.
-        # The block list is reassigned, never appended to, so copies share
-        # it safely.
-        novel = self.tolerant_model.is_novel(y)
+        # Blocks only: a novel frame waits for its block. Its dictionary is
+        # the same either way (partial_fit tests a block's frames one by
+        # one against the dictionary as it grows), the block's frames are
+        # expanded on the grown dictionary (no zero padding), and nothing
+        # segments on these features. Learned at once, each novel frame of
+        # a moving camera cost an eigen-update at up to 500 atoms: a third
+        # of a babbling shard's time. The block list is reassigned, never
+        # appended to, so copies share it safely.
         pending = self.tolerant_pending_ + [y]
-        if len(pending) >= block or novel:
+        if len(pending) >= block:
             if getattr(self, "_tolerant_shared", False):
                 self.tolerant_model = copy.copy(self.tolerant_model)
                 self._tolerant_shared = False

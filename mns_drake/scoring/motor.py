@@ -8,7 +8,7 @@ import dataclasses
 import numpy as np
 
 from mns_drake.areas.f5 import F5State, make_repertoire
-from mns_drake.build import MnsDiagram
+from mns_drake.phase_types import MnsDiagram
 from mns_drake.robot.darwin_op import ARM_INDICES
 from mns_drake.scoring.metrics import aligned_rms
 from mns_drake.scoring.truth import mean, true_label

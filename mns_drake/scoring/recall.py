@@ -12,7 +12,9 @@ from collections import Counter
 
 import numpy as np
 
-from mns_drake.build import MnsDiagram, clean_cut
+from mns_drake.build import clean_cut
+
+from mns_drake.phase_types import MnsDiagram
 from mns_drake.seen_through import feature_views
 from mns_drake.intervals import frames, most_overlapping
 from mns_drake.robot.darwin_op import ARM_INDICES

@@ -366,7 +366,8 @@ def _benchmarks(argv, scratch: contextlib.ExitStack):
         sinks, plant = (sum(f[i] for f in floor.values()) for i in (0, 1))
         for k in (1, args.workers):
             # Every shard pays the plant; the cameras divide at best.
-            row(f"whole run's floor on {k} workers (plant + cameras / {k})",
+            row(f"whole run's floor on {k} worker{'s' * (k > 1)} "
+                f"(plant + cameras / {k})",
                 f"{plant + (sinks - plant) / k:.0f} s", "(reported)", True)
     if args.only in (None, "shards"):
         walls = recall_walls(scenario, model(), args.workers)

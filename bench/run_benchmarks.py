@@ -97,18 +97,18 @@ def sinks_simulator(scenario, schedule, phase="babbling",
     r = scenario.robot
     seen = [p for p in scenario.perspectives
             if p.trained or phase == "recall"]
+    actor = "partner" if phase == "recall" else "observer"
     scene = AddMirrorScene(
         builder, plant_config=scenario.plant, motion=r.motion, kp=r.kp,
         kd=r.kd, mirror_distance_m=r.mirror_distance_m,
-        demonstrator="partner" if phase == "recall" else "twin",
+        demonstrator="twin" if actor == "observer" else "partner",
         camera=scenario.camera, perspectives=seen if cameras else [],
         moving=[p.name for p in seen if p.trained and p.kind == "camera"]
         if cameras and scenario.viewpoint_variety.active(phase) else (),
         variety=scenario.viewpoint_variety,
         seed=[scenario.random_seed, 4, 0])
     babbling = builder.AddSystem(MotorBabbling(schedule))
-    builder.Connect(babbling.get_output_port(), scene.desired_state[
-        "partner" if phase == "recall" else "observer"])
+    builder.Connect(babbling.get_output_port(), scene.desired_state[actor])
     c = scenario.camera
     ports = [*scene.cameras.values(), *scene.moving_cameras.values()] \
         if cameras else []

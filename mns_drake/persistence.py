@@ -26,10 +26,10 @@ import zipfile
 
 import numpy as np
 
+from mns_drake.learning.feature_stream import SlowFeatureSegmenter
 from mns_drake.learning.inc_ksfa import (
     IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA)
-from mns_drake.learning.segmentation import (
-    EpisodicSegmenter, SlowFeatureSegmenter)
+from mns_drake.learning.segmentation import EpisodicSegmenter
 from mns_drake.learning.fixed_hmm import FixedHMM
 from mns_drake.learning.tgar_am import TGARAM
 from mns_drake.learning.gaussians import GaussianNodes

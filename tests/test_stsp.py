@@ -14,9 +14,9 @@ from pydrake.systems.sensors import ImageRgba8U
 from mns_drake.areas.stsp import (
     STSp, make_channel, make_feature_model, preprocess, stsp_input,
     switching_median)
+from mns_drake.learning.feature_stream import SlowFeatureSegmenter
 from mns_drake.learning.segmentation import (
-    EpisodicSegmenter, SlowFeatureSegmenter, raw_frame_changes,
-    segment_stream)
+    EpisodicSegmenter, raw_frame_changes, segment_stream)
 from mns_drake.scoring.metrics import segmentation_scores
 from mns_drake.scenario import IncKsfa, LinearSfa, Pca, STSp as STSpConfig
 

@@ -39,9 +39,10 @@ from pydrake.systems.sensors import ImageRgba8U
 
 from mns_drake.areas.events import Segment, pack
 from mns_drake.framing import apply_warp, frame_warp, measure_framing
+from mns_drake.learning.feature_stream import SlowFeatureSegmenter
 from mns_drake.learning.inc_ksfa import (
     IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA)
-from mns_drake.learning.segmentation import ZETA_CAP, SlowFeatureSegmenter
+from mns_drake.learning.segmentation import ZETA_CAP
 from mns_drake.blocks import check_feature_block, make_feature_block
 from mns_drake.scenario.areas import IncKsfa, LinearSfa, Pca, Plugin
 

@@ -1,0 +1,241 @@
+"""STSp's stream: a frame's slow features learned online (Eqs 7-11), its
+change (Eq 12) segmented by the episodic segmenter (Eq 13,
+``mns_drake/learning/segmentation.py``)."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+
+from mns_drake.learning.segmentation import EpisodicSegmenter
+
+
+def _shallow_copy(obj):
+    """A copy sharing every attribute (``copy.copy`` without its
+    protocol's cost)."""
+    other = obj.__class__.__new__(obj.__class__)
+    other.__dict__.update(obj.__dict__)
+    return other
+
+
+class SlowFeatureSegmenter:
+    """STSp's stream: slow features learned online, segmented by Eqs 12-13.
+
+    Each frame x_t (a preprocessed image as a vector) is first learned, so
+    that a pose never seen before already has features, then measured:
+    delta_t = |W^T (z_t - z_{t-1})|^2 (Eq 12) feeds the segmenter. The model
+    is updated frame by frame for the first ``warm_up_frames`` frames, then
+    in blocks of ``block_frames`` (a block update is cheaper, and once the
+    features have settled a few frames of lag cost nothing), except that a
+    novel frame (one that joins the kernel dictionary) is learned at once:
+    a model that has not learned a pose yet is blind to movement there.
+    Beside it runs the plain baseline: the same rule on raw frame
+    differences.
+
+    With a ``tolerant_model`` (STSp's viewpoint variety), a second
+    estimator learns frames of a camera moving about this one's pose
+    (``step``'s ``learn_from``): its slow features of each frame,
+    ``tolerant_features_``, ignore small changes of viewpoint. The first
+    model, learned from the view's own frames as without it, is what
+    segments and gives ``features_``. (Learned from the moving camera's
+    frames alone, the segmentation of the profile views lost boundaries:
+    quick scenario, F1 0.76 from 0.96.) The second model learns in the
+    same blocks but does not learn a novel frame at once: nothing
+    segments on it, and its dictionary is the same either way.
+
+    With ``change_half_width`` h > 0, the change of frame t is that of
+    its slow features from frame t - h to frame t + h, per frame:
+    delta_t = |y_{t+h} - y_{t-h}|^2 / (2h)^2 (Eq 12 over 2h frames).
+    Noise that is new at every frame adds to it 1 / (2h)^2 of what it adds
+    to consecutive frames' change, a movement as much; the decision on
+    frame t waits h frames longer. A denoised noisy stream uses it (h = 4
+    cuts the change noise 64-fold; docs/scenario.md, "Noise").
+
+    Parameters
+    ----------
+    model : an estimator of ``mns_drake.learning.inc_ksfa``.
+    tolerant_model : optional second estimator (see above).
+    change_half_width : h above (0: consecutive frames, Eq 12 as printed).
+    segmenter_params : keyword arguments of ``EpisodicSegmenter``.
+
+    Copies share the model until one of them learns (copy on write): the
+    systems framework copies a LeafSystem's state at every event, and the
+    model changes only once a block.
+    """
+
+    def __deepcopy__(self, memo):
+        # The segmenters' lists are reassigned, never mutated, so a shallow
+        # copy of each is a snapshot (the framework copies this state twice
+        # a frame: with copy.copy this took 26 us, now under 3).
+        other = _shallow_copy(self)
+        other.segmenter_ = _shallow_copy(self.segmenter_)
+        other.baseline_ = _shallow_copy(self.baseline_)
+        other.pending_ = list(self.pending_)
+        other._model_shared = other._tolerant_shared = True
+        self._model_shared = self._tolerant_shared = True
+        return other
+
+    def __init__(self, model, *, warm_up_frames=150, block_frames=10,
+                 tolerant_model=None, change_half_width=0,
+                 **segmenter_params):
+        self.model = model
+        self.change_half_width = change_half_width
+        # The slow features of the last 2 h + 1 frames (None: rejected).
+        self.recent_features_ = []
+        # The view-tolerant features' estimator (see the class), its block
+        # under way and its latest features.
+        self.tolerant_model = tolerant_model
+        self.tolerant_pending_ = []
+        self.tolerant_features_ = None
+        # STSp's framing (``mns_drake.framing``): the demonstrator at rest
+        # as this channel's camera framed it while it learned, as the
+        # current phase's camera frames it, and the warp between the two
+        # (False: none needed).
+        self.framing_reference_ = None
+        self.framing_seen_ = None
+        self.framing_warp_ = None
+        self.warm_up_frames = warm_up_frames
+        self.block_frames = block_frames
+        self.segmenter_ = EpisodicSegmenter(**segmenter_params)
+        self.baseline_ = EpisodicSegmenter(**segmenter_params)
+        self.n_frames_ = 0
+        self.last_frame_ = None
+        self.pending_ = []
+        self.features_ = None
+        self.zeta_ = 0.0
+        self.rejected_frames_ = 0
+        self._last_z = None
+        # Off: the features are frozen (later phases recall with what
+        # babbling learned); segmentation goes on.
+        self.learning = True
+
+    def frozen_copy(self, *, change_half_width: int | None = None,
+                    noise_floor_factor: float | None = None
+                    ) -> "SlowFeatureSegmenter":
+        """A copy for a later phase: features frozen (nothing learned),
+        a new stream whose frames count from 0, the mean change kept;
+        segmented with ``change_half_width`` and ``noise_floor_factor``
+        when given (a denoised noisy stream's)."""
+        other = copy.deepcopy(self)
+        if change_half_width is not None:
+            other.change_half_width = change_half_width
+        if noise_floor_factor is not None:
+            for segmenter in (other.segmenter_, other.baseline_):
+                segmenter.noise_floor_factor = noise_floor_factor
+        other.learning = False
+        other.pending_ = []
+        for segmenter in (other.segmenter_, other.baseline_):
+            segmenter.restart()
+        other.last_frame_ = other._last_z = other.features_ = None
+        other.zeta_ = 0.0
+        other.rejected_frames_ = 0
+        other.recent_features_ = []
+        other.framing_seen_ = other.framing_warp_ = None
+        other.tolerant_pending_ = []
+        return other
+
+    def reject(self) -> None:
+        """Skips a frame that failed its checks: nothing is learned, the
+        segmenters only count it (so frame numbers stay those of time)."""
+        self.rejected_frames_ += 1
+        if self.change_half_width:
+            self._push_change(None)
+        else:
+            self.segmenter_.skip()
+        self.baseline_.skip()
+        self.n_frames_ += 1
+
+    def step(self, x: np.ndarray, learn_from: np.ndarray | None = None
+             ) -> None:
+        """Learns and segments the next frame; the tolerant model, if any,
+        learns ``learn_from`` (default ``x``)."""
+        x = np.asarray(x, dtype=float).ravel()
+        y = x if learn_from is None else np.asarray(
+            learn_from, dtype=float).ravel()
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+            raise ValueError("frame holds NaN or infinite values")
+        if y.shape != x.shape:
+            raise ValueError(f"learn_from has {y.size} values, the frame "
+                             f"{x.size}")
+        if learn_from is not None and self.tolerant_model is None:
+            raise ValueError("learn_from needs a tolerant_model")
+        novel = self.learning and self.model.is_novel(x)
+        if self.learning:
+            self.pending_.append(x)
+        block = 1 if self.n_frames_ < self.warm_up_frames else \
+            self.block_frames
+        if self.pending_ and (len(self.pending_) >= block or novel):
+            if getattr(self, "_model_shared", False):
+                # Shallow: learning rebinds the model's arrays, never
+                # writes into them, so the 2 MB model need not be copied
+                # at every update.
+                self.model = copy.copy(self.model)
+                self._model_shared = False
+            self.model.partial_fit(np.array(self.pending_))
+            self.pending_ = []
+        if self.tolerant_model is not None and self.learning:
+            self._learn_tolerant(y, block)
+        # Each frame is expanded once; the previous frame's expansion is
+        # reused unless the expansion has grown since.
+        z = self.model.expand(x[None])[0]
+        self.baseline_.update(0.0 if self.last_frame_ is None else float(
+            np.sum((x - self.last_frame_) ** 2)))
+        self.features_ = (z - self.model.mean_) @ self.model.W_
+        if self.change_half_width:
+            self._push_change(self.features_)
+        else:
+            self.zeta_ = self.segmenter_.update(self._change(z))
+        if self.tolerant_model is not None:
+            t = self.tolerant_model
+            self.tolerant_features_ = (t.expand(x[None])[0] - t.mean_) @ t.W_
+        self.last_frame_, self._last_z = x, z
+        self.n_frames_ += 1
+
+    def _change(self, z) -> float:
+        """Eq 12 between the previous frame and this one (expanded as z),
+        under the current model (0 for a stream's first frame)."""
+        if self.last_frame_ is None:
+            return 0.0
+        z_prev = self._last_z
+        if z_prev is None or len(z_prev) != len(z):
+            z_prev = self.model.expand(self.last_frame_[None])[0]
+        dy = (z - z_prev) @ self.model.W_
+        return float(dy @ dy)
+
+    def _push_change(self, features) -> None:
+        """Adds frame t + h's features; segments frame t with the change
+        from t - h to t + h."""
+        h = self.change_half_width
+        # Reassigned, never mutated: copies of the channel share it.
+        self.recent_features_ = (self.recent_features_
+                                 + [features])[-(2 * h + 1):]
+        if len(self.recent_features_) <= h:
+            return                  # frame t - h does not exist yet
+        first, last = self.recent_features_[0], self.recent_features_[-1]
+        if len(self.recent_features_) < 2 * h + 1 or first is None or \
+                last is None or first.shape != last.shape:
+            # A stream's first h frames have no frame t - h; a rejected
+            # frame, or features that grew in between, no change.
+            self.segmenter_.skip()
+            return
+        dy = last - first
+        self.zeta_ = self.segmenter_.update(float(dy @ dy) / (2 * h) ** 2)
+
+    def _learn_tolerant(self, y, block: int) -> None:
+        # Blocks only: a novel frame waits for its block. Its dictionary is
+        # the same either way (partial_fit tests a block's frames one by
+        # one against the dictionary as it grows), the block's frames are
+        # expanded on the grown dictionary (no zero padding), and nothing
+        # segments on these features. Learned at once, each novel frame of
+        # a moving camera cost an eigen-update at up to 500 atoms: a third
+        # of a babbling shard's time. The block list is reassigned, never
+        # appended to, so copies share it safely.
+        pending = self.tolerant_pending_ + [y]
+        if len(pending) >= block:
+            if getattr(self, "_tolerant_shared", False):
+                self.tolerant_model = copy.copy(self.tolerant_model)
+                self._tolerant_shared = False
+            self.tolerant_model.partial_fit(np.array(pending))
+            pending = []
+        self.tolerant_pending_ = pending

@@ -33,14 +33,19 @@ def screenshot(html: pathlib.Path, png: pathlib.Path) -> np.ndarray:
     # Its own profile, and no X display: the process's private Xvfb (set
     # by the renderer in DISPLAY) is not for the browser.
     env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
+    # WebGL on ANGLE's SwiftShader (CPU). Chromium 156 no longer knows
+    # --use-gl=swiftshader: with it the GPU process failed to start twice
+    # and the page then hung in most runs (measured here: 5 of 8 hung past
+    # 60 s alone, 5 s each and none hung with these flags, 11 s with both
+    # cores busy).
     command = [
-        chromium, "--headless=new", "--no-sandbox", "--use-gl=swiftshader",
-        "--enable-unsafe-swiftshader", "--disable-dev-shm-usage",
+        chromium, "--headless=new", "--no-sandbox", "--use-gl=angle",
+        "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+        "--disable-dev-shm-usage",
         "--no-first-run", f"--window-size={WIDTH},{HEIGHT}",
         f"--user-data-dir={png.parent / 'profile'}",
         "--virtual-time-budget=8000", f"--screenshot={png}", html.as_uri()]
-    # Under load Chromium has hung once in a few dozen runs here (16 s
-    # alone): a hung browser is tried again, a failing one is not.
+    # A hung browser is tried again, a failing one is not.
     for attempt in range(3):
         try:
             subprocess.run(command, capture_output=True, timeout=120,

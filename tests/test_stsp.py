@@ -13,7 +13,7 @@ from pydrake.systems.sensors import ImageRgba8U
 
 from mns_drake.areas.stsp import (
     STSp, make_channel, make_feature_model, preprocess, stsp_input,
-    switching_median)
+    switching_median, impulses)
 from mns_drake.learning.feature_stream import SlowFeatureSegmenter
 from mns_drake.learning.segmentation import (
     EpisodicSegmenter, raw_frame_changes, segment_stream)
@@ -368,6 +368,34 @@ class TestNoisyStream(unittest.TestCase):
                                           self.frames(0.1)[-1])
         self.assertLess(f1[0], 0.5)
         self.assertEqual(f1[2], 1.0)
+
+    def test_the_switching_median_is_the_median_of_clean_neighbours(self):
+        # Against the filter written pixel by pixel: an impulse takes the
+        # median (np.median, rounded half to even) of the clean pixels of
+        # the smallest window about it that holds one, inside the frame.
+        rng = np.random.default_rng(3)
+        for trial in range(60):
+            h, w = rng.integers(3, 25, 2)
+            grey = rng.integers(0, 256, (h, w)).astype(np.uint8)
+            u = rng.random((h, w))
+            density = rng.uniform(0.1, 0.95)
+            grey[u < density / 2] = 0
+            grey[(u >= density / 2) & (u < density)] = 255
+            size = int(rng.choice([3, 5]))
+            impulse = impulses(grey)
+            expected = grey.copy()
+            for y, x in zip(*np.nonzero(impulse)):
+                for k in range(size, 16, 2):
+                    r = k // 2
+                    box = (slice(max(y - r, 0), y + r + 1),
+                           slice(max(x - r, 0), x + r + 1))
+                    votes = grey[box][~impulse[box]]
+                    if len(votes):
+                        expected[y, x] = np.rint(np.median(votes))
+                        break
+            with self.subTest(trial=trial, size=size):
+                np.testing.assert_array_equal(switching_median(grey, size),
+                                              expected)
 
     def test_the_switching_median_leaves_little_noise(self):
         rng = np.random.default_rng(0)

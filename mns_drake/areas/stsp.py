@@ -50,6 +50,11 @@ from mns_drake.scenario.areas import IncKsfa, LinearSfa, Pca, Plugin
 # largest window the switching median grows to.
 _IMPULSE_NEIGHBOURS = 5
 _LARGEST_WINDOW = 15
+# What an impulse is in the switching median's windows (above any grey).
+_NO_VOTE = np.iinfo(np.uint16).max
+# Odd-even transposition sort of 9 values: 9 rounds of neighbours'
+# compare-exchanges (36 of them; sorted by the 0-1 principle).
+_NETWORK_3X3 = [(i, i + 1) for r in range(9) for i in range(r % 2, 8, 2)]
 
 # A 320 x 240 frame is too small to split across threads: OpenCV's pool
 # only waits on cores the renderer keeps busy (single-threaded, the grey
@@ -188,26 +193,48 @@ def switching_median(grey: np.ndarray, size: int) -> np.ndarray:
     features notice). The median of the whole window, impulses included,
     leaves three times the frame-to-frame noise in STSp's 40 x 30 input
     at density 0.2 (5 times at 0.3), and that noise is what the change
-    delta of Eq 12 sees (docs/scenario.md, "Noise")."""
+    delta of Eq 12 sees (docs/scenario.md, "Noise"). An even count of
+    clean pixels takes the mean of the middle two, rounded half to even."""
     impulse = impulses(grey)
-    rows, cols = np.nonzero(impulse)
+    # Impulses (and the frame's outside) never vote: they sort past every
+    # clean value.
+    clean = grey.astype(np.uint16)
+    clean[impulse] = _NO_VOTE
     out = grey.copy()
-    # Impulses never vote: they are +inf, sorted past the clean values.
-    clean = np.where(impulse, np.inf, grey.astype(np.float32))
-    while len(rows) and size <= _LARGEST_WINDOW:
-        r = size // 2
-        padded = np.pad(clean, r, constant_values=np.inf)
-        window = np.sort(np.stack([padded[rows + i, cols + j]
-                                   for i in range(size)
-                                   for j in range(size)]), axis=0)
-        count = np.isfinite(window).sum(axis=0)
+    pending = np.flatnonzero(impulse)
+    while len(pending) and size <= _LARGEST_WINDOW:
+        window = _sorted_windows(clean, pending, size)
+        count = (window != _NO_VOTE).sum(axis=0)
+        done = count > 0
+        window, count = window[:, done], count[done]
         lower = np.take_along_axis(window, ((count - 1) // 2)[None], 0)[0]
         upper = np.take_along_axis(window, (count // 2)[None], 0)[0]
-        done = count > 0
-        out[rows[done], cols[done]] = np.rint(
-            (lower[done] + upper[done]) / 2).astype(np.uint8)
-        rows, cols, size = rows[~done], cols[~done], size + 2
+        total = lower + upper
+        half = total >> 1
+        out.ravel()[pending[done]] = half + (total & half & 1)
+        pending, size = pending[~done], size + 2
     return out
+
+
+def _sorted_windows(clean: np.ndarray, pixels: np.ndarray, size: int
+                    ) -> np.ndarray:
+    """The size x size windows of ``clean`` about ``pixels`` (flat
+    indices), one column each, sorted down the columns. The 3 x 3 windows
+    (all but a few of a frame's impulses) go through a sorting network on
+    whole columns: numpy sorts many short rows one by one, ~3x slower."""
+    r = size // 2
+    width = clean.shape[1]
+    padded = np.pad(clean, r, constant_values=_NO_VOTE).ravel()
+    corner = pixels + (pixels // width) * 2 * r
+    columns = [padded.take(corner + (i * (width + 2 * r) + j))
+               for i in range(size) for j in range(size)]
+    if size != 3:
+        return np.sort(np.stack(columns), axis=0)
+    for a, b in _NETWORK_3X3:
+        low = np.minimum(columns[a], columns[b])
+        np.maximum(columns[a], columns[b], out=columns[b])
+        columns[a] = low
+    return np.stack(columns)
 
 
 def downsample(grey: np.ndarray, config, warp=None) -> np.ndarray:

@@ -107,11 +107,15 @@ def perspective_pose(*, target, azimuth_deg: float, elevation_deg: float,
                                     -np.cos(el) * np.sin(az), np.sin(el)])
     p = np.asarray(target, float) + offset
     z = -offset / np.linalg.norm(offset)
-    x = np.cross(z, [0.0, 0.0, 1.0])
+    # The cross products z x (0, 0, 1) and z x x written out, as np.cross
+    # computes them (the same bits): np.cross costs ~60 us on 3-vectors,
+    # and a moving camera takes a pose every frame.
+    x = np.array([z[1], -z[0], 0.0])
     if np.linalg.norm(x) < 1e-9:           # looking straight up or down
         x = np.array([0.0, -1.0, 0.0])
     x /= np.linalg.norm(x)
-    y = np.cross(z, x)
+    y = np.array([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2],
+                  z[0] * x[1] - z[1] * x[0]])
     R = RotationMatrix(np.column_stack([x, y, z])) @ \
         RotationMatrix.MakeZRotation(np.radians(roll_deg))
     return RigidTransform(R, p)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import functools
+import importlib
 import json
 import os
 import signal
@@ -146,6 +147,10 @@ def main(argv=None) -> int:
         f"; '{out}' holds what was written before" if out else "")
     # Signal handlers belong to the main thread (main() may run in another).
     handle = threading.current_thread() is threading.main_thread()
+    if handle:
+        # Imported now: a Ctrl-C while the run imports it left the
+        # handler a module half imported.
+        importlib.import_module("psutil")
     previous = signal.signal(signal.SIGINT, functools.partial(
         _interrupted, message)) if handle else None
     try:
@@ -153,6 +158,12 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         # Every file is written atomically: what an interrupted run leaves
         # is whole, and a model file from before is as it was.
+        if handle:
+            # Interrupted before it had children, it may have some now (a
+            # Dask cluster half started), and leaving through the
+            # interpreter's exit let one of them end it with -SIGINT
+            # instead of 130 (once, under load).
+            _leave(message)
         print(message, file=sys.stderr)
         return 130
     finally:
@@ -168,12 +179,22 @@ def _interrupted(message, signum, frame):
     atomically, so nothing written before is lost; the temporary file of a
     write under way stays (hidden, beside its target)."""
     import psutil
-    children = psutil.Process().children(recursive=True)
-    if not children:
+    if not psutil.Process().children(recursive=True):
         raise KeyboardInterrupt
-    for child in children:
-        with contextlib.suppress(psutil.Error):
-            child.kill()
+    _leave(message)
+
+
+def _leave(message):
+    """Kills every child process and exits 130 at once. The children are
+    stopped before any is killed: killed one by one, a worker's death
+    made multiprocessing's resource tracker print tracebacks."""
+    import psutil
+    sys.stdout.flush()
+    children = psutil.Process().children(recursive=True)
+    for step in ("suspend", "kill"):
+        for child in children:
+            with contextlib.suppress(psutil.Error):
+                getattr(child, step)()
     sys.stderr.write(f"\n{message}\n")
     sys.stderr.flush()
     os._exit(130)

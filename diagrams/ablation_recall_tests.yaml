@@ -1,9 +1,11 @@
 # Ablation: STSa's recall tests as before them (docs/view_invariance.md,
 # "Recall tests"): every camera's end frames at the memory's vigilance,
-# no path test, no looser tests for a view in another direction, a rolled
-# camera tested as any other in its direction.
+# no path test, no second try of a camera's own classes, no looser tests
+# for a view in another direction, a rolled camera tested as any other in
+# its direction.
 stsa:
   own_view_end_vigilance: 0.85
+  own_view_loose_end_vigilance: 0.0
   known_view_path_vigilance: 0.0
   new_direction_end_vigilance: [0.85]
   new_direction_path_vigilance: 0.0

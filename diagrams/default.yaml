@@ -106,6 +106,8 @@ stsa:
   recall_match: 0.01
   enabled: true
   own_view_end_vigilance: 0.95       # a trained camera's own STSp
+  own_view_loose_end_vigilance: 0.85   # ... a second try: one end loose
+  own_view_loose_path_vigilance: 0.9   # ... and its path close
   known_view_path_vigilance: 0.72    # ... and one framing registers (0 = off)
   new_direction_end_vigilance: [0.85, 0.75]   # a view in another direction
   new_direction_path_vigilance: 0.65          # ... and its path (0 = off)

@@ -404,17 +404,14 @@ def _add_pathways(builder, scenario, phase, learned, shard, senses,
         tests = stsa_tests(scenario, seen_through)
         streams = []
         for v in views:
-            ends, path = tests[v]
             if v in tolerant:
                 streams += [
                     Stream(v, seen_through[v], fallback=f"{v}_tolerant",
-                           end_vigilance=ends, path_vigilance=path),
+                           **tests[v]),
                     Stream(f"{v}_tolerant", f"{seen_through[v]}_tolerant",
                            fallback_only=True)]
             else:
-                streams.append(Stream(v, seen_through[v],
-                                      end_vigilance=ends,
-                                      path_vigilance=path))
+                streams.append(Stream(v, seen_through[v], **tests[v]))
         stsa = builder.AddNamedSystem("stsa", area_block(
             "stsa", STSa, config=scenario.stsa, streams=streams,
             n_features=n, period=period, learning=learning,

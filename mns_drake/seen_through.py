@@ -46,8 +46,9 @@ def feature_views(scenario: Scenario) -> dict:
 
 
 def stsa_tests(scenario: Scenario, seen_through: dict) -> dict:
-    """View -> (end vigilances, path vigilance) of its STSa stream
-    (``visual_memory.Stream``), by how the camera relates to the STSp it
+    """View -> the recall tests of its STSa stream (the keywords
+    ``end_vigilance``, ``path_vigilance`` and ``retry`` of
+    ``visual_memory.Stream``), by how the camera relates to the STSp it
     is seen through (``scenario.stsa``'s recall tests): its own, or with
     ``rolled_view_as_own`` a perspective camera where it is, only rolled
     (body framing turns the demonstrator upright: measured, the rolled
@@ -56,7 +57,9 @@ def stsa_tests(scenario: Scenario, seen_through: dict) -> dict:
     direction (azimuth and elevation; an image rotation is the head
     camera's); or another direction, whose looser end tests past the
     first let only ``new_direction_loose_ends`` of the two end frames pass
-    them alone (a pair for ``LeftToRightHMM.resonance``)."""
+    them alone (a pair for ``LeftToRightHMM.resonance``). A camera's own
+    classes get a second try with one loose end and a path test
+    (``own_view_loose_end_vigilance``)."""
     c = scenario.stsa
     by_name = {p.name: p for p in scenario.perspectives}
 
@@ -74,15 +77,22 @@ def stsa_tests(scenario: Scenario, seen_through: dict) -> dict:
                 and np.isclose(p.distance_m, q.distance_m))
 
     path = c.known_view_path_vigilance or None
+    own = c.own_view_end_vigilance
+    retry = ((own, c.own_view_loose_end_vigilance),
+             c.own_view_loose_path_vigilance or None) \
+        if c.own_view_loose_end_vigilance else None
     tests = {}
     for view, seen in seen_through.items():
         if view == seen or rolled_copy(view, seen):
-            tests[view] = ((c.own_view_end_vigilance,), path)
+            tests[view] = dict(end_vigilance=(own,), path_vigilance=path,
+                               retry=retry)
         elif np.allclose(direction(view), direction(seen)):
-            tests[view] = ((), path)
+            tests[view] = dict(end_vigilance=(), path_vigilance=path)
         else:
             ends = tuple(c.new_direction_end_vigilance)
             if c.new_direction_loose_ends == 1:
                 ends = ends[:1] + tuple((ends[0], rho) for rho in ends[1:])
-            tests[view] = (ends, c.new_direction_path_vigilance or None)
+            tests[view] = dict(
+                end_vigilance=ends,
+                path_vigilance=c.new_direction_path_vigilance or None)
     return tests

@@ -30,35 +30,42 @@ class TestFeatureViews(unittest.TestCase):
 
     def test_recall_tests_follow_how_a_view_relates_to_its_stsp(self):
         s = load_scenario()
-        tests = stsa_tests(s, feature_views(s))
-        own, path = (0.95,), 0.72
+        def as_tuples(tests):
+            return {v: (t["end_vigilance"], t["path_vigilance"],
+                        t.get("retry")) for v, t in tests.items()}
+
+        tests = as_tuples(stsa_tests(s, feature_views(s)))
+        own, path, retry = (0.95,), 0.72, ((0.95, 0.85), 0.9)
         # The trained cameras, and v11, v6 only rolled (framing turns the
-        # demonstrator upright).
+        # demonstrator upright): their own classes get a second try.
         for view in ("v0", "v1", "v2", "v6", "v11"):
-            self.assertEqual(tests[view], (own, path), view)
+            self.assertEqual(tests[view], (own, path, retry), view)
         # Farther (v10): framing registers it.
-        self.assertEqual(tests["v10"], ((), path))
+        self.assertEqual(tests["v10"], ((), path, None))
         # Between trained cameras (v7, v8) and higher (v9): past the
         # first test, one end frame only may pass the looser one alone.
         for view in ("v7", "v8", "v9"):
-            self.assertEqual(tests[view], ((0.85, (0.85, 0.75)), 0.65), view)
+            self.assertEqual(tests[view],
+                             ((0.85, (0.85, 0.75)), 0.65, None), view)
         both = load_scenario(overrides=(
             "{stsa: {new_direction_loose_ends: 2, rolled_view_as_own: "
             "false}}"))
-        tests = stsa_tests(both, feature_views(both))
-        self.assertEqual(tests["v7"], ((0.85, 0.75), 0.65))
-        self.assertEqual(tests["v11"], ((), path))
+        tests = as_tuples(stsa_tests(both, feature_views(both)))
+        self.assertEqual(tests["v7"], ((0.85, 0.75), 0.65, None))
+        self.assertEqual(tests["v11"], ((), path, None))
         before = load_scenario([pathlib.Path(__file__).parents[1] /
                                 "diagrams" / "ablation_recall_tests.yaml"])
-        tests = stsa_tests(before, feature_views(before))
-        self.assertEqual(tests["v7"], ((0.85,), None))
-        self.assertEqual(tests["v11"], ((), None))
+        tests = as_tuples(stsa_tests(before, feature_views(before)))
+        self.assertEqual(tests["v7"], ((0.85,), None, None))
+        self.assertEqual(tests["v11"], ((), None, None))
+        self.assertEqual(tests["v1"], ((0.85,), None, None))
         # The visual memory's streams carry them.
         mns = BuildMnsDiagram(scenario=s, schedule=phase_schedule(
             s, "recall"), phase="recall", learned=untrained(s))
         streams = {st.name: st for st in mns.stsa.streams}
         self.assertEqual(streams["v8"].end_vigilance, (0.85, (0.85, 0.75)))
         self.assertEqual(streams["v1"].path_vigilance, 0.72)
+        self.assertEqual(streams["v1"].retry, retry)
 
     def test_noise_streams(self):
         s = Scenario(recall=Recall(salt_pepper=[0.0, 0.25],

@@ -210,6 +210,43 @@ class TestPathways(unittest.TestCase):
         # Nothing is learned in recall.
         self.assertEqual(len(pf.state(mine(pf)).memory.memory_), 3)
 
+    def test_a_cameras_own_classes_get_a_second_try_with_one_loose_end(self):
+        # A sequence of v1's class for motor class 0, its last frame moved
+        # to between the own test (0.95) and the memory's vigilance (0.85)
+        # of its state under Y; then the same with its middle moved too.
+        memory = self.stsa_state.memory
+        label = "v1:0"
+        hmm = memory.memory_[label]
+        V = self.stsa_state.sequences[label][0][3].copy()
+        path, _ = hmm.decode(V)
+        radius = np.sqrt(-2 * np.log(0.9) * np.diag(hmm.gaussians.Y_)[0])
+        V[-1] = hmm.gaussians.means_[path[-1]] + radius * np.eye(N)[0]
+        off_path = V.copy()
+        off_path[3:-3] += 1.5
+        loose = dict(end_vigilance=(0.95, 0.85))
+        self.assertEqual(hmm.resonance(V, end_vigilance=0.95), 0.0)
+        self.assertGreater(hmm.resonance(V, **loose, path_vigilance=0.9), 0)
+        self.assertGreater(hmm.resonance(off_path, **loose), 0.0)
+        self.assertEqual(hmm.resonance(off_path, **loose,
+                                       path_vigilance=0.9), 0.0)
+
+        def recall(V, retry):
+            stream = Stream("v1", "v1", end_vigilance=(0.95,),
+                            path_vigilance=0.72, retry=retry)
+            stsa = STSa(STSaConfig(initial_covariance=3.0), streams=[stream],
+                        n_features=N, period=1 / FPS, learning=False,
+                        memory=memory)
+            stsa._frames = lambda st, s, first, last: V
+            return stsa._recall_sequence(self.stsa_state, stream, 0,
+                                         len(V) - 1)
+
+        retry = ((0.95, 0.85), 0.9)
+        self.assertIsNone(recall(V, None).label)
+        record = recall(V, retry)
+        self.assertEqual(record.label, label)
+        self.assertEqual(record.response, self.stsa_state.responses[0])
+        self.assertIsNone(recall(off_path, retry).label)
+
     def test_an_unknown_primitive_fails_explicitly(self):
         CLASSES[3] = ("c", "b")
         try:

@@ -118,6 +118,10 @@ class TestScenario(unittest.TestCase):
             "stsa: {recall_match: -0.1}": "stsa.recall_match",
             "stsa: {own_view_end_vigilance: 1.0}":
                 "stsa.own_view_end_vigilance",
+            "stsa: {own_view_loose_end_vigilance: 0.95}":
+                "stsa.own_view_loose_end_vigilance",
+            "stsa: {own_view_loose_path_vigilance: 1.0}":
+                "stsa.own_view_loose_path_vigilance",
             "stsa: {known_view_path_vigilance: -0.5}":
                 "stsa.known_view_path_vigilance",
             "stsa: {new_direction_end_vigilance: [0.8, 0.0]}":

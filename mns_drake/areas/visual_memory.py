@@ -77,13 +77,18 @@ class Stream:
     at ``end_vigilance[0]``, its fallback's at each in turn until a class
     passes (looser tests for a view that is farther from what was
     learned; an entry may be a pair, one end frame's test and the
-    other's); () is the memory's own vigilance, None no path test."""
+    other's); () is the memory's own vigilance, None no path test.
+
+    ``retry``: (end vigilance, path vigilance) at which the stream's own
+    classes are tried once more when neither they nor the fallback's
+    passed (a trained camera's: one end frame loose, the path close)."""
     name: str
     feature_view: str
     fallback: str | None = None
     fallback_only: bool = False
     end_vigilance: tuple = ()
     path_vigilance: float | None = None
+    retry: tuple | None = None
 
 
 @dataclasses.dataclass
@@ -329,7 +334,7 @@ class VisualMemory(LeafSystem):
             end_vigilance=end_vigilance, path_vigilance=path_vigilance)
 
     def _recall_sequence(self, st, stream, first, last) -> RecallRecord:
-        V = self._frames(st, stream.name, first, last)
+        V = own = self._frames(st, stream.name, first, last)
         ends = stream.end_vigilance or (None,)
         label, score = self._recall_in(st, V, stream.feature_view, ends[0],
                                        stream.path_vigilance)
@@ -344,6 +349,10 @@ class VisualMemory(LeafSystem):
                 if fallback is not FAILED:
                     V, label, score = W, fallback, fallback_score
                     break
+        if label is FAILED and stream.retry is not None:
+            label, score = self._recall_in(st, own, stream.feature_view,
+                                           *stream.retry)
+            V = own
         response = -1
         if label is not FAILED:
             r = st.memory.recall_hetero(label)

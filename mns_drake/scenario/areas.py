@@ -233,10 +233,18 @@ class STSa(PF):
     # a class passes (past the first, only new_direction_loose_ends of
     # the two end frames may pass the looser test alone, 1 or 2), and its
     # frames on the whole at new_direction_path_vigilance (0: no such
-    # test). The memory's vigilance everywhere (own 0.85, paths 0, new
-    # [0.85], no rolled view as own) is the rule before these tests
+    # test). When neither a camera's own classes nor its view-tolerant
+    # ones pass its own tests, its own classes are tried once more with
+    # one end frame at own_view_loose_end_vigilance (the other still at
+    # own_view_end_vigilance; 0: no second try) and the whole path at
+    # own_view_loose_path_vigilance: where a segment was cut moves one
+    # end, a primitive never learned leaves the path. The memory's
+    # vigilance everywhere (own 0.85, paths 0, new [0.85], no second try,
+    # no rolled view as own) is the rule before these tests
     # (diagrams/ablation_recall_tests.yaml).
     own_view_end_vigilance: float = 0.95
+    own_view_loose_end_vigilance: float = 0.85
+    own_view_loose_path_vigilance: float = 0.9
     known_view_path_vigilance: float = 0.72
     new_direction_end_vigilance: list[float] = dataclasses.field(
         default_factory=lambda: [0.85, 0.75])

@@ -334,7 +334,7 @@ class VisualMemory(LeafSystem):
             end_vigilance=end_vigilance, path_vigilance=path_vigilance)
 
     def _recall_sequence(self, st, stream, first, last) -> RecallRecord:
-        V = own = self._frames(st, stream.name, first, last)
+        V = self._frames(st, stream.name, first, last)
         ends = stream.end_vigilance or (None,)
         label, score = self._recall_in(st, V, stream.feature_view, ends[0],
                                        stream.path_vigilance)
@@ -350,9 +350,9 @@ class VisualMemory(LeafSystem):
                     V, label, score = W, fallback, fallback_score
                     break
         if label is FAILED and stream.retry is not None:
-            label, score = self._recall_in(st, own, stream.feature_view,
+            # V is still the stream's own: a fallback that failed left it.
+            label, score = self._recall_in(st, V, stream.feature_view,
                                            *stream.retry)
-            V = own
         response = -1
         if label is not FAILED:
             r = st.memory.recall_hetero(label)

@@ -194,11 +194,8 @@ def validate(s: Scenario) -> None:
              "stsa.own_view_loose_end_vigilance",
              a.own_view_loose_end_vigilance,
              "[0, own_view_end_vigilance) (0: no second try)")
-    require(finite(a.own_view_loose_path_vigilance)
-             and 0 <= a.own_view_loose_path_vigilance < 1,
-             "stsa.own_view_loose_path_vigilance",
-             a.own_view_loose_path_vigilance, "[0, 1) (0: no path test)")
-    for name in ("known_view_path_vigilance",
+    for name in ("own_view_loose_path_vigilance",
+                 "known_view_path_vigilance",
                  "new_direction_path_vigilance"):
         value = getattr(a, name)
         require(finite(value) and 0 <= value < 1, f"stsa.{name}", value,

@@ -44,6 +44,7 @@ viewpoint_variety:      # moving cameras while babbling (0 = none)
   roll_deg: 0.0
   distance_scale: [1.0, 1.0]
   max_dictionary: 500   # STSp's, for a view with a moving camera
+  block_frames: 300     # ... whose view-tolerant features learn in these blocks
 babbling:
   actions: [RAR180, RBAF, RAL180, LBAF, LAR180, RLAF90, LAL180, LLAF90,
             BAR180, RRAF, BAL180, LRAF, LAR90, RRAF90, LAL90, LRAF90,

@@ -97,6 +97,7 @@ def _flatten(obj, key, arrays):
 ADDED_FIELDS = {
     "SlowFeatureSegmenter": {
         "tolerant_model": None, "tolerant_pending_": [],
+        "tolerant_block_frames": None,
         "tolerant_features_": None, "framing_reference_": None,
         "framing_seen_": None, "framing_warp_": None,
         "change_half_width": 0, "recent_features_": []},

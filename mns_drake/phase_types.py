@@ -109,8 +109,10 @@ class MnsDiagram:
             return system.GetMyContextFromRoot(root_context)
 
         views = [v for v in self.stsp if v in self.scene.cameras]
+        # With the view-tolerant features' last, partial block learned
+        # (``babbling.babbling_data`` does so on one BLAS thread).
         return Learned(
-            stsp={v: self.stsp[v].channel(mine(self.stsp[v]))
+            stsp={v: self.stsp[v].channel(mine(self.stsp[v])).end_of_phase()
                   for v in views},
             f5=self.f5.state(mine(self.f5)).repertoire,
             **self.memories(root_context))

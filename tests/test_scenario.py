@@ -130,6 +130,8 @@ class TestScenario(unittest.TestCase):
                 "stsa.new_direction_path_vigilance",
             "stsa: {new_direction_loose_ends: 0}":
                 "stsa.new_direction_loose_ends",
+            "viewpoint_variety: {block_frames: 0}":
+                "viewpoint_variety.block_frames",
             "log_signals: [f5]": r"log_signals\[0\]",
             "log_signals: [brain.x]": r"log_signals\[0\]",
         }

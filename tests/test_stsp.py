@@ -499,6 +499,59 @@ class TestFrozenChannel(unittest.TestCase):
         with self.assertRaisesRegex(ValueError, "needs a tolerant_model"):
             own.step(images[0], learn_from=images[1])
 
+    def test_tolerant_blocks_of_their_own_and_the_last_one_learned(self):
+        # viewpoint_variety.block_frames: the tolerant model learns in its
+        # own blocks from the first frame on, and the end of the phase
+        # learns the last, partial one: every frame is learned, by as many
+        # eigen-updates as whole blocks plus one, and the channel's own
+        # features and segments are those of a channel without it.
+        config = STSpConfig(image_width=40, image_height=30,
+                            warm_up_frames=30, features=IncKsfa(gamma=0.5),
+                            framing="none")
+        channel = make_channel(config, tolerant_dictionary=40,
+                               tolerant_block_frames=50)
+        own = make_channel(config)
+        sizes = []
+        fit = type(channel.tolerant_model).partial_fit
+        channel.tolerant_model.__class__ = type(
+            "Counted", (type(channel.tolerant_model),),
+            {"partial_fit": lambda self, X: (sizes.append(len(X)),
+                                             fit(self, X))[1]})
+        frames = []
+        for frame in range(130):
+            image = np.full((H, W, 4), 60, np.uint8)
+            x0 = int(MovingSquare.position(frame))
+            image[20:40, x0:x0 + 12, :3] = 220
+            frames.append(preprocess(image, config))
+            channel.step(frames[-1], learn_from=frames[-1])
+            own.step(frames[-1])
+        self.assertEqual(sizes, [50, 50])
+        self.assertEqual(len(channel.tolerant_pending_), 30)
+        done = channel.end_of_phase()
+        self.assertEqual(sizes, [50, 50, 30])
+        self.assertEqual(done.tolerant_model.n_samples_seen_, 130)
+        self.assertEqual(done.tolerant_pending_, [])
+        # The channel itself is left as it was; a channel with nothing
+        # pending is its own end.
+        self.assertEqual(channel.tolerant_model.n_samples_seen_, 100)
+        self.assertEqual(len(channel.tolerant_pending_), 30)
+        self.assertIs(done.end_of_phase(), done)
+        self.assertIs(own.end_of_phase(), own)
+        np.testing.assert_array_equal(done.features_, own.features_)
+        self.assertEqual(done.segmenter_.segments_, own.segmenter_.segments_)
+        # Learned in one block or in three, the same frames give features
+        # that agree (the dictionary grows frame by frame either way).
+        whole = make_feature_model(dataclasses.replace(
+            config, features=IncKsfa(gamma=0.5, max_dictionary=40)))
+        whole.partial_fit(np.array(frames))
+        np.testing.assert_array_equal(done.tolerant_model.dictionary_,
+                                      whole.dictionary_)
+        a = done.tolerant_model.transform(np.array(frames))
+        b = whole.transform(np.array(frames))
+        for k in range(a.shape[1]):
+            self.assertGreater(abs(np.corrcoef(a[:, k], b[:, k])[0, 1]),
+                               0.99, k)
+
     def test_a_frozen_channel_segments_but_learns_nothing(self):
         config = STSpConfig(image_width=40, image_height=30,
                             warm_up_frames=30, features=IncKsfa(gamma=0.5))

@@ -86,11 +86,13 @@ def make_feature_model(config, features=None):
                max_rank=f.max_rank)
 
 
-def make_channel(config, tolerant_dictionary: int | None = None
+def make_channel(config, tolerant_dictionary: int | None = None,
+                 tolerant_block_frames: int | None = None
                  ) -> SlowFeatureSegmenter:
     """A new channel; with ``tolerant_dictionary``, also view-tolerant
     features (learned from a moving camera: ``SlowFeatureSegmenter``), of
-    that kernel dictionary budget when the features are Inc-KSFA."""
+    that kernel dictionary budget when the features are Inc-KSFA, learned
+    in blocks of ``tolerant_block_frames`` (None: the channel's own)."""
     tolerant = None
     if tolerant_dictionary is not None:
         f = config.features
@@ -99,6 +101,7 @@ def make_channel(config, tolerant_dictionary: int | None = None
         tolerant = make_feature_model(config, f)
     return SlowFeatureSegmenter(
         make_feature_model(config), tolerant_model=tolerant,
+        tolerant_block_frames=tolerant_block_frames,
         warm_up_frames=config.warm_up_frames,
         block_frames=config.block_frames, tau=config.tau,
         tau_end=config.tau_end, look_ahead=config.look_ahead,

@@ -42,7 +42,12 @@ class SlowFeatureSegmenter:
     frames alone, the segmentation of the profile views lost boundaries:
     quick scenario, F1 0.76 from 0.96.) The second model learns in the
     same blocks but does not learn a novel frame at once: nothing
-    segments on it, and its dictionary is the same either way.
+    segments on it, and its dictionary is the same either way. With
+    ``tolerant_block_frames`` it learns in blocks of that many frames
+    from the first frame on instead (nothing reads these features before
+    the phase that learns them ends, and each block costs an
+    eigen-update at up to 500 atoms); ``end_of_phase`` learns the last,
+    partial block, so that every frame is learned.
 
     With ``change_half_width`` h > 0, the change of frame t is that of
     its slow features from frame t - h to frame t + h, per frame:
@@ -56,6 +61,8 @@ class SlowFeatureSegmenter:
     ----------
     model : an estimator of ``mns_drake.learning.inc_ksfa``.
     tolerant_model : optional second estimator (see above).
+    tolerant_block_frames : the tolerant model's block (None: the first
+        model's warm-up and blocks).
     change_half_width : h above (0: consecutive frames, Eq 12 as printed).
     segmenter_params : keyword arguments of ``EpisodicSegmenter``.
 
@@ -77,8 +84,8 @@ class SlowFeatureSegmenter:
         return other
 
     def __init__(self, model, *, warm_up_frames=150, block_frames=10,
-                 tolerant_model=None, change_half_width=0,
-                 **segmenter_params):
+                 tolerant_model=None, tolerant_block_frames=None,
+                 change_half_width=0, **segmenter_params):
         self.model = model
         self.change_half_width = change_half_width
         # The slow features of the last 2 h + 1 frames (None: rejected).
@@ -86,6 +93,7 @@ class SlowFeatureSegmenter:
         # The view-tolerant features' estimator (see the class), its block
         # under way and its latest features.
         self.tolerant_model = tolerant_model
+        self.tolerant_block_frames = tolerant_block_frames
         self.tolerant_pending_ = []
         self.tolerant_features_ = None
         # STSp's framing (``mns_drake.framing``): the demonstrator at rest
@@ -135,6 +143,20 @@ class SlowFeatureSegmenter:
         other.tolerant_pending_ = []
         return other
 
+    def end_of_phase(self) -> "SlowFeatureSegmenter":
+        """This channel with its tolerant model's last, partial block
+        learned (a copy; this one is left as it is), or itself when
+        nothing is pending."""
+        if not (self.learning and self.tolerant_model is not None
+                and self.tolerant_pending_):
+            return self
+        other = copy.deepcopy(self)
+        other.tolerant_model = copy.copy(other.tolerant_model)
+        other._tolerant_shared = False
+        other.tolerant_model.partial_fit(np.array(other.tolerant_pending_))
+        other.tolerant_pending_ = []
+        return other
+
     def reject(self) -> None:
         """Skips a frame that failed its checks: nothing is learned, the
         segmenters only count it (so frame numbers stay those of time)."""
@@ -175,7 +197,8 @@ class SlowFeatureSegmenter:
             self.model.partial_fit(np.array(self.pending_))
             self.pending_ = []
         if self.tolerant_model is not None and self.learning:
-            self._learn_tolerant(y, block)
+            self._learn_tolerant(y, block if self.tolerant_block_frames
+                                 is None else self.tolerant_block_frames)
         # Each frame is expanded once; the previous frame's expansion is
         # reused unless the expansion has grown since.
         z = self.model.expand(x[None])[0]
@@ -186,8 +209,9 @@ class SlowFeatureSegmenter:
             self._push_change(self.features_)
         else:
             self.zeta_ = self.segmenter_.update(self._change(z))
-        if self.tolerant_model is not None:
-            t = self.tolerant_model
+        t = self.tolerant_model
+        # None before the tolerant model's first block is learned.
+        if t is not None and hasattr(t, "W_"):
             self.tolerant_features_ = (t.expand(x[None])[0] - t.mean_) @ t.W_
         self.last_frame_, self._last_z = x, z
         self.n_frames_ += 1

@@ -120,6 +120,11 @@ class ViewpointVariety:
     # sector's frames need more atoms than one pose's (docs/
     # view_invariance.md).
     max_dictionary: int = 500
+    # The view-tolerant features learn in blocks of this many frames from
+    # the first frame on: nothing reads them until the babbling ends,
+    # when the last, partial block is learned (each block costs an
+    # eigen-update at up to max_dictionary atoms).
+    block_frames: int = 300
 
     def active(self, phase: str) -> bool:
         return phase in self.phases and (

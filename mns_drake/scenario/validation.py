@@ -115,6 +115,9 @@ def validate(s: Scenario) -> None:
     require(isinstance(v.max_dictionary, int)
              and 2 <= v.max_dictionary <= 2000,
              "viewpoint_variety.max_dictionary", v.max_dictionary, "2..2000")
+    require(isinstance(v.block_frames, int)
+             and 1 <= v.block_frames <= 10000,
+             "viewpoint_variety.block_frames", v.block_frames, "1..10000")
     for name in ("babbling", "association", "recall.schedule"):
         _check_schedule(s, name)
     g = s.ground_truth

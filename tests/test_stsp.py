@@ -431,7 +431,8 @@ class TestNoisyStream(unittest.TestCase):
 
 
 def _count_fits(model):
-    """Counts ``model.partial_fit``'s calls (and those of its copies)."""
+    """Counts ``model.partial_fit``'s calls (and those of its copies); the
+    counter's ``sizes`` are the blocks' frames."""
     calls = []
     fit = type(model).partial_fit
 
@@ -440,7 +441,22 @@ def _count_fits(model):
         return fit(self, X)
     model.__class__ = type("Counted", (type(model),),
                            {"partial_fit": counted})
-    return lambda: len(calls)
+
+    def count():
+        return len(calls)
+    count.sizes = calls
+    return count
+
+
+def _square_frames(config, n=130):
+    """STSp frames (``config``'s) of the square moving across the image."""
+    frames = []
+    for frame in range(n):
+        image = np.full((H, W, 4), 60, np.uint8)
+        x0 = int(MovingSquare.position(frame))
+        image[20:40, x0:x0 + 12, :3] = 220
+        frames.append(preprocess(image, config))
+    return frames
 
 
 class TestFrozenChannel(unittest.TestCase):
@@ -511,20 +527,11 @@ class TestFrozenChannel(unittest.TestCase):
         channel = make_channel(config, tolerant_dictionary=40,
                                tolerant_block_frames=50)
         own = make_channel(config)
-        sizes = []
-        fit = type(channel.tolerant_model).partial_fit
-        channel.tolerant_model.__class__ = type(
-            "Counted", (type(channel.tolerant_model),),
-            {"partial_fit": lambda self, X: (sizes.append(len(X)),
-                                             fit(self, X))[1]})
-        frames = []
-        for frame in range(130):
-            image = np.full((H, W, 4), 60, np.uint8)
-            x0 = int(MovingSquare.position(frame))
-            image[20:40, x0:x0 + 12, :3] = 220
-            frames.append(preprocess(image, config))
-            channel.step(frames[-1], learn_from=frames[-1])
-            own.step(frames[-1])
+        sizes = _count_fits(channel.tolerant_model).sizes
+        frames = _square_frames(config)
+        for x in frames:
+            channel.step(x, learn_from=x)
+            own.step(x)
         self.assertEqual(sizes, [50, 50])
         self.assertEqual(len(channel.tolerant_pending_), 30)
         done = channel.end_of_phase()
@@ -556,12 +563,7 @@ class TestFrozenChannel(unittest.TestCase):
         config = STSpConfig(image_width=40, image_height=30,
                             warm_up_frames=30, features=IncKsfa(gamma=0.5))
         channel = make_channel(config)
-        frames = []
-        for frame in range(130):
-            image = np.full((H, W, 4), 60, np.uint8)
-            x0 = int(MovingSquare.position(frame))
-            image[20:40, x0:x0 + 12, :3] = 220
-            frames.append(preprocess(image, config))
+        frames = _square_frames(config)
         for x in frames:
             channel.step(x)
         frozen = channel.frozen_copy()

@@ -147,13 +147,12 @@ class SlowFeatureSegmenter:
         """This channel with its tolerant model's last, partial block
         learned (a copy; this one is left as it is), or itself when
         nothing is pending."""
-        if not (self.learning and self.tolerant_model is not None
-                and self.tolerant_pending_):
+        # Only a learning channel has frames pending (frozen_copy drops
+        # them, and a frozen channel adds none).
+        if not self.tolerant_pending_:
             return self
         other = copy.deepcopy(self)
-        other.tolerant_model = copy.copy(other.tolerant_model)
-        other._tolerant_shared = False
-        other.tolerant_model.partial_fit(np.array(other.tolerant_pending_))
+        other._fit_tolerant(other.tolerant_pending_)
         other.tolerant_pending_ = []
         return other
 
@@ -257,9 +256,13 @@ class SlowFeatureSegmenter:
         # appended to, so copies share it safely.
         pending = self.tolerant_pending_ + [y]
         if len(pending) >= block:
-            if getattr(self, "_tolerant_shared", False):
-                self.tolerant_model = copy.copy(self.tolerant_model)
-                self._tolerant_shared = False
-            self.tolerant_model.partial_fit(np.array(pending))
+            self._fit_tolerant(pending)
             pending = []
         self.tolerant_pending_ = pending
+
+    def _fit_tolerant(self, frames) -> None:
+        # Copy on write: a copy of this channel may share the model.
+        if getattr(self, "_tolerant_shared", False):
+            self.tolerant_model = copy.copy(self.tolerant_model)
+            self._tolerant_shared = False
+        self.tolerant_model.partial_fit(np.array(frames))

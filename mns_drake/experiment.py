@@ -29,7 +29,7 @@ from mns_drake.babbling import BabblingData, babbling_data, snapshot_times
 from mns_drake.build import BuildMnsDiagram
 from mns_drake.phase_types import Learned, MnsDiagram
 from mns_drake.figures import (
-    early_figure, noise_figure, significance_figure, trajectory_figure,
+    early_figure, noise_figure, png, significance_figure, trajectory_figure,
     vigilance_figure)
 from mns_drake.persistence import (
     ModelFileError, check_out_dir, load_model, save_model, write_atomically)
@@ -37,8 +37,8 @@ from mns_drake.preflight import preflight
 from mns_drake.report import write_report
 from mns_drake.robot.actions import joint_segments
 from mns_drake.robot.darwin_op import ARM_JOINTS, ARM_INDICES
-from mns_drake.scenario import Scenario
-from mns_drake.scoring.motor import score_f5
+from mns_drake.scenario import Scenario, load_scenario
+from mns_drake.scoring.motor import f5_segments, score_f5, vigilance_point
 from mns_drake.scoring.recall import recall_data, score_recall
 from mns_drake.scoring.segmentation import score_segmentation
 from mns_drake.scoring.truth import truth_of
@@ -58,22 +58,39 @@ def _write_diagram(mns: MnsDiagram, out_dir, name: str) -> None:
         write_atomically(out_dir / f"{name}.svg", svg)
 
 
-def _babbling_files(out_dir, mns: MnsDiagram, data: BabblingData, scenario,
-                    truth, times, q_sensed, f5_report) -> None:
-    """The babbling phase's figures, frames, replay, diagram and truth."""
-    figures = out_dir / "figures"
-    true_frames = [(g.start, g.end) for g in truth]
+def _visibility(scenario_yaml: str):
+    """``measure_visibility`` of the scenario (as YAML: a worker's task)."""
+    return measure_visibility(load_scenario(extra=[("the run's scenario",
+                                                    scenario_yaml)]))
+
+
+def _significance_figures(beside: shards.Beside, data: BabblingData,
+                          scenario, truth, times) -> dict:
+    """File name -> the PNG (``beside``, later) of each view's significance
+    ratio in babbling."""
+    figures = {}
     for view, channel in data.stsp.items():
         _, zeta = data.logs[f"stsp_{view}.significance_ratio"]
         _, smoothed = data.logs[f"stsp_{view}.smoothed_significance_ratio"]
-        significance_figure(
-            figures / f"significance_{view}.png", view=view,
-            times=times, zeta=zeta[:, 0], smoothed=smoothed[:, 0],
-            tau=scenario.stsp.tau, tau_end=scenario.stsp.tau_end,
-            look_ahead=scenario.stsp.look_ahead,
-            true_segments=true_frames,
-            found_segments=channel.segmenter_.segments_,
-            fps=scenario.camera.fps)
+        figures[f"significance_{view}.png"] = beside.submit(
+            png, significance_figure, dict(
+                view=view, times=times, zeta=zeta[:, 0],
+                smoothed=smoothed[:, 0], tau=scenario.stsp.tau,
+                tau_end=scenario.stsp.tau_end,
+                look_ahead=scenario.stsp.look_ahead,
+                true_segments=[(g.start, g.end) for g in truth],
+                found_segments=channel.segmenter_.segments_,
+                fps=scenario.camera.fps))
+    return figures
+
+
+def _babbling_files(out_dir, mns: MnsDiagram, data: BabblingData, scenario,
+                    truth, q_sensed, f5_report, significance) -> None:
+    """The babbling phase's figures (``significance``: see
+    ``_significance_figures``), frames, replay, diagram and truth."""
+    figures = out_dir / "figures"
+    for name, later in significance.items():
+        write_atomically(figures / name, later.result())
     vigilance_figure(figures / "f5_vigilance.png",
                      f5_report["vigilance_sweep"])
     f5_state = data.f5
@@ -275,19 +292,20 @@ def recall_only(*, model_path, scenario: Scenario, out_dir,
 
 def run_babbling(*, scenario: Scenario, meshcat: Meshcat | None = None,
                  realtime_rate: float = 0.0, progress: bool = False,
-                 client=None, plugins=()) -> tuple:
+                 client=None, plugins=(), beside=None) -> tuple:
     """Babbling before the mirror: STSp and F5 learn. Returns (the phase's
     diagram, its ``BabblingData``, each shard's wall s). With a Dask
     ``client`` (and not in real time) the cameras are split into shards,
-    one a worker (``shards.babbling_shards``); the diagram is then the
-    whole one, built, not simulated."""
+    one a worker (``shards.babbling_shards``), and the work ``beside``
+    holds is queued behind them; the diagram is then the whole one,
+    built, not simulated."""
     schedule = phase_schedule(scenario, "babbling")
     parts = shards.babbling_shards(scenario, shards.n_shards(client)) \
         if client is not None and realtime_rate == 0 else []
     if len(parts) > 1:
         results = shards.run_shards(
             client, "babbling", scenario_yaml=yaml_dump_typed(scenario),
-            shards=parts, plugins=plugins, progress=progress)
+            shards=parts, plugins=plugins, progress=progress, beside=beside)
         mns = BuildMnsDiagram(scenario=scenario, schedule=schedule,
                               phase="babbling")
         return mns, shards.merge_babbling(
@@ -303,16 +321,16 @@ def run_babbling(*, scenario: Scenario, meshcat: Meshcat | None = None,
 
 
 def run_association(*, scenario: Scenario, learned: Learned,
-                    progress: bool = False, client=None, plugins=()
-                    ) -> tuple:
+                    progress: bool = False, client=None, plugins=(),
+                    beside=None) -> tuple:
     """The association phase on what babbling ``learned``: STSp and F5
     frozen, PF, STSa and AIP learn. Returns (the phase's diagram, its
     ``AssociationData``, each shard's wall s, the replay's wall s or
     None). With a Dask ``client`` the
-    cameras are split into shards as babbling's, and the pathways learn
-    in this process from what the shards logged
-    (``shards.replay_association``); the diagram is then the whole one,
-    built, not simulated."""
+    cameras are split into shards as babbling's (the work ``beside``
+    holds queued behind them), and the pathways learn in this process
+    from what the shards logged (``shards.replay_association``); the
+    diagram is then the whole one, built, not simulated."""
     schedule = phase_schedule(scenario, "association")
     parts = shards.babbling_shards(scenario, shards.n_shards(client),
                                    phase="association") \
@@ -323,7 +341,7 @@ def run_association(*, scenario: Scenario, learned: Learned,
         results = shards.run_shards(
             client, "association", scenario_yaml=yaml_dump_typed(scenario),
             shards=parts, learned=learned, plugins=plugins,
-            progress=progress)
+            progress=progress, beside=beside)
         t0 = time.perf_counter()
         data = shards.replay_association(results, mns, scenario, learned)
         return (mns, data, [r["wall_s"] for r in results],
@@ -366,30 +384,41 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
 
 def _run(scenario, out_dir, *, meshcat, realtime_rate, progress, client,
          plugins, t_start) -> dict:
+    # What only the report reads is done beside the phases: on the
+    # cluster, while a worker would wait (shards.Beside).
+    beside = shards.Beside(client)
+    visibility = beside.submit(_visibility, yaml_dump_typed(scenario))
+
     # Babbling before the mirror: STSp and F5 learn.
     mns, babbled, babbling_walls = run_babbling(
         scenario=scenario, meshcat=meshcat, realtime_rate=realtime_rate,
-        progress=progress, client=client, plugins=plugins)
+        progress=progress, client=client, plugins=plugins, beside=beside)
     schedule = mns.schedule
     babbling_wall_s = time.perf_counter() - t_start
     times, q_sensed, truth = truth_of(babbled.logs["observer.q_sensed"],
                                       schedule, scenario, "observer")
-    segmentation = score_segmentation(babbled.stsp, truth,
-                                      measure_visibility(scenario))
-    f5_report = score_f5(babbled.f5, truth, q_sensed, scenario)
-    _babbling_files(out_dir, mns, babbled, scenario, truth, times, q_sensed,
-                    f5_report)
+    segments = f5_segments(babbled.f5, q_sensed)
+    sweep = [beside.submit(vigilance_point, scenario.f5, rho, segments)
+             for rho in scenario.f5.sweep_vigilance]
+    significance = _significance_figures(beside, babbled, scenario, truth,
+                                         times)
 
     # The association phase: STSp and F5 frozen, PF, STSa and AIP learn.
     t_association = time.perf_counter()
     association, associated, association_walls, replay_s = run_association(
         scenario=scenario, learned=Learned(stsp=babbled.stsp,
                                            f5=babbled.f5.repertoire),
-        progress=progress, client=client, plugins=plugins)
+        progress=progress, client=client, plugins=plugins, beside=beside)
     learned = Learned(stsp=babbled.stsp, f5=associated.f5,
                       pf=associated.pf, stsa=associated.stsa,
                       stsa_units=associated.stsa_units, aip=associated.aip)
     association_wall_s = time.perf_counter() - t_association
+    segmentation = score_segmentation(babbled.stsp, truth,
+                                      visibility.result())
+    f5_report = score_f5(babbled.f5, truth, q_sensed, scenario,
+                         sweep=[point.result() for point in sweep])
+    _babbling_files(out_dir, mns, babbled, scenario, truth, q_sensed,
+                    f5_report, significance)
     a_truth = truth_of(associated.logs["observer.q_sensed"],
                        association.schedule, scenario, "observer")[2]
     signals = {"babbling": (babbled.logs, [(g.start, g.end) for g in truth]),

@@ -2,11 +2,22 @@
 
 from __future__ import annotations
 
+import io
+
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+
+def png(figure, kwargs: dict) -> bytes:
+    """The PNG file ``figure`` (one of this module's) draws of
+    ``kwargs``: a figure drawn beside a run's phases, on a worker, is
+    written by the run (``shards.Beside``)."""
+    buffer = io.BytesIO()
+    figure(buffer, **kwargs)
+    return buffer.getvalue()
 
 
 def significance_figure(path, *, view, times, zeta, smoothed, tau, tau_end,

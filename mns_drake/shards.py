@@ -22,6 +22,12 @@ moves the observer, whom other cameras may see, so every shard has it),
 and a share of the other perspectives and noisy streams
 (``recall_shards``).
 
+What only the report reads (the F5 vigilance sweep, the significance
+figures, what each camera can see) goes beside the phases (``Beside``):
+tasks queued behind every shard, which fill the time a worker would
+wait (a shard that ends before the other, the association's replay in
+this process).
+
 Rendering and every area are deterministic functions of the plant's state
 and their inputs, so the merged data and signals are those of the single
 process and so is the report, but for its timing (``tests/test_shards.py``,
@@ -56,6 +62,64 @@ COST = {"view": 1.0, "noise": 0.5, "denoised": 2.0}
 # renders twice and learns a second, larger dictionary; the self view
 # (with F5) is always the first shard's.
 BABBLING_COST = {"view": 1.0, "moving": 3.0, "self_view": 1.5}
+
+
+# Dask runs a queued task of higher priority first (0 is the default, a
+# shard's): a shard waits for no work beside the phases but what its
+# worker already holds (tests/test_shards.py: two short tasks at most).
+BESIDE_PRIORITY = -1
+
+
+class Beside:
+    """Work a run's report needs and no later phase reads, done beside
+    the phases. With a Dask ``client``, each ``submit`` is a task queued
+    (by ``flush``, which ``run_shards`` calls once its shards are
+    submitted) behind every shard; without, it is done in this process
+    when its result is asked for. Either way on one BLAS thread, so the
+    results are the same."""
+
+    def __init__(self, client=None):
+        self._client = client
+        self._queued = []
+
+    def submit(self, function, *args) -> "_Later":
+        """``function(*args)``, later: its ``result()``."""
+        later = _Later(function, args)
+        if self._client is not None:
+            self._queued.append(later)
+        return later
+
+    def flush(self) -> None:
+        """Queues the work submitted so far on the cluster."""
+        for later in self._queued:
+            if later.done:
+                continue
+            later.future = self._client.submit(
+                _on_one_blas_thread, later.function, *later.args,
+                pure=False, priority=BESIDE_PRIORITY)
+        self._queued = []
+
+
+class _Later:
+    def __init__(self, function, args):
+        self.function, self.args = function, args
+        self.future = None
+        self.done = False
+
+    def result(self):
+        if not self.done:
+            # Work not queued yet (no shard came after it) is done here.
+            self._value = self.future.result() if self.future is not None \
+                else _on_one_blas_thread(self.function, *self.args)
+            self.done = True
+            self.function = self.args = self.future = None
+        return self._value
+
+
+def _on_one_blas_thread(function, *args):
+    from mns_drake.simulation import single_threaded_blas
+    with single_threaded_blas():
+        return function(*args)
 
 
 def _deal(units, n: int, first: float = 0.0) -> list[dict]:
@@ -271,12 +335,13 @@ def n_shards(client) -> int:
 
 def run_shards(client, phase: str, *, scenario_yaml: str, shards,
                model_path=None, learned=None, plugins=(),
-               progress: bool = False) -> list[dict]:
+               progress: bool = False, beside: Beside | None = None
+               ) -> list[dict]:
     """Simulates ``shards`` of ``phase`` on ``client`` (the association
     phase on ``learned``, sent to every worker once); returns their
     results in shard order (with ``progress``, a bar on stderr counts the
-    shards done). Raises ``RuntimeError`` with a shard's error if one
-    fails."""
+    shards done). The work ``beside`` holds is queued behind them. Raises
+    ``RuntimeError`` with a shard's error if one fails."""
     import tqdm
 
     from mns_drake.sweeps.cluster import map_tasks
@@ -290,12 +355,15 @@ def run_shards(client, phase: str, *, scenario_yaml: str, shards,
     jobs = [(phase, scenario_yaml, shard, model_path, learned, plugins,
              i == 0 and phase != "association")
             for i, shard in enumerate(shards)]
+    completed = map_tasks(client, _simulate_job, jobs,
+                          key_prefix=f"{phase}-shard")
+    if beside is not None:
+        beside.flush()
     results = [None] * len(shards)
     with tqdm.tqdm(total=len(shards), desc=phase, disable=not progress,
                    leave=False, bar_format="{desc}: {n}/{total} shards "
                    "done |{bar}|") as bar:
-        for i, result in map_tasks(client, _simulate_job, jobs,
-                                   key_prefix=f"{phase}-shard"):
+        for i, result in completed:
             if not result["ok"]:
                 raise RuntimeError(f"{phase} shard {i} failed: "
                                    f"{result['error']}")

@@ -219,6 +219,62 @@ def _worker_settings():
             dask.config.get("distributed.worker.profile.enabled"))
 
 
+def _started(name, seconds):
+    import time
+    start = time.monotonic()
+    time.sleep(seconds)
+    return name, start
+
+
+def _sweep_segments():
+    rng = np.random.default_rng(3)
+    t = np.linspace(0.0, 1.0, 30)[:, None]
+    return [np.sin(np.pi * t * rng.uniform(0.5, 1.5, 12)) * a
+            for a in rng.uniform(0.3, 1.0, 8)]
+
+
+class TestBeside(unittest.TestCase):
+    """Work only the report reads, done beside the phases."""
+
+    def test_queued_behind_the_shards(self):
+        # The worker busy with a shard, the work beside it is queued, and
+        # the shards submitted after it go first, but for what the worker
+        # already holds (at equal priority, after all of it).
+        with dask_client(workers=1) as client:
+            beside = shards.Beside(client)
+            running = client.submit(_started, "shard", 1.0, pure=False)
+            side = [beside.submit(_started, f"beside {i}", 0.05)
+                    for i in range(6)]
+            beside.flush()
+            after = [client.submit(_started, f"next shard {i}", 0.05,
+                                   pure=False) for i in range(2)]
+            starts = dict([*(f.result() for f in [running, *after]),
+                           *(later.result() for later in side)])
+        nexts = [starts[f"next shard {i}"] for i in range(2)]
+        besides = [starts[f"beside {i}"] for i in range(6)]
+        self.assertLess(starts["shard"], min(nexts))
+        self.assertLess(min(nexts), min(besides))
+        self.assertLess(max(nexts), max(besides))
+
+    def test_the_same_on_the_cluster_as_here(self):
+        from mns_drake.scoring.motor import vigilance_point
+        config = Scenario().f5
+        segments = _sweep_segments()
+        here = shards.Beside(None).submit(vigilance_point, config, 0.8,
+                                          segments)
+        with dask_client(workers=1) as client:
+            beside = shards.Beside(client)
+            there = beside.submit(vigilance_point, config, 0.8, segments)
+            # Never queued (no shard came after it): done here.
+            unqueued = shards.Beside(client).submit(
+                vigilance_point, config, 0.8, segments)
+            beside.flush()
+            self.assertIsNotNone(there.future)
+            self.assertEqual(there.result(), here.result())
+            self.assertEqual(unqueued.result(), here.result())
+        self.assertGreater(here.result()["nodes"], 0)
+
+
 class TestLocalCluster(unittest.TestCase):
     def test_workers_neither_profile_nor_trim_the_heap(self):
         # Either cost a recall shard half its time again (measured:

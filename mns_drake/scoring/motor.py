@@ -14,10 +14,32 @@ from mns_drake.scoring.metrics import aligned_rms
 from mns_drake.scoring.truth import mean, true_label
 
 
-def score_f5(state: F5State, truth, q_sensed, scenario) -> dict:
+def f5_segments(state: F5State, q_sensed) -> list:
+    """The arm's joint angles (frames x arm joints) of every segment F5
+    learned while babbling (its ``state``), in order."""
+    arm = q_sensed[:, ARM_INDICES]
+    return [arm[first:last + 1] for first, last, _ in state.learned]
+
+
+def vigilance_point(config, rho: float, segments) -> dict:
+    """One point of the compression/error sweep (Figs 13-14): a new
+    repertoire of ``config`` at vigilance ``rho``, learned from
+    ``segments`` (``f5_segments``). The points are independent: a run
+    computes them beside its later phases (``shards.Beside``)."""
+    model = make_repertoire(dataclasses.replace(config, vigilance=rho))
+    for segment in segments:
+        model.learn_segment(segment)
+    return {"vigilance": rho, "nodes": model.n_nodes_,
+            "motor_classes": len(model.classes_),
+            "compression_ratio": model.compression_ratio(),
+            "generalization_error": model.generalization_error()}
+
+
+def score_f5(state: F5State, truth, q_sensed, scenario, sweep=None) -> dict:
     """F5's motor classes (its ``state`` after babbling) against the true
     actions, regeneration error, and the compression/error sweep over
-    vigilance (Figs 13-14)."""
+    vigilance (Figs 13-14): ``sweep``, its points (``vigilance_point`` at
+    each of ``scenario.f5.sweep_vigilance``) if already computed."""
     repertoire = state.repertoire
     segments = [(first, last, c, true_label(first, last, truth))
                 for first, last, c in state.learned]
@@ -28,21 +50,12 @@ def score_f5(state: F5State, truth, q_sensed, scenario) -> dict:
     labelled = [(c, lab) for _, _, c, lab in segments if lab]
     purity = (sum(names[c] == lab for c, lab in labelled) / len(labelled)
               if labelled else 0.0)
-    arm = q_sensed[:, ARM_INDICES]
-    rms = []
-    for first, last, c, _ in segments:
-        O = arm[first:last + 1]
-        rms.append(aligned_rms(repertoire.classes_[c].generate(len(O)), O))
-    sweep = []
-    for rho in scenario.f5.sweep_vigilance:
-        config = dataclasses.replace(scenario.f5, vigilance=rho)
-        model = make_repertoire(config)
-        for first, last, _, _ in segments:
-            model.learn_segment(arm[first:last + 1])
-        sweep.append({"vigilance": rho, "nodes": model.n_nodes_,
-                      "motor_classes": len(model.classes_),
-                      "compression_ratio": model.compression_ratio(),
-                      "generalization_error": model.generalization_error()})
+    arm_segments = f5_segments(state, q_sensed)
+    rms = [aligned_rms(repertoire.classes_[c].generate(len(O)), O)
+           for O, (_, _, c, _) in zip(arm_segments, segments)]
+    if sweep is None:
+        sweep = [vigilance_point(scenario.f5, rho, arm_segments)
+                 for rho in scenario.f5.sweep_vigilance]
     true_actions = {g.label for g in truth}
     return {
         "nodes": repertoire.n_nodes_,
@@ -58,7 +71,7 @@ def score_f5(state: F5State, truth, q_sensed, scenario) -> dict:
             "median": float(np.median(rms)) if rms else 0.0,
             "max": float(max(rms)) if rms else 0.0,
             "share_below_0_05": mean([r < 0.05 for r in rms])},
-        "vigilance_sweep": sweep,
+        "vigilance_sweep": list(sweep),
     }
 
 

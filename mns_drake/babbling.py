@@ -16,7 +16,6 @@ from __future__ import annotations
 import dataclasses
 
 from mns_drake.areas.f5 import F5State
-from mns_drake.simulation import single_threaded_blas
 
 
 @dataclasses.dataclass
@@ -47,14 +46,8 @@ def babbling_data(mns, context, snapshots, meshcat=None) -> BabblingData:
     def mine(system):
         return system.GetMyContextFromRoot(context)
 
-    # The view-tolerant features' last, partial block is learned too, on
-    # one BLAS thread as in the simulation: a shard's model and the whole
-    # diagram's are then equal to the last bit.
-    with single_threaded_blas():
-        stsp = {view: area.channel(mine(area)).end_of_phase()
-                for view, area in mns.stsp.items()}
     return BabblingData(
-        stsp=stsp,
+        stsp=mns.channels(context),
         f5=mns.f5.state(mine(mns.f5)) if mns.f5 is not None else None,
         logs={name: mns.log(context, name) for name in mns.loggers},
         snapshots=snapshots, share_columns=list(mns.share_columns),

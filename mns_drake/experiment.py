@@ -68,7 +68,7 @@ def _significance_figures(beside: shards.Beside, data: BabblingData,
                           scenario, truth, times) -> dict:
     """File name -> the PNG (``beside``, later) of each view's significance
     ratio in babbling."""
-    figures = {}
+    figures, true_segments = {}, [(g.start, g.end) for g in truth]
     for view, channel in data.stsp.items():
         _, zeta = data.logs[f"stsp_{view}.significance_ratio"]
         _, smoothed = data.logs[f"stsp_{view}.smoothed_significance_ratio"]
@@ -78,7 +78,7 @@ def _significance_figures(beside: shards.Beside, data: BabblingData,
                 smoothed=smoothed[:, 0], tau=scenario.stsp.tau,
                 tau_end=scenario.stsp.tau_end,
                 look_ahead=scenario.stsp.look_ahead,
-                true_segments=[(g.start, g.end) for g in truth],
+                true_segments=true_segments,
                 found_segments=channel.segmenter_.segments_,
                 fps=scenario.camera.fps))
     return figures

@@ -105,17 +105,25 @@ class MnsDiagram:
 
     def learned(self, root_context) -> Learned:
         """What the diagram's areas hold in ``root_context``."""
-        def mine(system):
-            return system.GetMyContextFromRoot(root_context)
-
-        views = [v for v in self.stsp if v in self.scene.cameras]
-        # With the view-tolerant features' last, partial block learned
-        # (``babbling.babbling_data`` does so on one BLAS thread).
         return Learned(
-            stsp={v: self.stsp[v].channel(mine(self.stsp[v])).end_of_phase()
-                  for v in views},
-            f5=self.f5.state(mine(self.f5)).repertoire,
+            stsp=self.channels(root_context, [
+                v for v in self.stsp if v in self.scene.cameras]),
+            f5=self.f5.state(self.f5.GetMyContextFromRoot(root_context))
+            .repertoire,
             **self.memories(root_context))
+
+    def channels(self, root_context, views=None) -> dict:
+        """View -> its STSp channel in ``root_context`` (``views``: all by
+        default), the view-tolerant features' last, partial block learned
+        (``SlowFeatureSegmenter.end_of_phase``) on one BLAS thread as in
+        the simulation: a shard's model and the whole diagram's are then
+        equal to the last bit."""
+        from mns_drake.simulation import single_threaded_blas
+        with single_threaded_blas():
+            return {v: self.stsp[v].channel(
+                        self.stsp[v].GetMyContextFromRoot(root_context))
+                    .end_of_phase()
+                    for v in (self.stsp if views is None else views)}
 
     def memories(self, root_context) -> dict:
         """What the pathways hold in ``root_context``: ``Learned``'s pf,

@@ -66,7 +66,7 @@ BABBLING_COST = {"view": 1.0, "moving": 3.0, "self_view": 1.5}
 
 # Dask runs a queued task of higher priority first (0 is the default, a
 # shard's): a shard waits for no work beside the phases but what its
-# worker already holds (tests/test_shards.py: two short tasks at most).
+# worker already holds (tests/test_shards.py).
 BESIDE_PRIORITY = -1
 
 

@@ -71,7 +71,7 @@ def score_f5(state: F5State, truth, q_sensed, scenario, sweep=None) -> dict:
             "median": float(np.median(rms)) if rms else 0.0,
             "max": float(max(rms)) if rms else 0.0,
             "share_below_0_05": mean([r < 0.05 for r in rms])},
-        "vigilance_sweep": list(sweep),
+        "vigilance_sweep": sweep,
     }
 
 

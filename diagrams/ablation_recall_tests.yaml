@@ -2,11 +2,12 @@
 # "Recall tests"): every camera's end frames at the memory's vigilance,
 # no path test, no second try of a camera's own classes, no looser tests
 # for a view in another direction, a rolled camera tested as any other in
-# its direction.
+# its direction, and a farther camera's view-tolerant classes as its own.
 stsa:
   own_view_end_vigilance: 0.85
   own_view_loose_end_vigilance: 0.0
   known_view_path_vigilance: 0.0
+  same_direction_tolerant_end_vigilance: 0.0
   new_direction_end_vigilance: [0.85]
   new_direction_path_vigilance: 0.0
   new_direction_loose_ends: 2

@@ -110,6 +110,8 @@ stsa:
   own_view_loose_end_vigilance: 0.85   # ... a second try: one end loose
   own_view_loose_path_vigilance: 0.9   # ... and its path close
   known_view_path_vigilance: 0.72    # ... and one framing registers (0 = off)
+  same_direction_tolerant_end_vigilance: 0.9    # ... at another distance:
+                                     # its view-tolerant classes (0 = memory's)
   new_direction_end_vigilance: [0.85, 0.75]   # a view in another direction
   new_direction_path_vigilance: 0.65          # ... and its path (0 = off)
   new_direction_loose_ends: 1        # ends that may pass a looser test alone

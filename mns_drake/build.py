@@ -37,7 +37,7 @@ from mns_drake.robot.scene import AddMirrorScene, MotorBabbling, Scene
 from mns_drake.robot.urdf import joint_limits
 from mns_drake.scenario import Scenario
 from mns_drake.seeds import stream
-from mns_drake.seen_through import feature_views, stsa_tests
+from mns_drake.seen_through import feature_views, stsa_streams
 from mns_drake.visualization import add_meshcat_visualizer
 
 PHASES = ("babbling", "association", "recall")
@@ -361,7 +361,6 @@ def _add_pathways(builder, scenario, phase, learned, shard, senses,
     ``senses``' STSp and F5."""
     stsp, f5 = senses.stsp, senses.f5
     period = 1.0 / scenario.camera.fps
-    seen_through = feature_views(scenario)
     n = scenario.stsp.n_components
     learning = phase == "association"
     stsa = aip = None
@@ -402,17 +401,7 @@ def _add_pathways(builder, scenario, phase, learned, shard, senses,
         # not recall, its view-tolerant ones may.
         tolerant = {v for v in views if stsp[v].HasOutputPort(
             "tolerant_slow_features")}
-        tests = stsa_tests(scenario, seen_through)
-        streams = []
-        for v in views:
-            if v in tolerant:
-                streams += [
-                    Stream(v, seen_through[v], fallback=f"{v}_tolerant",
-                           **tests[v]),
-                    Stream(f"{v}_tolerant", f"{seen_through[v]}_tolerant",
-                           fallback_only=True)]
-            else:
-                streams.append(Stream(v, seen_through[v], **tests[v]))
+        streams = stsa_streams(scenario, views, tolerant)
         stsa = builder.AddNamedSystem("stsa", area_block(
             "stsa", STSa, config=scenario.stsa, streams=streams,
             n_features=n, period=period, learning=learning,

@@ -1,5 +1,6 @@
-"""The command line: ``mns-drake run [SCENARIO.yaml ...] --out DIR`` and
-``mns-drake recall --model DIR/model.npz [SCENARIO.yaml ...] --out DIR2``.
+"""The command line: ``mns-drake run [SCENARIO.yaml ...] --out DIR``,
+``mns-drake recall --model DIR/model.npz [SCENARIO.yaml ...] --out DIR2``
+and the commands beside them (``mns-drake --help`` lists them).
 
 ``main()`` only parses arguments and delegates. Bad input (an unknown or
 out-of-range scenario field, a missing file) prints one line naming the
@@ -94,6 +95,24 @@ def _parser() -> argparse.ArgumentParser:
                        help="no progress lines")
     _shard_options(views)
     _plugin_option(views)
+    replay = commands.add_parser(
+        "replay", help="STSa's recall of a run decided again on its logged "
+                       "streams, under other recall tests (seconds, "
+                       "nothing simulated)")
+    replay.add_argument("run", metavar="RUN_DIR",
+                        help="a folder of 'mns-drake run' or 'recall' "
+                             "(report.json, signals.npz)")
+    replay.add_argument("scenarios", nargs="*", metavar="SCENARIO.yaml",
+                        help="scenario files laid over the run's (stsa's "
+                             "fields only)")
+    replay.add_argument("--set", dest="overrides", metavar="YAML",
+                        help="YAML laid over them, e.g. '{stsa: "
+                             "{new_direction_path_vigilance: 0.7}}'")
+    replay.add_argument("--model", metavar="DIR/model.npz",
+                        help="the model it recalled with (default: "
+                             "RUN_DIR/model.npz)")
+    replay.add_argument("--out", metavar="FILE.json",
+                        help="also write the per-view rows there")
     compare = commands.add_parser(
         "compare", help="the headline numbers of runs (or of sweeps: each "
                         "variant's means over seeds) side by side")
@@ -225,6 +244,8 @@ def _main(args) -> int:
             print(f"mns-drake: error: {e}", file=sys.stderr)
             return 2
         return 0
+    if args.command == "replay":
+        return _replay(args)
     if args.command in ("sweep", "tune"):
         return _sweep_or_tune(args)
     try:
@@ -321,6 +342,24 @@ def _views(args, scenario) -> int:
                       "wall_s": round(result["wall_s"], 1)}))
     return 0
 
+
+
+def _replay(args) -> int:
+    from mns_drake.persistence import check_out_file, write_atomically
+    from mns_drake.replay import replay_recall, replay_table
+    try:
+        if args.out:
+            check_out_file(args.out)
+        result = replay_recall(args.run, args.scenarios,
+                               overrides=args.overrides,
+                               model_path=args.model)
+    except (ScenarioError, ModelFileError, OutputError) as e:
+        print(f"mns-drake: error: {e}", file=sys.stderr)
+        return 2
+    print(replay_table(result), end="")
+    if args.out:
+        write_atomically(args.out, json.dumps(result, indent=1).encode())
+    return 0
 
 
 def _sweep_or_tune(args) -> int:

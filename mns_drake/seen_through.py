@@ -6,13 +6,16 @@ through the channel of the trained perspective nearest in direction
 a rolled copy of it, the same direction at another distance or roll, or
 another direction) sets
 STSa's recall tests for its stream (``stsa_tests``;
-docs/view_invariance.md, "Recall tests").
+docs/view_invariance.md, "Recall tests"); ``stsa_streams`` gives STSa's
+streams with their tests, for the diagram and for replaying a run's
+recall (``mns_drake/replay.py``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from mns_drake.areas.visual_memory import Stream
 from mns_drake.scenario import Perspective, Scenario
 
 
@@ -47,7 +50,8 @@ def feature_views(scenario: Scenario) -> dict:
 
 def stsa_tests(scenario: Scenario, seen_through: dict) -> dict:
     """View -> the recall tests of its STSa stream (the keywords
-    ``end_vigilance``, ``path_vigilance`` and ``retry`` of
+    ``end_vigilance``, ``path_vigilance``, ``fallback_end_vigilance`` and
+    ``retry`` of
     ``visual_memory.Stream``), by how the camera relates to the STSp it
     is seen through (``scenario.stsa``'s recall tests): its own, or with
     ``rolled_view_as_own`` a perspective camera where it is, only rolled
@@ -55,9 +59,13 @@ def stsa_tests(scenario: Scenario, seen_through: dict) -> dict:
     camera's known primitives end as close to their classes as the
     camera's own, the never-learned ones do not); another in the same
     direction (azimuth and elevation; an image rotation is the head
-    camera's); or another direction, whose looser end tests past the
-    first let only ``new_direction_loose_ends`` of the two end frames pass
-    them alone (a pair for ``LeftToRightHMM.resonance``). A camera's own
+    camera's), whose view-tolerant classes are held to a stricter end test
+    than its own (``same_direction_tolerant_end_vigilance``: framing
+    makes it nearly the trained camera, and those classes, learned over a
+    range of viewpoints, take more for what they know); or another direction,
+    whose looser end tests past the first let only
+    ``new_direction_loose_ends`` of the two end frames pass them alone (a
+    pair for ``LeftToRightHMM.resonance``). A camera's own
     classes get a second try with one loose end and a path test
     (``own_view_loose_end_vigilance``)."""
     c = scenario.stsa
@@ -87,7 +95,10 @@ def stsa_tests(scenario: Scenario, seen_through: dict) -> dict:
             tests[view] = dict(end_vigilance=(own,), path_vigilance=path,
                                retry=retry)
         elif np.allclose(direction(view), direction(seen)):
-            tests[view] = dict(end_vigilance=(), path_vigilance=path)
+            tolerant = c.same_direction_tolerant_end_vigilance
+            tests[view] = dict(end_vigilance=(), path_vigilance=path,
+                               fallback_end_vigilance=(tolerant,)
+                               if tolerant else None)
         else:
             ends = tuple(c.new_direction_end_vigilance)
             if c.new_direction_loose_ends == 1:
@@ -96,3 +107,24 @@ def stsa_tests(scenario: Scenario, seen_through: dict) -> dict:
                 end_vigilance=ends,
                 path_vigilance=c.new_direction_path_vigilance or None)
     return tests
+
+
+def stsa_streams(scenario: Scenario, views, tolerant) -> list:
+    """STSa's ``visual_memory.Stream``s of ``views``, each with its
+    ``stsa_tests``; a view in ``tolerant`` (its STSp has view-tolerant
+    features) is memorized in both sets, and what its own classes do not
+    recall its view-tolerant ones may (a stream ``<view>_tolerant`` that
+    only answers as the view's fallback)."""
+    seen_through = feature_views(scenario)
+    tests = stsa_tests(scenario, seen_through)
+    streams = []
+    for v in views:
+        if v in tolerant:
+            streams += [
+                Stream(v, seen_through[v], fallback=f"{v}_tolerant",
+                       **tests[v]),
+                Stream(f"{v}_tolerant", f"{seen_through[v]}_tolerant",
+                       fallback_only=True)]
+        else:
+            streams.append(Stream(v, seen_through[v], **tests[v]))
+    return streams

@@ -40,8 +40,11 @@ class TestFeatureViews(unittest.TestCase):
         # demonstrator upright): their own classes get a second try.
         for view in ("v0", "v1", "v2", "v6", "v11"):
             self.assertEqual(tests[view], (own, path, retry), view)
-        # Farther (v10): framing registers it.
+        # Farther (v10): framing registers it; its view-tolerant classes
+        # are held to a stricter end test than its own.
         self.assertEqual(tests["v10"], ((), path, None))
+        self.assertEqual(stsa_tests(s, feature_views(s))["v10"][
+            "fallback_end_vigilance"], (0.9,))
         # Between trained cameras (v7, v8) and higher (v9): past the
         # first test, one end frame only may pass the looser one alone.
         for view in ("v7", "v8", "v9"):
@@ -59,6 +62,8 @@ class TestFeatureViews(unittest.TestCase):
         self.assertEqual(tests["v7"], ((0.85,), None, None))
         self.assertEqual(tests["v11"], ((), None, None))
         self.assertEqual(tests["v1"], ((0.85,), None, None))
+        self.assertIsNone(stsa_tests(before, feature_views(before))["v10"][
+            "fallback_end_vigilance"])
         # The visual memory's streams carry them.
         mns = BuildMnsDiagram(scenario=s, schedule=phase_schedule(
             s, "recall"), phase="recall", learned=untrained(s))
@@ -66,6 +71,7 @@ class TestFeatureViews(unittest.TestCase):
         self.assertEqual(streams["v8"].end_vigilance, (0.85, (0.85, 0.75)))
         self.assertEqual(streams["v1"].path_vigilance, 0.72)
         self.assertEqual(streams["v1"].retry, retry)
+        self.assertEqual(streams["v10"].fallback_end_vigilance, (0.9,))
 
     def test_noise_streams(self):
         s = Scenario(recall=Recall(salt_pepper=[0.0, 0.25],

@@ -210,17 +210,23 @@ class TestPathways(unittest.TestCase):
         # Nothing is learned in recall.
         self.assertEqual(len(pf.state(mine(pf)).memory.memory_), 3)
 
-    def test_a_cameras_own_classes_get_a_second_try_with_one_loose_end(self):
-        # A sequence of v1's class for motor class 0, its last frame moved
-        # to between the own test (0.95) and the memory's vigilance (0.85)
-        # of its state under Y; then the same with its middle moved too.
-        memory = self.stsa_state.memory
-        label = "v1:0"
-        hmm = memory.memory_[label]
+    def _last_frame_loose(self, label):
+        """A sequence ``label`` learned, its last frame moved to between
+        the own test (0.95) and the memory's vigilance (0.85) of its state
+        under Y (a match of 0.9); and the class's HMM."""
+        hmm = self.stsa_state.memory.memory_[label]
         V = self.stsa_state.sequences[label][0][3].copy()
         path, _ = hmm.decode(V)
         radius = np.sqrt(-2 * np.log(0.9) * np.diag(hmm.gaussians.Y_)[0])
         V[-1] = hmm.gaussians.means_[path[-1]] + radius * np.eye(N)[0]
+        return V, hmm
+
+    def test_a_cameras_own_classes_get_a_second_try_with_one_loose_end(self):
+        # A sequence of v1's class for motor class 0, its last frame
+        # loose; then the same with its middle moved too.
+        memory = self.stsa_state.memory
+        label = "v1:0"
+        V, hmm = self._last_frame_loose(label)
         off_path = V.copy()
         off_path[3:-3] += 1.5
         loose = dict(end_vigilance=(0.95, 0.85))
@@ -246,6 +252,31 @@ class TestPathways(unittest.TestCase):
         self.assertEqual(record.label, label)
         self.assertEqual(record.response, self.stsa_state.responses[0])
         self.assertIsNone(recall(off_path, retry).label)
+
+    def test_a_fallback_may_be_held_to_its_own_end_test(self):
+        # A camera whose own classes know nothing, its fallback v1's: a
+        # sequence of v1's class for motor class 0 with its last frame
+        # between the memory's vigilance (0.85) and the own camera's test
+        # (0.95) is recalled by the fallback at the memory's vigilance,
+        # and not when the fallback is held to 0.95 (a camera at another
+        # distance: stsa.same_direction_tolerant_end_vigilance).
+        memory = self.stsa_state.memory
+        label = "v1:0"
+        V, _ = self._last_frame_loose(label)
+
+        def recall(fallback_end_vigilance):
+            streams = [Stream("far", "none", fallback="far_tolerant",
+                              fallback_end_vigilance=fallback_end_vigilance),
+                       Stream("far_tolerant", "v1", fallback_only=True)]
+            stsa = STSa(STSaConfig(initial_covariance=3.0), streams=streams,
+                        n_features=N, period=1 / FPS, learning=False,
+                        memory=memory)
+            stsa._frames = lambda st, s, first, last: V
+            return stsa._recall_sequence(self.stsa_state, streams[0], 0,
+                                         len(V) - 1)
+
+        self.assertEqual(recall(None).label, label)
+        self.assertIsNone(recall((0.95,)).label)
 
     def test_an_unknown_primitive_fails_explicitly(self):
         CLASSES[3] = ("c", "b")

@@ -307,6 +307,51 @@ class TestQuickRun(unittest.TestCase):
         self.assertEqual(table.returncode, 0, table.stderr)
         self.assertIn("| recall %, v0 | 100.0 | 100.0 |", table.stdout)
 
+    def test_replay_decides_the_recall_again(self):
+        """``mns-drake replay`` on the run's logged streams and its model:
+        with the run's scenario, every view's recall row is the report's
+        and every recall's confidence the one STSa logged (so it reads the
+        frames the recall read); stricter own-camera tests recall less on
+        the trained views; a field other than stsa's is refused."""
+        from mns_drake.replay import replay_recall
+        result = replay_recall(OUT)
+        report = json.loads((OUT / "report.json").read_text())
+        self.assertEqual(set(result["per_view"]), {"v1", "v2", "v3"})
+        for view, row in result["per_view"].items():
+            self.assertEqual(row, report["recall"]["per_view"][view], view)
+        with np.load(OUT / "signals.npz") as signals:
+            for view, recalls in result["recalls"].items():
+                logged = signals[f"recall/stsa.recall_{view}/x"]
+                confidence = {int(n): c for n, c in logged[:, :3:2]}
+                self.assertEqual(len(recalls), int(logged[-1, 0]), view)
+                for i, r in enumerate(recalls):
+                    self.assertEqual(r["confidence"], confidence[i + 1],
+                                     (view, i))
+        strict = replay_recall(OUT, overrides=(
+            "{stsa: {own_view_end_vigilance: 0.9999, "
+            "own_view_loose_end_vigilance: 0}}"))["per_view"]
+        for view in ("v1", "v2"):
+            self.assertLess(strict[view]["correct"],
+                            result["per_view"][view]["correct"] / 2, view)
+        out = ROOT / "tests" / "artifacts" / "quick_replay.json"
+        out.unlink(missing_ok=True)
+        cli = subprocess.run(
+            [sys.executable, "-m", "mns_drake.cli", "replay", str(OUT),
+             "--out", str(out)], cwd=ROOT, capture_output=True, text=True)
+        self.assertEqual(cli.returncode, 0, cli.stderr)
+        self.assertIn("| v1 | yes |", cli.stdout)
+        self.assertEqual(json.loads(out.read_text())["per_view"],
+                         result["per_view"])
+        refused = subprocess.run(
+            [sys.executable, "-m", "mns_drake.cli", "replay", str(OUT),
+             "--set", "{camera: {fps: 20}}", "--out", str(out) + ".x"],
+            cwd=ROOT, capture_output=True, text=True)
+        self.assertEqual(refused.returncode, 2)
+        self.assertIn("camera: differs from the run's scenario",
+                      refused.stderr)
+        self.assertEqual(refused.stderr.strip().count("\n"), 0)
+        self.assertFalse(pathlib.Path(str(out) + ".x").exists())
+
     def test_recall_without_stsa_reports_only_the_self_view(self):
         """With STSa switched off only PF recalls: the other views have no
         row, are listed as not recalled and stay out of every mean (no

@@ -124,6 +124,8 @@ class TestScenario(unittest.TestCase):
                 "stsa.own_view_loose_path_vigilance",
             "stsa: {known_view_path_vigilance: -0.5}":
                 "stsa.known_view_path_vigilance",
+            "stsa: {same_direction_tolerant_end_vigilance: 1.0}":
+                "stsa.same_direction_tolerant_end_vigilance",
             "stsa: {new_direction_end_vigilance: [0.8, 0.0]}":
                 "stsa.new_direction_end_vigilance",
             "stsa: {new_direction_path_vigilance: 1.0}":

@@ -79,6 +79,10 @@ class Stream:
     learned; an entry may be a pair, one end frame's test and the
     other's); () is the memory's own vigilance, None no path test.
 
+    ``fallback_end_vigilance``: the fallback's end tests in place of
+    ``end_vigilance``, when given (a camera at another distance: its
+    view-tolerant classes held to a stricter test than its own).
+
     ``retry``: (end vigilance, path vigilance) at which the stream's own
     classes are tried once more when neither they nor the fallback's
     passed (a trained camera's: one end frame loose, the path close)."""
@@ -88,6 +92,7 @@ class Stream:
     fallback_only: bool = False
     end_vigilance: tuple = ()
     path_vigilance: float | None = None
+    fallback_end_vigilance: tuple | None = None
     retry: tuple | None = None
 
 
@@ -224,6 +229,33 @@ class VisualMemory(LeafSystem):
     def _response(self, state: VisualMemoryState, motor_class: int) -> int:
         raise NotImplementedError
 
+    def recall_logged(self, features: dict, segments: dict) -> dict:
+        """The recall phase's records made again from logged inputs
+        (``mns_drake/replay.py``): ``features`` stream -> (frame of each
+        row, rows x features) of every stream (a fallback's too);
+        ``segments`` stream -> (first, last, frame it completed at) of
+        each primitive its STSp found, in order. The learned memory is
+        only read; each recall sees the frames this system's ring would
+        hold when the segment completed. Returns stream -> its records."""
+        state = self.state(self.CreateDefaultContext())
+        rows = len(next(iter(state.rings.values())))
+        st = dataclasses.replace(
+            state, rings={s: np.asarray(x) for s, (_, x) in
+                          features.items()},
+            recalls={s.name: [] for s in self.streams
+                     if not s.fallback_only})
+        frame_of = {s: np.asarray(f, int) for s, (f, _) in features.items()}
+        for stream in self.streams:
+            if stream.fallback_only:
+                continue
+            for first, last, now in segments[stream.name]:
+                # What the ring holds at frame ``now``: the last ``rows``.
+                st.ring_frames = {s: np.where(
+                    (f <= now) & (f > now - rows), f, -1)
+                    for s, f in frame_of.items()}
+                self._recall(st, stream, (first, last))
+        return st.recalls
+
     @staticmethod
     def _recall_output(state, s):
         records = state.recalls[s]
@@ -343,7 +375,7 @@ class VisualMemory(LeafSystem):
             # ones may (a view never trained).
             other = self._by_name[stream.fallback]
             W = self._frames(st, other.name, first, last)
-            for rho in ends:
+            for rho in stream.fallback_end_vigilance or ends:
                 fallback, fallback_score = self._recall_in(
                     st, W, other.feature_view, rho, stream.path_vigilance)
                 if fallback is not FAILED:

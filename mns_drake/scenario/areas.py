@@ -227,7 +227,10 @@ class STSa(PF):
     # camera in a direction STSp knows (its own, or one at another
     # distance or roll, which framing registers): its frames must resonate
     # with their states on the whole, at known_view_path_vigilance (0: no
-    # such test). A camera in another direction (a view never trained
+    # such test); one that is not its own (another distance, or rolled
+    # without rolled_view_as_own) has its view-tolerant classes' end
+    # frames tested at same_direction_tolerant_end_vigilance (0: the
+    # memory's vigilance, as its own classes'). A camera in another direction (a view never trained
     # between or above trained ones): its view-tolerant classes' end
     # frames tested at each of new_direction_end_vigilance in turn until
     # a class passes (past the first, only new_direction_loose_ends of
@@ -240,12 +243,14 @@ class STSa(PF):
     # own_view_loose_path_vigilance: where a segment was cut moves one
     # end, a primitive never learned leaves the path. The memory's
     # vigilance everywhere (own 0.85, paths 0, new [0.85], no second try,
-    # no rolled view as own) is the rule before these tests
+    # no rolled view as own, same direction 0) is the rule before these
+    # tests
     # (diagrams/ablation_recall_tests.yaml).
     own_view_end_vigilance: float = 0.95
     own_view_loose_end_vigilance: float = 0.85
     own_view_loose_path_vigilance: float = 0.9
     known_view_path_vigilance: float = 0.72
+    same_direction_tolerant_end_vigilance: float = 0.9
     new_direction_end_vigilance: list[float] = dataclasses.field(
         default_factory=lambda: [0.85, 0.75])
     new_direction_path_vigilance: float = 0.65

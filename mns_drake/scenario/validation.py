@@ -203,6 +203,11 @@ def validate(s: Scenario) -> None:
         value = getattr(a, name)
         require(finite(value) and 0 <= value < 1, f"stsa.{name}", value,
                 "[0, 1) (0: no path test)")
+    require(finite(a.same_direction_tolerant_end_vigilance)
+            and 0 <= a.same_direction_tolerant_end_vigilance < 1,
+            "stsa.same_direction_tolerant_end_vigilance",
+            a.same_direction_tolerant_end_vigilance,
+            "[0, 1) (0: the memory's vigilance)")
     require(all(finite(v) and 0 < v < 1
                 for v in a.new_direction_end_vigilance),
              "stsa.new_direction_end_vigilance",

@@ -22,7 +22,7 @@ from mns_drake.scoring.metrics import aligned_rms, segmentation_scores
 from mns_drake.scoring.truth import mean, true_primitives
 
 
-def _recall_table(records, truth, class_of, names, *, trained: bool):
+def recall_table(records, truth, class_of, names, *, trained: bool):
     """One stream's recall: per true primitive, the overlapping recall's
     motor class named by its true action (failed: none or FAILED).
 
@@ -146,14 +146,14 @@ def score_recall(data: RecallData, scenario, learned, names) -> dict:
             records = data.stsa_recalls[view]
             answers = {id(r): c for r, c in zip(records,
                                                 data.aip_classes[view])}
-            aip_per_view[view], conf, _ = _recall_table(
+            aip_per_view[view], conf, _ = recall_table(
                 records, truth, lambda r: answers[id(r)], names,
                 trained=view in trained)
             if view != "v0":
                 per_view[view] = aip_per_view[view]
                 if view in trained:
                     _merge_confusion(confusion, conf)
-    per_view["v0"], conf, outcomes_v0 = _recall_table(
+    per_view["v0"], conf, outcomes_v0 = recall_table(
         pf_recalls["v0"], truth, pf_class, names, trained=True)
     _merge_confusion(confusion, conf)
     # Without STSa (an ablation) only the self view is recalled: the other
@@ -194,7 +194,7 @@ def score_recall(data: RecallData, scenario, learned, names) -> dict:
                 "recall": s["recall"], "segments": len(found)}
 
     def rate(stream):
-        return _recall_table(pf_recalls[stream], truth, pf_class,
+        return recall_table(pf_recalls[stream], truth, pf_class,
                              names, trained=True)[0]["recall_rate_pct"]
 
     noise = [{"salt_pepper": 0.0, "denoise": False, "stream": "v0",

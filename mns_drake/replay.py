@@ -47,7 +47,8 @@ def _run_files(run_dir: pathlib.Path, model_path) -> tuple:
                             "folder of 'mns-drake run' or 'recall')")
     try:
         report = json.loads(report_path.read_text())
-        ran_yaml = report["scenario"]
+        # Both are read below: a report without them is not a run's.
+        report["scenario"], report["recall"]["per_view"]
     except (ValueError, KeyError, TypeError) as e:
         raise ScenarioError(f"'{report_path}' is not a run's report "
                             f"({e})") from None
@@ -63,7 +64,7 @@ def _run_files(run_dir: pathlib.Path, model_path) -> tuple:
     if "recall" not in signals:
         raise ScenarioError(f"'{run_dir / 'signals.npz'}' holds no recall "
                             "phase")
-    return (report_path, ran_yaml, model_path, signals["recall"],
+    return (report_path, report, model_path, signals["recall"],
             truth.get("recall", ()), fps)
 
 
@@ -108,9 +109,9 @@ def replay_recall(run_dir, scenarios=(), *, overrides: str | None = None,
     frames, visual class, AIP's motor class (names; None: failed) and
     confidence, "run": view -> the run's own row}."""
     run_dir = pathlib.Path(run_dir)
-    report_path, ran_yaml, model_path, signals, logged_truth, fps = \
+    report_path, report, model_path, signals, logged_truth, fps = \
         _run_files(run_dir, model_path)
-    base = (f"'{report_path}' (its scenario)", ran_yaml)
+    base = (f"'{report_path}' (its scenario)", report["scenario"])
     ran = load_scenario(base=base)
     scenario = load_scenario(scenarios, overrides=overrides, base=base)
     _only_stsa_differs(ran, scenario)
@@ -150,13 +151,10 @@ def replay_recall(run_dir, scenarios=(), *, overrides: str | None = None,
     recalls = stsa.recall_logged(features, segments)
     aip = AIP(streams=views, period=period, learning=False,
               memory=learned.aip)
-    aip_memory = aip.memory(aip.CreateDefaultContext())
+    aip_context = aip.CreateDefaultContext()
 
     def answer(record):
-        if record.label is FAILED or record.response < 0:
-            return -1
-        c = aip_memory.recall_hetero(record.response)
-        return -1 if c is FAILED else int(c)
+        return aip.motor_class(aip_context, record.response, record.score)
 
     _, _, truth = truth_of(_logged(signals, "partner.q_sensed", run_dir),
                            phase_schedule(ran, "recall"), ran, "partner")
@@ -165,7 +163,7 @@ def replay_recall(run_dir, scenarios=(), *, overrides: str | None = None,
         raise ScenarioError(f"'{report_path}': its scenario's recall "
                             "schedule is not the one its signals logged")
     trained = set(scenario.view_names(trained_only=True))
-    run_rows = json.loads(report_path.read_text())["recall"]["per_view"]
+    run_rows = report["recall"]["per_view"]
     per_view, records = {}, {}
     for v in views:
         per_view[v], _, _ = recall_table(recalls[v], truth, answer, names,

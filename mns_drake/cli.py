@@ -110,7 +110,9 @@ def _parser() -> argparse.ArgumentParser:
                              "{new_direction_path_vigilance: 0.7}}'")
     replay.add_argument("--model", metavar="DIR/model.npz",
                         help="the model it recalled with (default: "
-                             "RUN_DIR/model.npz)")
+                             "RUN_DIR/model.npz, or the model a recall "
+                             "folder's report names); refused if it is "
+                             "not the one the report's model_sha256 names")
     replay.add_argument("--out", metavar="FILE.json",
                         help="also write the per-view rows there")
     compare = commands.add_parser(

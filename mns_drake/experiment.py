@@ -32,7 +32,8 @@ from mns_drake.figures import (
     early_figure, noise_figure, png, significance_figure, trajectory_figure,
     vigilance_figure)
 from mns_drake.persistence import (
-    ModelFileError, check_out_dir, load_model, save_model, write_atomically)
+    ModelFileError, check_out_dir, load_model, model_digest, save_model,
+    write_atomically)
 from mns_drake.preflight import preflight
 from mns_drake.report import write_report
 from mns_drake.robot.actions import joint_segments
@@ -280,7 +281,7 @@ def recall_only(*, model_path, scenario: Scenario, out_dir,
                             plugins=plugins)
     save_signals(out_dir / "signals.npz", signals, scenario.camera.fps)
     return write_report(out_dir, scenario, {
-        "model": str(model_path),
+        "model": str(model_path), "model_sha256": model_digest(model_path),
         "timing": {"wall_s": time.perf_counter() - t0,
                    "sim_s": result.pop("recall_sim_s"),
                    "learning_wall_s": 0.0,
@@ -438,6 +439,7 @@ def _run(scenario, out_dir, *, meshcat, realtime_rate, progress, client,
     save_signals(out_dir / "signals.npz", signals, scenario.camera.fps)
 
     return write_report(out_dir, scenario, {
+        "model_sha256": model_digest(out_dir / "model.npz"),
         "timing": {"wall_s": time.perf_counter() - t_start,
                    "sim_s": schedule.end_time + association.schedule.end_time
                    + recall.pop("recall_sim_s"),

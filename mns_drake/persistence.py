@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import hashlib
 import io
 import json
 import os
@@ -179,6 +180,12 @@ def save_model(path, *, scenario_yaml: str, learned: dict) -> None:
         json.dumps(metadata).encode(), dtype=np.uint8),
         **{renames[k]: a for k, a in arrays.items()})
     write_atomically(path, buffer.getvalue())
+
+
+def model_digest(path) -> str:
+    """The SHA-256 of a model file's bytes, as a report records it: what
+    ties a run's logs to the model that made them."""
+    return hashlib.sha256(pathlib.Path(path).read_bytes()).hexdigest()
 
 
 def write_atomically(path, data: bytes) -> None:

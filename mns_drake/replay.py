@@ -31,7 +31,7 @@ from mns_drake.areas.aip import AIP
 from mns_drake.areas.stsa import STSa
 from mns_drake.experiment import load_learned
 from mns_drake.learning.tgar_am import FAILED
-from mns_drake.persistence import ModelFileError
+from mns_drake.persistence import ModelFileError, model_digest
 from mns_drake.scenario import ScenarioError, load_scenario
 from mns_drake.scoring.recall import recall_table
 from mns_drake.scoring.truth import truth_of
@@ -52,11 +52,22 @@ def _run_files(run_dir: pathlib.Path, model_path) -> tuple:
     except (ValueError, KeyError, TypeError) as e:
         raise ScenarioError(f"'{report_path}' is not a run's report "
                             f"({e})") from None
-    model_path = pathlib.Path(model_path or run_dir / "model.npz")
+    if model_path is None:
+        # A recall folder holds no model; its report names the one it read.
+        model_path = run_dir / "model.npz"
+        if not model_path.is_file() and "model" in report:
+            model_path = report["model"]
+    model_path = pathlib.Path(model_path)
     if not model_path.is_file():
         raise ModelFileError(
             f"'{model_path}' does not exist: give the model the run "
-            "recalled with (--model; a recall folder holds none)")
+            "recalled with (--model)")
+    # Another model would read the logged features with other classes.
+    if "model_sha256" in report \
+            and model_digest(model_path) != report["model_sha256"]:
+        raise ModelFileError(
+            f"'{model_path}' is not the model the run recalled with (its "
+            f"SHA-256 is not the model_sha256 in '{report_path}')")
     try:
         signals, truth, fps = load_signals(run_dir / "signals.npz")
     except (FileNotFoundError, ValueError, OSError) as e:

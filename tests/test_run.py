@@ -301,6 +301,12 @@ class TestQuickRun(unittest.TestCase):
                 np.testing.assert_array_equal(a[name], b[name], name)
         self.assertIn("/drake/visualizer/partner/r_forearm", animation_tracks(
             (OUT / "recording_recall.html").read_text()))
+        # The recall folder holds no model; its report names the run's,
+        # by path and digest, and the replay finds it there.
+        self.assertEqual(again["model_sha256"], run["model_sha256"])
+        from mns_drake.replay import replay_recall
+        self.assertEqual(replay_recall(RECALL_OUT)["per_view"],
+                         run["recall"]["per_view"])
         table = subprocess.run(
             [sys.executable, "-m", "mns_drake.cli", "compare", str(OUT),
              str(RECALL_OUT)], cwd=ROOT, capture_output=True, text=True)
@@ -351,6 +357,17 @@ class TestQuickRun(unittest.TestCase):
                       refused.stderr)
         self.assertEqual(refused.stderr.strip().count("\n"), 0)
         self.assertFalse(pathlib.Path(str(out) + ".x").exists())
+        # Another model's classes would read the logged features wrongly.
+        other = ROOT / "tests" / "artifacts" / "quick_other_model.npz"
+        other.write_bytes((OUT / "model.npz").read_bytes() + b"\0")
+        refused = subprocess.run(
+            [sys.executable, "-m", "mns_drake.cli", "replay", str(OUT),
+             "--model", str(other)], cwd=ROOT, capture_output=True,
+            text=True)
+        self.assertEqual(refused.returncode, 2, refused.stderr)
+        self.assertIn("is not the model the run recalled with",
+                      refused.stderr)
+        self.assertEqual(refused.stderr.strip().count("\n"), 0)
 
     def test_recall_without_stsa_reports_only_the_self_view(self):
         """With STSa switched off only PF recalls: the other views have no

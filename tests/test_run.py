@@ -305,8 +305,10 @@ class TestQuickRun(unittest.TestCase):
         # by path and digest, and the replay finds it there.
         self.assertEqual(again["model_sha256"], run["model_sha256"])
         from mns_drake.replay import replay_recall
-        self.assertEqual(replay_recall(RECALL_OUT)["per_view"],
-                         run["recall"]["per_view"])
+        replayed = replay_recall(RECALL_OUT)["per_view"]
+        self.assertEqual(set(replayed), {"v1", "v2", "v3"})
+        for view, row in replayed.items():
+            self.assertEqual(row, run["recall"]["per_view"][view], view)
         table = subprocess.run(
             [sys.executable, "-m", "mns_drake.cli", "compare", str(OUT),
              str(RECALL_OUT)], cwd=ROOT, capture_output=True, text=True)

@@ -1,7 +1,8 @@
 # The representation levers measured for the open set (docs/
 # view_invariance.md, "What is left"; the valley split's in docs/
 # scenario.md), each over the default scenario and the open set, seeds 0
-# and 1 (the valley split was measured at seeds 0-4):
+# and 1 (the valley split was measured at seeds 0-4, the per-feature
+# tests at seeds 0-3):
 #   mns-drake sweep diagrams/sweeps/representation.yaml --out sweeps/representation
 # 20 runs, about two and a half hours on two cores.
 scenarios: [diagrams/default.yaml]

@@ -45,6 +45,7 @@ viewpoint_variety:      # moving cameras while babbling (0 = none)
   distance_scale: [1.0, 1.0]
   max_dictionary: 500   # STSp's, for a view with a moving camera
   block_frames: 300     # ... whose view-tolerant features learn in these blocks
+  n_components: 0       # ... and how many (0 = stsp.n_components)
 babbling:
   actions: [RAR180, RBAF, RAL180, LBAF, LAR180, RLAF90, LAL180, LLAF90,
             BAR180, RRAF, BAL180, LRAF, LAR90, RRAF90, LAL90, LRAF90,
@@ -99,12 +100,14 @@ pf:
   initial_covariance: 30.0
   covariance_floor: 0.01
   recall_match: 0.01
+  vigilance_features: 0   # features each vigilance is for (0 = as given)
 stsa:
   memory: !TgarAm {}
   vigilance: 0.85
   initial_covariance: 30.0
   covariance_floor: 0.01
   recall_match: 0.01
+  vigilance_features: 0   # features each vigilance is for (0 = as given)
   enabled: true
   own_view_end_vigilance: 0.95       # a trained camera's own STSp
   own_view_loose_end_vigilance: 0.85   # ... a second try: one end loose

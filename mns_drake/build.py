@@ -263,7 +263,9 @@ def _add_senses(builder, scenario, schedule, phase, learned, shard,
             channel = make_channel(
                 config,
                 tolerant_dictionary=scenario.viewpoint_variety.max_dictionary,
-                tolerant_block_frames=scenario.viewpoint_variety.block_frames)
+                tolerant_block_frames=scenario.viewpoint_variety.block_frames,
+                tolerant_components=scenario.viewpoint_variety.components(
+                    config))
         area = builder.AddNamedSystem(f"stsp_{name}", area_block(
             "stsp", STSp, config=config, width=width, height=height,
             period=period, view=name, channel=channel,

@@ -124,6 +124,8 @@ def stsa_streams(scenario: Scenario, views, tolerant) -> list:
                 Stream(v, seen_through[v], fallback=f"{v}_tolerant",
                        **tests[v]),
                 Stream(f"{v}_tolerant", f"{seen_through[v]}_tolerant",
+                       n_features=scenario.viewpoint_variety.components(
+                           scenario.stsp),
                        fallback_only=True)]
         else:
             streams.append(Stream(v, seen_through[v], **tests[v]))

@@ -3,6 +3,7 @@
 import pathlib
 import unittest
 
+from mns_drake.areas.stsp import make_channel
 from mns_drake.build import BuildMnsDiagram
 from mns_drake.phase_types import untrained
 from mns_drake.seen_through import feature_views, stsa_tests
@@ -79,6 +80,36 @@ class TestFeatureViews(unittest.TestCase):
         self.assertEqual(s.noise_streams(), {
             "v0_sp00_median5": (0.0, 5), "v0_sp25": (0.25, 0),
             "v0_sp25_median5": (0.25, 5)})
+
+
+class TestViewTolerantFeatures(unittest.TestCase):
+    def test_fewer_view_tolerant_features_flow_to_their_stream(self):
+        # viewpoint_variety.n_components: a trained perspective's STSp
+        # learns 6 view-tolerant features beside its 16 own, and STSa's
+        # view-tolerant stream reads 6 (the wiring would refuse a
+        # mismatch).
+        scenario = load_scenario([str(TINY)], overrides=(
+            "{viewpoint_variety: {azimuth_deg: 10.0, n_components: 6}}"))
+        babbling = BuildMnsDiagram(
+            scenario=scenario, phase="babbling",
+            schedule=phase_schedule(scenario, "babbling"))
+        stsp = babbling.stsp["v1"]
+        self.assertEqual(stsp.GetOutputPort("slow_features").size(), 16)
+        self.assertEqual(
+            stsp.GetOutputPort("tolerant_slow_features").size(), 6)
+        learned = untrained(scenario)
+        learned.stsp["v1"] = make_channel(
+            scenario.stsp, tolerant_dictionary=30, tolerant_components=6)
+        association = BuildMnsDiagram(
+            scenario=scenario, phase="association", learned=learned,
+            schedule=phase_schedule(scenario, "association"))
+        stsa = association.diagram.GetSubsystemByName("stsa")
+        self.assertEqual(stsa.GetInputPort("slow_features_v1").size(), 16)
+        self.assertEqual(
+            stsa.GetInputPort("slow_features_v1_tolerant").size(), 6)
+        state = stsa.state(stsa.CreateDefaultContext())
+        self.assertEqual(state.rings["v1_tolerant"].shape[1], 6)
+        self.assertEqual(state.rings["v1"].shape[1], 16)
 
 
 class TestNoisyStreams(unittest.TestCase):

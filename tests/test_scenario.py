@@ -134,6 +134,11 @@ class TestScenario(unittest.TestCase):
                 "stsa.new_direction_loose_ends",
             "viewpoint_variety: {block_frames: 0}":
                 "viewpoint_variety.block_frames",
+            "viewpoint_variety: {n_components: 300}":
+                "viewpoint_variety.n_components",
+            "pf: {vigilance_features: -1}": "pf.vigilance_features",
+            "stsa: {vigilance_features: 16, memory: !Plugin {name: m}}":
+                "stsa.vigilance_features",
             "log_signals: [f5]": r"log_signals\[0\]",
             "log_signals: [brain.x]": r"log_signals\[0\]",
         }

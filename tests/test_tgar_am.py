@@ -99,6 +99,54 @@ class TestTGARAM(unittest.TestCase):
         self.assertEqual(am.recall_auto(sequence(*self.up, 40),
                                         path_vigilance=0.97)[0], "up")
 
+    def test_vigilance_per_feature_is_the_vigilance_to_the_power_n_over_m(
+            self):
+        # Stated for 3 features, every vigilance on a 6-feature class is
+        # its square: the memory's (the nodes it grows), the end and path
+        # tests; the resonance is reported as its square root.
+        per_feature = TGARAM(covariance_floor=1e-3, vigilance_features=3)
+        squared = TGARAM(covariance_floor=1e-3, vigilance=0.85 ** 2,
+                         recall_match=0.3 ** 2)
+        plain = TGARAM(covariance_floor=1e-3)
+        for _ in range(3):
+            V = sequence(*self.up, 40, 0.01, self.rng)
+            W = np.hstack([V, sequence(*self.side, 40, 0.01, self.rng)])
+            plain.memorize(V, "up3")
+            for am in (per_feature, squared):
+                am.memorize(V, "up3")
+                am.memorize(W, "up6")
+        self.assertEqual(per_feature.memory_["up6"].vigilance, 0.85 ** 2)
+        self.assertEqual(per_feature.memory_["up3"].vigilance, 0.85)
+        np.testing.assert_array_equal(
+            per_feature.memory_["up6"].map_.means_,
+            squared.memory_["up6"].map_.means_)
+        off = np.hstack([sequence(self.up[0], [2.4, 2, 0], 40),
+                         sequence(*self.side, 40)])
+        bowed = np.hstack([sequence(*self.up, 40), sequence(*self.side, 40)])
+        bowed[:, 2] += 0.3 * np.sin(np.linspace(0, np.pi, 40))
+        verdicts = set()
+        for V, tests in ((off, {}), (off, {"end_vigilance": 0.5}),
+                         (off, {"end_vigilance": (0.85, 0.5)}),
+                         (bowed, {"path_vigilance": 0.9}),
+                         (bowed, {"path_vigilance": 0.97})):
+            label, score = per_feature.recall_auto(V, labels=["up6"],
+                                                   **tests)
+            squared_tests = {k: np.square(v) if isinstance(v, float)
+                             else tuple(np.square(v))
+                             for k, v in tests.items()}
+            label2, score2 = squared.recall_auto(V, labels=["up6"],
+                                                 **squared_tests)
+            self.assertEqual(label, label2, tests)
+            self.assertAlmostEqual(score, np.sqrt(score2), places=9)
+            verdicts.add(label is FAILED)
+        # The cases tell both ways.
+        self.assertEqual(verdicts, {True, False})
+        # On 3 features nothing changes.
+        for V, rho in ((off[:, :3], 0.5), (sequence(*self.up, 40), 0.95)):
+            self.assertEqual(
+                per_feature.recall_auto(V, labels=["up3"], end_vigilance=rho),
+                plain.recall_auto(V, end_vigilance=rho))
+
     def test_hetero_recall(self):
         self.assertEqual(self.am.recall_hetero("up"), "RAISE")
         self.assertEqual(self.am.recall_hetero("down"), "LOWER")

@@ -65,7 +65,9 @@ def _stsp(config, width, height, period, view="v0", channel=None,
              "[count, first frame, last frame] of the latest primitive")]
     if learning_image or (channel is not None
                           and channel.tolerant_model is not None):
-        outputs.append(Port("tolerant_slow_features", n,
+        outputs.append(Port("tolerant_slow_features",
+                            n if channel is None
+                            else channel.tolerant_model.n_components,
                             "view-tolerant slow features"))
     return AreaContract("stsp", tuple(inputs), tuple(outputs), ("channel",),
                         True, period)
@@ -95,7 +97,8 @@ def _visual_memory(area, methods):
                  responses=None, **_):
         inputs = []
         for s in streams:
-            inputs += [Port(f"slow_features_{s.name}", n_features,
+            inputs += [Port(f"slow_features_{s.name}",
+                            s.n_features or n_features,
                             "the stream's slow features"),
                        Port(f"segment_{s.name}", size(Segment),
                             "the stream's last_segment")]

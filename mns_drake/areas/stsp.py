@@ -12,7 +12,7 @@ Ports
 input ``rgba_image`` (and ``learning_image``, a moving camera's, for a
 channel with view-tolerant features); outputs ``slow_features``
 (n_components; with view-tolerant features also
-``tolerant_slow_features``),
+``tolerant_slow_features``, of the tolerant model's n_components),
 ``significance_ratio`` (zeta of Eq 13), ``smoothed_significance_ratio``
 (what segmentation thresholds: zeta smoothed, of the frame ``look_ahead``
 frames back), ``segment_state`` (0 idle, 1 active, as of the frame
@@ -63,42 +63,46 @@ _NETWORK_3X3 = [(i, i + 1) for r in range(9) for i in range(r % 2, 8, 2)]
 cv2.setNumThreads(1)
 
 
-def make_feature_model(config, features=None):
+def make_feature_model(config, features=None, n_components=None):
     """The feature block of an ``STSp`` scenario record (``features``: its
-    ``features`` block, or another in its place)."""
+    ``features`` block, or another in its place; ``n_components``: slow
+    features, None the record's)."""
     f = config.features if features is None else features
+    n = config.n_components if n_components is None else n_components
     if isinstance(f, Plugin):
         # A block from outside: held to its contract on a copy first.
         def make():
-            return make_feature_block(f.name, f.settings,
-                                      n_components=config.n_components,
+            return make_feature_block(f.name, f.settings, n_components=n,
                                       whiten_tol=config.whiten_tol)
         check_feature_block(f.name, make(),
                             config.image_width * config.image_height)
         return make()
     if isinstance(f, IncKsfa):
         return IncrementalKernelSFA(
-            n_components=config.n_components, gamma=f.gamma,
+            n_components=n, gamma=f.gamma,
             max_dictionary=f.max_dictionary, ald_threshold=f.ald_threshold,
             whiten_tol=config.whiten_tol)
     cls = {LinearSfa: IncrementalLinearSFA, Pca: IncrementalPCA}[type(f)]
-    return cls(n_components=config.n_components, whiten_tol=config.whiten_tol,
+    return cls(n_components=n, whiten_tol=config.whiten_tol,
                max_rank=f.max_rank)
 
 
 def make_channel(config, tolerant_dictionary: int | None = None,
-                 tolerant_block_frames: int | None = None
+                 tolerant_block_frames: int | None = None,
+                 tolerant_components: int | None = None
                  ) -> SlowFeatureSegmenter:
     """A new channel; with ``tolerant_dictionary``, also view-tolerant
     features (learned from a moving camera: ``SlowFeatureSegmenter``), of
     that kernel dictionary budget when the features are Inc-KSFA, learned
-    in blocks of ``tolerant_block_frames`` (None: the channel's own)."""
+    in blocks of ``tolerant_block_frames`` (None: the channel's own),
+    ``tolerant_components`` of them (None: as many as the channel's
+    own)."""
     tolerant = None
     if tolerant_dictionary is not None:
         f = config.features
         if isinstance(f, IncKsfa):
             f = dataclasses.replace(f, max_dictionary=tolerant_dictionary)
-        tolerant = make_feature_model(config, f)
+        tolerant = make_feature_model(config, f, tolerant_components)
     return SlowFeatureSegmenter(
         make_feature_model(config), tolerant_model=tolerant,
         tolerant_block_frames=tolerant_block_frames,
@@ -300,7 +304,7 @@ class STSp(LeafSystem):
         tolerant = {}
         if channel.tolerant_model is not None:
             tolerant["tolerant_slow_features"] = np.zeros(
-                self._config.n_components)
+                channel.tolerant_model.n_components)
             if channel.tolerant_features_ is not None:
                 f = channel.tolerant_features_
                 tolerant["tolerant_slow_features"][:len(f)] = f

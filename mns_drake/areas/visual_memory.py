@@ -85,9 +85,13 @@ class Stream:
 
     ``retry``: (end vigilance, path vigilance) at which the stream's own
     classes are tried once more when neither they nor the fallback's
-    passed (a trained camera's: one end frame loose, the path close)."""
+    passed (a trained camera's: one end frame loose, the path close).
+
+    ``n_features``: the size of the stream's features (0: the memory's
+    ``n_features``; STSp's view-tolerant features may be fewer)."""
     name: str
     feature_view: str
+    n_features: int = 0
     fallback: str | None = None
     fallback_only: bool = False
     end_vigilance: tuple = ()
@@ -164,7 +168,7 @@ def make_memory(config, *, n_features: int | None = None) -> TGARAM:
         if n_features is not None:
             check_memory(m.name, make(), n_features)
         return make()
-    return TGARAM(**settings)
+    return TGARAM(**settings, vigilance_features=config.vigilance_features)
 
 
 def _overlap(a, b) -> float:
@@ -195,16 +199,19 @@ class VisualMemory(LeafSystem):
                 memory=memory if memory is not None else make_memory(
                     config, n_features=n_features),
                 responses=dict(responses or {}),
-                rings={s: np.zeros((rows, n_features)) for s in names},
+                rings={s.name: np.zeros((rows, s.n_features or n_features))
+                       for s in self.streams},
                 ring_frames={s: np.full(rows, -1) for s in names},
                 segments_seen={s: 0 for s in names},
                 pending={s: [] for s in names},
                 recalls={s: [] for s in names})))
         self._inputs = {}
-        for s in names:
-            self._inputs[s] = (
-                self.DeclareVectorInputPort(f"slow_features_{s}", n_features),
-                self.DeclareVectorInputPort(f"segment_{s}", size(Segment)))
+        for s in self.streams:
+            self._inputs[s.name] = (
+                self.DeclareVectorInputPort(f"slow_features_{s.name}",
+                                            s.n_features or n_features),
+                self.DeclareVectorInputPort(f"segment_{s.name}",
+                                            size(Segment)))
         self._motor = self.DeclareVectorInputPort("motor_segment",
                                                   size(MotorSegment))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)

@@ -27,6 +27,16 @@ else the resonance is 0. Below ``recall_match`` (or with no memory) the
 outcome is an explicit failure, ``FAILED``. Aligning the whole sequence is
 what tells a raise from its lower: the same poses in the opposite order
 have no path.
+
+Vigilance per feature (``vigilance_features``, not in the paper). The
+test d_M^2 <= -2 ln rho is on a squared distance that grows with the
+number of features n (its mean is n for a frame from the node), so one
+rho is stricter on longer vectors. With ``vigilance_features`` = m, each
+rho (the memory's, and the end and path tests of a recall) is read as
+stated for m features and a sub-network of n is held to rho^(n/m): the
+same threshold on d_M^2 / n. Its resonance is reported as
+resonance^(m/n), so ``recall_match`` and resonances of sub-networks of
+different sizes compare alike. 0 (the default): every rho as given.
 """
 
 from __future__ import annotations
@@ -50,6 +60,8 @@ class TGARAM(Estimator):
     vigilance, initial_covariance, covariance_floor : of each sub-network's
         TGARM.
     recall_match : the resonance a sequence needs to be recalled.
+    vigilance_features : the number of features each vigilance is stated
+        for (see the module docstring; 0: as given).
 
     Attributes
     ----------
@@ -57,12 +69,17 @@ class TGARAM(Estimator):
     associations_ : dict key label -> dict response label -> count.
     """
 
+    # A model saved before the field was added reads as 0.
+    vigilance_features = 0
+
     def __init__(self, *, vigilance=0.85, initial_covariance=0.3,
-                 covariance_floor=1e-4, recall_match=0.3):
+                 covariance_floor=1e-4, recall_match=0.3,
+                 vigilance_features=0):
         self.vigilance = vigilance
         self.initial_covariance = initial_covariance
         self.covariance_floor = covariance_floor
         self.recall_match = recall_match
+        self.vigilance_features = vigilance_features
         self.memory_ = {}
         self.associations_ = {}
 
@@ -90,7 +107,7 @@ class TGARAM(Estimator):
             raise ValueError("memorize: a sequence needs >= 2 finite rows")
         if label not in self.memory_:
             self.memory_[label] = TGARHMM(
-                vigilance=self.vigilance,
+                vigilance=self.vigilance ** self._exponent(V.shape[1]),
                 initial_covariance=self.initial_covariance,
                 covariance_floor=self.covariance_floor)
         self.memory_[label].partial_fit(V)
@@ -130,12 +147,21 @@ class TGARAM(Estimator):
             k: self.memory_[k] for k in labels if k in self.memory_}
         if not memory or not np.all(np.isfinite(V)) or len(V) < 2:
             return FAILED, 0.0
-        label, score = best_resonance(memory, V, partial=partial,
-                                      end_vigilance=end_vigilance,
-                                      path_vigilance=path_vigilance)
+        k = self._exponent(V.shape[1])
+        label, score = best_resonance(
+            memory, V, partial=partial,
+            end_vigilance=_power(end_vigilance, k),
+            path_vigilance=_power(path_vigilance, k))
+        score = score ** (1.0 / k)
         if score < self.recall_match:
             return FAILED, score
         return label, score
+
+    def _exponent(self, n: int) -> float:
+        """The power a vigilance stated for ``vigilance_features`` takes
+        on vectors of ``n`` features (1: as given)."""
+        return n / self.vigilance_features if self.vigilance_features \
+            else 1.0
 
     def recall_hetero(self, key):
         """The response class most often associated with ``key`` (FAILED if
@@ -144,3 +170,12 @@ class TGARAM(Estimator):
         if not responses:
             return FAILED
         return max(responses, key=responses.get)
+
+
+def _power(rho, k: float):
+    """rho (None, a number or a pair of them) to the power k."""
+    if rho is None or k == 1.0:
+        return rho
+    if isinstance(rho, (tuple, list)):
+        return tuple(r ** k for r in rho)
+    return rho ** k

@@ -211,6 +211,12 @@ class PF:
     # The resonance (Eq 15, geometric mean over frames) a sequence needs to
     # be recalled; below it, recall fails.
     recall_match: float = 0.01
+    # The number of slow features each vigilance and recall_match is
+    # stated for: a class of n features is tested at rho^(n/m), the same
+    # threshold per feature (learning/tgar_am.py); 0: every vigilance as
+    # given, whatever the number of features (Eq 23 as printed). Only
+    # the !TgarAm memory reads it.
+    vigilance_features: int = 0
 
 
 @dataclasses.dataclass

@@ -125,6 +125,14 @@ class ViewpointVariety:
     # when the last, partial block is learned (each block costs an
     # eigen-update at up to max_dictionary atoms).
     block_frames: int = 300
+    # The number of view-tolerant slow features (0: stsp.n_components, as
+    # many as each view's own).
+    n_components: int = 0
+
+    def components(self, stsp) -> int:
+        """The number of view-tolerant features, given the ``stsp``
+        record."""
+        return self.n_components or stsp.n_components
 
     def active(self, phase: str) -> bool:
         return phase in self.phases and (

@@ -8,6 +8,7 @@ from mns_drake.blocks import AREAS
 from mns_drake.robot.actions import LABELS
 from mns_drake.robot.rendering import RENDERERS
 from mns_drake.robot.urdf import check_urdf
+from mns_drake.scenario.areas import Plugin
 from mns_drake.scenario.errors import ScenarioError, finite, require
 from mns_drake.scenario.schema import Scenario
 
@@ -55,6 +56,13 @@ def _check_memory(m, name: str) -> None:
     _check_tgarm(m, name)
     require(finite(m.recall_match) and 0 <= m.recall_match < 1,
              f"{name}.recall_match", m.recall_match, "[0, 1)")
+    require(isinstance(m.vigilance_features, int)
+             and 0 <= m.vigilance_features <= 200,
+             f"{name}.vigilance_features", m.vigilance_features,
+             "0..200 (0: each vigilance as given)")
+    require(m.vigilance_features == 0 or not isinstance(m.memory, Plugin),
+             f"{name}.vigilance_features", m.vigilance_features,
+             "0 with a !Plugin memory (its settings are its own)")
 
 
 def validate(s: Scenario) -> None:
@@ -118,6 +126,9 @@ def validate(s: Scenario) -> None:
     require(isinstance(v.block_frames, int)
              and 1 <= v.block_frames <= 10000,
              "viewpoint_variety.block_frames", v.block_frames, "1..10000")
+    require(isinstance(v.n_components, int) and 0 <= v.n_components <= 200,
+             "viewpoint_variety.n_components", v.n_components,
+             "0..200 (0: stsp.n_components)")
     for name in ("babbling", "association", "recall.schedule"):
         _check_schedule(s, name)
     g = s.ground_truth

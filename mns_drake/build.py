@@ -24,10 +24,10 @@ from mns_drake.areas.contracts import make_area
 from mns_drake.areas.f5 import F5, JointLayout
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
-from mns_drake.areas.stsp import STSp, make_channel
+from mns_drake.areas.stsp import STSp, make_varied_channel
 from mns_drake.areas.visual_memory import Stream
 from mns_drake.phase_types import (
-    Learned, LoggedSignal, MnsDiagram, Replay, Shard)
+    Learned, LoggedSignal, MnsDiagram, Replay, Shard, varied_views)
 from mns_drake.playback import Playback
 from mns_drake.robot.actions import Schedule
 from mns_drake.robot.darwin_op import (
@@ -233,9 +233,7 @@ def _add_senses(builder, scenario, schedule, phase, learned, shard,
         perspectives=perspectives, urdf=robot.urdf or None,
         # Of the whole scenario: a moving camera's draws are its place in
         # this list, the same in every shard.
-        moving=[p.name for p in scenario.perspectives
-                if p.trained and p.kind == "camera"]
-        if scenario.viewpoint_variety.active(phase) else (),
+        moving=varied_views(scenario, phase),
         variety=scenario.viewpoint_variety,
         seed=stream(scenario.random_seed, "moving_viewpoints",
                     PHASES.index(phase)))
@@ -260,12 +258,7 @@ def _add_senses(builder, scenario, schedule, phase, learned, shard,
         moving = scene.moving_cameras.get(name) if phase == "babbling" \
             else None
         if moving is not None:
-            channel = make_channel(
-                config,
-                tolerant_dictionary=scenario.viewpoint_variety.max_dictionary,
-                tolerant_block_frames=scenario.viewpoint_variety.block_frames,
-                tolerant_components=scenario.viewpoint_variety.components(
-                    config))
+            channel = make_varied_channel(config, scenario.viewpoint_variety)
         area = builder.AddNamedSystem(f"stsp_{name}", area_block(
             "stsp", STSp, config=config, width=width, height=height,
             period=period, view=name, channel=channel,

@@ -19,7 +19,7 @@ from mns_drake.areas.aip import AIP
 from mns_drake.areas.f5 import F5, make_repertoire
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
-from mns_drake.areas.stsp import make_channel
+from mns_drake.areas.stsp import make_channel, make_varied_channel
 from mns_drake.learning.motor_classes import MotorClasses
 from mns_drake.learning.tgar_am import TGARAM
 from mns_drake.robot.actions import Schedule
@@ -41,13 +41,26 @@ class Learned:
     aip: TGARAM | None = None
 
 
+def varied_views(scenario: Scenario, phase: str = "babbling") -> list:
+    """The views with a moving camera in ``phase`` (viewpoint variety):
+    every trained perspective camera, if the variety is active then."""
+    if not scenario.viewpoint_variety.active(phase):
+        return []
+    return [p.name for p in scenario.perspectives
+            if p.trained and p.kind == "camera"]
+
+
 def untrained(scenario: Scenario) -> Learned:
     """What a later phase's diagram can be built from before anything is
     learned (a diagram's structure does not depend on what is learned):
-    a new STSp channel per trained view and an empty F5."""
-    return Learned(stsp={v: make_channel(scenario.stsp)
-                         for v in scenario.view_names(trained_only=True)},
-                   f5=make_repertoire(scenario.f5))
+    a new STSp channel per trained view (with view-tolerant features
+    where babbling gives it a moving camera) and an empty F5."""
+    varied = varied_views(scenario)
+    return Learned(stsp={
+        v: make_varied_channel(scenario.stsp, scenario.viewpoint_variety)
+        if v in varied else make_channel(scenario.stsp)
+        for v in scenario.view_names(trained_only=True)},
+        f5=make_repertoire(scenario.f5))
 
 
 @dataclasses.dataclass(frozen=True)

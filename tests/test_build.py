@@ -3,7 +3,6 @@
 import pathlib
 import unittest
 
-from mns_drake.areas.stsp import make_channel
 from mns_drake.build import BuildMnsDiagram
 from mns_drake.phase_types import untrained
 from mns_drake.seen_through import feature_views, stsa_tests
@@ -97,9 +96,10 @@ class TestViewTolerantFeatures(unittest.TestCase):
         self.assertEqual(stsp.GetOutputPort("slow_features").size(), 16)
         self.assertEqual(
             stsp.GetOutputPort("tolerant_slow_features").size(), 6)
+        # untrained() builds what babbling leaves: v1 with 6 of them.
         learned = untrained(scenario)
-        learned.stsp["v1"] = make_channel(
-            scenario.stsp, tolerant_dictionary=30, tolerant_components=6)
+        self.assertEqual(learned.stsp["v1"].tolerant_model.n_components, 6)
+        self.assertIsNone(learned.stsp["v0"].tolerant_model)
         association = BuildMnsDiagram(
             scenario=scenario, phase="association", learned=learned,
             schedule=phase_schedule(scenario, "association"))

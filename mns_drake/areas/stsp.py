@@ -116,6 +116,15 @@ def make_channel(config, tolerant_dictionary: int | None = None,
         change_half_width=config.change_half_width)
 
 
+def make_varied_channel(config, variety) -> SlowFeatureSegmenter:
+    """A new channel of a view with a moving camera while babbling: its
+    view-tolerant features as the scenario's ``viewpoint_variety`` record
+    sets them."""
+    return make_channel(config, tolerant_dictionary=variety.max_dictionary,
+                        tolerant_block_frames=variety.block_frames,
+                        tolerant_components=variety.components(config))
+
+
 def stsp_input(rgba: np.ndarray, config, size, channel=None) -> tuple:
     """(x, None): the STSp input vector of a camera frame (``preprocess``),
     or (None, why) when the frame cannot be used: empty, of the wrong size

@@ -278,6 +278,16 @@ class TestPathways(unittest.TestCase):
         self.assertEqual(recall(None).label, label)
         self.assertIsNone(recall((0.95,)).label)
 
+    def test_the_scenarios_vigilance_per_feature_reaches_the_memory(self):
+        # stsa.vigilance_features: the area's new memory states its
+        # vigilances for that many features (learning/tgar_am.py).
+        for m in (0, 8):
+            stsa = STSa(STSaConfig(vigilance_features=m),
+                        streams=[Stream("v1", "v1")], n_features=N,
+                        period=1 / FPS, learning=True)
+            memory = stsa.state(stsa.CreateDefaultContext()).memory
+            self.assertEqual(memory.vigilance_features, m)
+
     def test_an_unknown_primitive_fails_explicitly(self):
         CLASSES[3] = ("c", "b")
         try:

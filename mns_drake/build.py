@@ -25,7 +25,7 @@ from mns_drake.areas.f5 import F5, JointLayout
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
 from mns_drake.areas.stsp import STSp, make_varied_channel
-from mns_drake.areas.visual_memory import Stream
+from mns_drake.areas.visual_memory import Stream, recall_memory
 from mns_drake.phase_types import (
     Learned, LoggedSignal, MnsDiagram, Replay, Shard, varied_views)
 from mns_drake.playback import Playback
@@ -382,7 +382,8 @@ def _add_pathways(builder, scenario, phase, learned, shard, senses,
         Stream(clean_cut(name), "v0") for name in noisy]
     pf = builder.AddNamedSystem("pf", area_block(
         "pf", PF, config=scenario.pf, streams=pf_streams, n_features=n,
-        period=period, learning=learning, memory=learned.pf))
+        period=period, learning=learning,
+        memory=recall_memory(learned.pf, scenario.pf)))
     connect_streams(
         pf, pf_streams,
         segment_of=lambda s: "v0" if s.name.endswith(CLEAN_CUT)
@@ -400,7 +401,8 @@ def _add_pathways(builder, scenario, phase, learned, shard, senses,
         stsa = builder.AddNamedSystem("stsa", area_block(
             "stsa", STSa, config=scenario.stsa, streams=streams,
             n_features=n, period=period, learning=learning,
-            memory=learned.stsa, responses=learned.stsa_units))
+            memory=recall_memory(learned.stsa, scenario.stsa),
+            responses=learned.stsa_units))
         # A view's segments are its fixed camera's; with a moving
         # camera (association with viewpoint variety) it is what STSa
         # learns from over those segments.

@@ -263,7 +263,8 @@ def _main(args) -> int:
         # Imported late: loading the scenario is enough to reject bad input.
         from mns_drake import experiment, simulation
         if args.command in ("recall", "views"):
-            experiment.load_learned(args.model)
+            learned, _, _ = experiment.load_learned(args.model)
+            experiment.check_fits(scenario, learned)
         if args.workers < 1:
             raise ScenarioError(f"--workers {args.workers} must be >= 1")
     except (ScenarioError, ModelFileError, OutputError, BlockError) as e:

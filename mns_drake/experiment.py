@@ -38,7 +38,8 @@ from mns_drake.preflight import preflight
 from mns_drake.report import write_report
 from mns_drake.robot.actions import joint_segments
 from mns_drake.robot.darwin_op import ARM_JOINTS, ARM_INDICES
-from mns_drake.scenario import Scenario, load_scenario
+from mns_drake.learning.tgar_am import TGARAM
+from mns_drake.scenario import Scenario, ScenarioError, load_scenario
 from mns_drake.scoring.motor import f5_segments, score_f5, vigilance_point
 from mns_drake.scoring.recall import recall_data, score_recall
 from mns_drake.scoring.segmentation import score_segmentation
@@ -220,10 +221,50 @@ def run_recall(*, scenario: Scenario, learned: Learned, class_names: dict,
     return result
 
 
+# What PF's and STSa's memories learned with: a saved model fixes them.
+_LEARNED_WITH = ("vigilance", "initial_covariance", "covariance_floor",
+                 "vigilance_features")
+
+
+def check_fits(scenario: Scenario, learned: Learned) -> None:
+    """Refuses a scenario that says otherwise than a saved model of what
+    the model fixed: the number of slow features its STSp channels
+    learned (own and view-tolerant), and the settings PF's and STSa's
+    memories learned with (their recall_match may change). Raises
+    ``ScenarioError`` naming the first field."""
+    def refuse(field, value, learned_value, what):
+        raise ScenarioError(
+            f"{field}: {value!r} is not the model's {learned_value!r} "
+            f"({what}); a saved model recalls as it learned (learn again "
+            "with 'mns-drake run' to change it)")
+
+    n, tolerant = scenario.stsp.n_components, \
+        scenario.viewpoint_variety.components(scenario.stsp)
+    for view, channel in learned.stsp.items():
+        if channel.model.n_components != n:
+            refuse("stsp.n_components", n, channel.model.n_components,
+                   f"the slow features STSp {view} learned")
+        t = channel.tolerant_model
+        if t is not None and t.n_components != tolerant:
+            refuse("viewpoint_variety.n_components",
+                   scenario.viewpoint_variety.n_components, t.n_components,
+                   f"the view-tolerant features STSp {view} learned")
+    for area in ("pf", "stsa"):
+        memory, config = getattr(learned, area), getattr(scenario, area)
+        if not isinstance(memory, TGARAM):
+            continue
+        for field in _LEARNED_WITH:
+            if getattr(memory, field) != getattr(config, field):
+                refuse(f"{area}.{field}", getattr(config, field),
+                       getattr(memory, field),
+                       f"what {area.upper()}'s visual classes learned with")
+
+
 def recall_scenario(scenario: Scenario, learned: Learned) -> Scenario:
-    """``scenario`` as a saved model can recall it: a perspective it has
-    no STSp for is one never trained; without STSa (an ablation), recall
-    is without it too."""
+    """``scenario`` as a saved model can recall it (``check_fits`` first):
+    a perspective it has no STSp for is one never trained; without STSa
+    (an ablation), recall is without it too."""
+    check_fits(scenario, learned)
     scenario = dataclasses.replace(scenario, perspectives=[
         dataclasses.replace(p, trained=p.trained and p.name in learned.stsp)
         for p in scenario.perspectives])

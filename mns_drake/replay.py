@@ -29,7 +29,8 @@ from pydrake.common.yaml import yaml_dump_typed
 
 from mns_drake.areas.aip import AIP
 from mns_drake.areas.stsa import STSa
-from mns_drake.experiment import load_learned
+from mns_drake.areas.visual_memory import recall_memory
+from mns_drake.experiment import check_fits, load_learned
 from mns_drake.learning.tgar_am import FAILED
 from mns_drake.persistence import ModelFileError, model_digest
 from mns_drake.scenario import ScenarioError, load_scenario
@@ -132,6 +133,7 @@ def replay_recall(run_dir, scenarios=(), *, overrides: str | None = None,
         raise ScenarioError("area_blocks: a replay builds the shipped STSa "
                             "and AIP, not the blocks the scenario names")
     learned, names, _ = load_learned(model_path)
+    check_fits(scenario, learned)
     if learned.stsa is None or learned.aip is None:
         raise ModelFileError(f"model file '{model_path}' has no STSa and "
                              "AIP to replay")
@@ -143,7 +145,8 @@ def replay_recall(run_dir, scenarios=(), *, overrides: str | None = None,
     n = scenario.stsp.n_components
     period = 1.0 / scenario.camera.fps
     stsa = STSa(config=scenario.stsa, streams=streams, n_features=n,
-                period=period, learning=False, memory=learned.stsa,
+                period=period, learning=False,
+                memory=recall_memory(learned.stsa, scenario.stsa),
                 responses=learned.stsa_units)
     features, segments = {}, {}
     for s in streams:

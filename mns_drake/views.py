@@ -156,13 +156,14 @@ def view_tuning(*, model_path, scenario: Scenario, out_dir,
     from pydrake.common.yaml import yaml_dump_typed
 
     from mns_drake import shards
-    from mns_drake.experiment import load_learned
+    from mns_drake.experiment import check_fits, load_learned
     from mns_drake.figures import view_tuning_figure
     from mns_drake.sweeps.cluster import map_tasks
     from mns_drake.sweeps.runs import plugin_paths
 
     t0 = time.perf_counter()
     learned, names, _ = load_learned(model_path)
+    check_fits(scenario, learned)
     if learned.stsa is None:
         raise ValueError("the model was learned without STSa: views other "
                          "than the self view cannot be recalled")

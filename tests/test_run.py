@@ -16,7 +16,7 @@ import numpy as np
 from mns_drake.persistence import load_model
 from mns_drake.robot.actions import LOWER_OF, RAISE_OF
 from mns_drake.robot.cameras import foreground_share
-from mns_drake.scenario import load_scenario
+from mns_drake.scenario import ScenarioError, load_scenario
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "tests" / "artifacts" / "quick_run"
@@ -341,6 +341,20 @@ class TestQuickRun(unittest.TestCase):
         for view in ("v1", "v2"):
             self.assertLess(strict[view]["correct"],
                             result["per_view"][view]["correct"] / 2, view)
+        # recall_match is a recall setting: the replay's holds (no
+        # resonance reaches 0.999); what the classes learned with is the
+        # model's, and another value is refused, naming the field.
+        unmatched = replay_recall(OUT, overrides=(
+            "{stsa: {recall_match: 0.999}}"))["per_view"]
+        self.assertEqual(sum(r["correct"] for r in unmatched.values()), 0)
+        self.assertGreater(sum(r["correct"] for r in
+                               result["per_view"].values()), 0)
+        for text, field in (("{stsa: {vigilance: 0.8}}", "stsa.vigilance"),
+                            ("{stsa: {vigilance_features: 16}}",
+                             "stsa.vigilance_features")):
+            with self.assertRaisesRegex(ScenarioError,
+                                        f"^{field}: .* is not the model's"):
+                replay_recall(OUT, overrides=text)
         out = ROOT / "tests" / "artifacts" / "quick_replay.json"
         out.unlink(missing_ok=True)
         cli = subprocess.run(
@@ -370,6 +384,27 @@ class TestQuickRun(unittest.TestCase):
         self.assertIn("is not the model the run recalled with",
                       refused.stderr)
         self.assertEqual(refused.stderr.strip().count("\n"), 0)
+
+    def test_recall_refuses_what_the_model_fixed_otherwise(self):
+        """``mns-drake recall`` on a saved model refuses, up front and in
+        one line, a scenario whose slow features or memory settings are
+        not what the model learned with; nothing is written."""
+        out = ROOT / "tests" / "artifacts" / "quick_recall_refused"
+        shutil.rmtree(out, ignore_errors=True)
+        for text, field in (
+                ("{stsp: {n_components: 24}}", "stsp.n_components"),
+                ("{viewpoint_variety: {n_components: 8}}",
+                 "viewpoint_variety.n_components"),
+                ("{pf: {initial_covariance: 3.0}}", "pf.initial_covariance")):
+            refused = subprocess.run(
+                [sys.executable, "-m", "mns_drake.cli", "recall", "--model",
+                 str(OUT / "model.npz"), "--set", text, "--out", str(out)],
+                cwd=ROOT, capture_output=True, text=True)
+            self.assertEqual(refused.returncode, 2, refused.stderr)
+            self.assertIn(f"error: {field}: ", refused.stderr)
+            self.assertIn("is not the model's", refused.stderr)
+            self.assertEqual(refused.stderr.strip().count("\n"), 0)
+            self.assertFalse(out.exists())
 
     def test_recall_without_stsa_reports_only_the_self_view(self):
         """With STSa switched off only PF recalls: the other views have no

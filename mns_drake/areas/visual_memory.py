@@ -171,6 +171,19 @@ def make_memory(config, *, n_features: int | None = None) -> TGARAM:
     return TGARAM(**settings, vigilance_features=config.vigilance_features)
 
 
+def recall_memory(memory, config):
+    """A learned ``memory`` as it recalls under the scenario record
+    ``config``: a TGAR-AM takes the record's ``recall_match`` (a recall
+    setting, which ``mns-drake recall`` and ``replay`` may change); what
+    it learned with stays (``experiment.check_fits`` refuses a record
+    that says otherwise)."""
+    if isinstance(memory, TGARAM) and \
+            memory.recall_match != config.recall_match:
+        memory = copy.copy(memory)
+        memory.recall_match = config.recall_match
+    return memory
+
+
 def _overlap(a, b) -> float:
     """Frames shared by [a0, a1] and [b0, b1] over the shorter's length."""
     shared = overlap(frames(a[0], a[1]), frames(b[0], b[1]))

@@ -208,14 +208,29 @@ def _interrupted(message, signum, frame):
 def _leave(message):
     """Kills every child process and exits 130 at once. The children are
     stopped before any is killed: killed one by one, a worker's death
-    made multiprocessing's resource tracker print tracebacks."""
+    made multiprocessing's resource tracker print tracebacks. They are
+    listed again until no new one appears (a stopped process forks no
+    more): a worker forked while the first were being stopped (a Dask
+    cluster starting) outlived the run once, relaunched the resource
+    tracker and printed its tracebacks."""
     import psutil
     sys.stdout.flush()
-    children = psutil.Process().children(recursive=True)
-    for step in ("suspend", "kill"):
-        for child in children:
+    me, stopped = psutil.Process(), {}
+    while True:
+        try:
+            new = [c for c in me.children(recursive=True)
+                   if c.pid not in stopped]
+        except psutil.Error:
+            new = []
+        if not new:
+            break
+        for child in new:
             with contextlib.suppress(psutil.Error):
-                getattr(child, step)()
+                child.suspend()
+            stopped[child.pid] = child
+    for child in stopped.values():
+        with contextlib.suppress(psutil.Error):
+            child.kill()
     sys.stderr.write(f"\n{message}\n")
     sys.stderr.flush()
     os._exit(130)

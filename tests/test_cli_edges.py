@@ -2,6 +2,7 @@
 naming what is wrong, exit status 2, and writes nothing (or, for an
 interrupted run, leaves what was there whole)."""
 
+import contextlib
 import os
 import pathlib
 import shutil
@@ -131,6 +132,46 @@ class TestInterruptedRun(unittest.TestCase):
         for delay in (0.5, 4.0):
             with self.subTest(delay=delay):
                 self._interrupt_after(delay)
+
+    def test_leaving_kills_children_forked_while_it_stops_them(self):
+        # A child forking a grandchild every 2 ms (a Dask cluster
+        # starting, faster): leaving on Ctrl-C stops and kills every
+        # one, those forked while the first were being stopped too (once
+        # one outlived a run and printed the resource tracker's
+        # tracebacks; listed once, 11 of 472 outlived this).
+        pids = pathlib.Path(tempfile.mkdtemp()) / "pids"
+        self.addCleanup(shutil.rmtree, pids.parent, True)
+        spawner = (
+            "import subprocess, sys, time\n"
+            f"with open({str(pids)!r}, 'a') as f:\n"
+            "    while True:\n"
+            "        p = subprocess.Popen([sys.executable, '-c', "
+            "'import time; time.sleep(60)'], stdout=subprocess.DEVNULL, "
+            "stderr=subprocess.DEVNULL)\n"
+            "        f.write(f'{p.pid}\\n'); f.flush()\n"
+            "        time.sleep(0.002)\n")
+        leave = (
+            "import subprocess, sys, time\n"
+            f"subprocess.Popen([sys.executable, '-c', {spawner!r}], "
+            "stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)\n"
+            "time.sleep(1.0)\n"
+            "from mns_drake.cli import _leave\n"
+            "_leave('left')\n")
+        run = subprocess.run([sys.executable, "-c", leave], cwd=ROOT,
+                             capture_output=True, text=True, timeout=60)
+        self.assertEqual(run.returncode, 130, run.stderr)
+        forked = [int(line) for line in pids.read_text().split()]
+        self.assertGreater(len(forked), 50)
+        time.sleep(0.5)
+        alive = []
+        for pid in forked:
+            with contextlib.suppress(psutil.Error):
+                p = psutil.Process(pid)
+                if p.status() != psutil.STATUS_ZOMBIE:
+                    alive.append(p)
+        for p in alive:
+            p.kill()
+        self.assertEqual(alive, [])
 
     def _interrupt_after(self, delay):
         out = pathlib.Path(tempfile.mkdtemp())

@@ -161,6 +161,9 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+_QUIET_TRACKER = "ignore::UserWarning:multiprocessing.resource_tracker"
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     out = getattr(args, "out", None)
@@ -172,6 +175,11 @@ def main(argv=None) -> int:
         # Imported now: a Ctrl-C while the run imports it left the
         # handler a module half imported.
         importlib.import_module("psutil")
+        # For the resource tracker, which is started with this process's
+        # warning options: after a Ctrl-C (_leave) it unlinks what the
+        # killed workers held, and its warning about that is no news.
+        if _QUIET_TRACKER not in sys.warnoptions:
+            sys.warnoptions.append(_QUIET_TRACKER)
     previous = signal.signal(signal.SIGINT, functools.partial(
         _interrupted, message)) if handle else None
     try:
@@ -210,16 +218,22 @@ def _leave(message):
     stopped before any is killed: killed one by one, a worker's death
     made multiprocessing's resource tracker print tracebacks. They are
     listed again until no new one appears (a stopped process forks no
-    more): a worker forked while the first were being stopped (a Dask
-    cluster starting) outlived the run once, relaunched the resource
-    tracker and printed its tracebacks."""
+    more). The resource tracker itself is left to end on its own, as it
+    does once every process that holds its pipe is gone (unlinking what
+    they leaked): killed, it was relaunched by whatever still ran (a
+    thread of this process starting a worker), and the new one printed
+    a traceback for each resource it had not seen registered."""
     import psutil
     sys.stdout.flush()
+    from multiprocessing import resource_tracker
+    # Private, but the only record of which child it is.
+    tracker = getattr(getattr(resource_tracker, "_resource_tracker", None),
+                      "_pid", None)
     me, stopped = psutil.Process(), {}
     while True:
         try:
             new = [c for c in me.children(recursive=True)
-                   if c.pid not in stopped]
+                   if c.pid not in stopped and c.pid != tracker]
         except psutil.Error:
             new = []
         if not new:

@@ -194,6 +194,8 @@ class TestInterruptedRun(unittest.TestCase):
         self.assertEqual(process.returncode, 130, stderr)
         self.assertIn("mns-drake: interrupted", stderr)
         self.assertNotIn("Traceback", stderr)
+        # Neither relaunched (it was, and printed tracebacks) nor warning.
+        self.assertNotIn("resource_tracker", stderr)
         self.assertEqual((out / "model.npz").read_bytes(), before)
         # No worker outlives it.
         _, alive = psutil.wait_procs(children, timeout=10)

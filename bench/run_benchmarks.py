@@ -61,7 +61,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
 from bench_inc_ksfa import frames  # noqa: E402
 
-from mns_drake import experiment, simulation  # noqa: E402
+from mns_drake import experiment, saved_model, simulation  # noqa: E402
 from mns_drake.areas.stsp import make_channel  # noqa: E402
 from mns_drake.build import BuildMnsDiagram  # noqa: E402
 from mns_drake.learning.batch_sfa import batch_kernel_sfa  # noqa: E402
@@ -257,7 +257,7 @@ def association_walls(scenario, model_path, workers: int) -> dict:
     cluster started before the clock; the pathways' replay included)."""
     from mns_drake import shards
     from mns_drake.phase_types import Learned
-    saved, _, _ = experiment.load_learned(model_path)
+    saved, _, _ = saved_model.load_learned(model_path)
     learned = Learned(stsp=saved.stsp, f5=saved.f5)
     walls = {}
     for name, n in (("one process", 1), ("sharded", workers)):

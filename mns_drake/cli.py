@@ -290,10 +290,10 @@ def _main(args) -> int:
         scenario = load_scenario(args.scenarios, overrides=args.overrides,
                                  base=base)
         # Imported late: loading the scenario is enough to reject bad input.
-        from mns_drake import experiment, simulation
+        from mns_drake import experiment, saved_model, simulation
         if args.command in ("recall", "views"):
-            learned, _, _ = experiment.load_learned(args.model)
-            experiment.check_fits(scenario, learned)
+            learned, _, _ = saved_model.load_learned(args.model)
+            saved_model.check_fits(scenario, learned)
         if args.workers < 1:
             raise ScenarioError(f"--workers {args.workers} must be >= 1")
     except (ScenarioError, ModelFileError, OutputError, BlockError) as e:

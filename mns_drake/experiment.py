@@ -13,7 +13,6 @@ a saved model.
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import pathlib
 import shutil
@@ -32,14 +31,13 @@ from mns_drake.figures import (
     early_figure, noise_figure, png, significance_figure, trajectory_figure,
     vigilance_figure)
 from mns_drake.persistence import (
-    ModelFileError, check_out_dir, load_model, model_digest, save_model,
-    write_atomically)
+    check_out_dir, model_digest, write_atomically)
 from mns_drake.preflight import preflight
 from mns_drake.report import write_report
 from mns_drake.robot.actions import joint_segments
 from mns_drake.robot.darwin_op import ARM_JOINTS, ARM_INDICES
-from mns_drake.learning.tgar_am import TGARAM
-from mns_drake.scenario import Scenario, ScenarioError, load_scenario
+from mns_drake.saved_model import load_learned, recall_scenario, save_learned
+from mns_drake.scenario import Scenario, load_scenario
 from mns_drake.scoring.motor import f5_segments, score_f5, vigilance_point
 from mns_drake.scoring.recall import recall_data, score_recall
 from mns_drake.scoring.segmentation import score_segmentation
@@ -221,86 +219,6 @@ def run_recall(*, scenario: Scenario, learned: Learned, class_names: dict,
     return result
 
 
-# What PF's and STSa's memories learned with: a saved model fixes them.
-_LEARNED_WITH = ("vigilance", "initial_covariance", "covariance_floor",
-                 "vigilance_features")
-
-
-def check_fits(scenario: Scenario, learned: Learned) -> None:
-    """Refuses a scenario that says otherwise than a saved model of what
-    the model fixed: the number of slow features its STSp channels
-    learned (own and view-tolerant), and the settings PF's and STSa's
-    memories learned with (their recall_match may change). Raises
-    ``ScenarioError`` naming the first field."""
-    def refuse(field, value, learned_value, what):
-        raise ScenarioError(
-            f"{field}: {value!r} is not the model's {learned_value!r} "
-            f"({what}); a saved model recalls as it learned (learn again "
-            "with 'mns-drake run' to change it)")
-
-    n, tolerant = scenario.stsp.n_components, \
-        scenario.viewpoint_variety.components(scenario.stsp)
-    for view, channel in learned.stsp.items():
-        if channel.model.n_components != n:
-            refuse("stsp.n_components", n, channel.model.n_components,
-                   f"the slow features STSp {view} learned")
-        t = channel.tolerant_model
-        if t is not None and t.n_components != tolerant:
-            refuse("viewpoint_variety.n_components",
-                   scenario.viewpoint_variety.n_components, t.n_components,
-                   f"the view-tolerant features STSp {view} learned")
-    for area in ("pf", "stsa"):
-        memory, config = getattr(learned, area), getattr(scenario, area)
-        if not isinstance(memory, TGARAM):
-            continue
-        for field in _LEARNED_WITH:
-            if getattr(memory, field) != getattr(config, field):
-                refuse(f"{area}.{field}", getattr(config, field),
-                       getattr(memory, field),
-                       f"what {area.upper()}'s visual classes learned with")
-
-
-def recall_scenario(scenario: Scenario, learned: Learned) -> Scenario:
-    """``scenario`` as a saved model can recall it (``check_fits`` first):
-    a perspective it has no STSp for is one never trained; without STSa
-    (an ablation), recall is without it too."""
-    check_fits(scenario, learned)
-    scenario = dataclasses.replace(scenario, perspectives=[
-        dataclasses.replace(p, trained=p.trained and p.name in learned.stsp)
-        for p in scenario.perspectives])
-    if learned.stsa is None:
-        scenario = dataclasses.replace(scenario, stsa=dataclasses.replace(
-            scenario.stsa, enabled=False))
-    return scenario
-
-
-def _save(out_dir, scenario, learned: Learned, class_names, f5_segments):
-    save_model(out_dir / "model.npz", scenario_yaml=yaml_dump_typed(scenario),
-               learned={"stsp": learned.stsp, "f5": learned.f5,
-                        "f5_segments": f5_segments,
-                        "f5_class_names": {int(c): n for c, n in
-                                           class_names.items()},
-                        "pf": learned.pf, "stsa": learned.stsa,
-                        "stsa_units": learned.stsa_units,
-                        "aip": learned.aip})
-
-
-def load_learned(path) -> tuple[Learned, dict, str]:
-    """(learned, motor class names, scenario YAML) of a model file."""
-    data, scenario_yaml = load_model(path)
-    missing = {"stsp", "f5", "pf", "f5_class_names"} - {
-        k for k, v in data.items() if v is not None}
-    if missing:
-        raise ModelFileError(f"model file '{path}' lacks "
-                             f"{', '.join(sorted(missing))}: it was not "
-                             "written by a full run")
-    learned = Learned(stsp=data["stsp"], f5=data["f5"], pf=data["pf"],
-                      stsa=data.get("stsa"),
-                      stsa_units=data.get("stsa_units") or {},
-                      aip=data.get("aip"))
-    return learned, data["f5_class_names"], scenario_yaml
-
-
 def recall_only(*, model_path, scenario: Scenario, out_dir,
                 meshcat: Meshcat | None = None, realtime_rate: float = 0.0,
                 progress: bool = False, workers: int = 1,
@@ -469,7 +387,7 @@ def _run(scenario, out_dir, *, meshcat, realtime_rate, progress, client,
     learning_wall_s = time.perf_counter() - t_start
     names = {int(c): n for c, n in f5_report["class_names"].items()
              if n is not None}
-    _save(out_dir, scenario, learned, names, babbled.f5.learned)
+    save_learned(out_dir, scenario, learned, names, babbled.f5.learned)
 
     # Recall: a partner performs, every view recalls, the observer imitates.
     recall = run_recall(scenario=scenario, learned=learned,

@@ -30,7 +30,7 @@ from pydrake.common.yaml import yaml_dump_typed
 from mns_drake.areas.aip import AIP
 from mns_drake.areas.stsa import STSa
 from mns_drake.areas.visual_memory import recall_memory
-from mns_drake.experiment import check_fits, load_learned
+from mns_drake.saved_model import check_fits, load_learned
 from mns_drake.learning.tgar_am import FAILED
 from mns_drake.persistence import ModelFileError, model_digest
 from mns_drake.scenario import ScenarioError, load_scenario

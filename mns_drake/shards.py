@@ -177,7 +177,7 @@ def simulate_shard(phase: str, scenario_yaml: str, shard: Shard, *,
     replay); or the one-line error it failed with."""
     from mns_drake.babbling import babbling_data, snapshot_times
     from mns_drake.blocks import load_plugins
-    from mns_drake.experiment import load_learned, recall_scenario
+    from mns_drake.saved_model import load_learned, recall_scenario
     from mns_drake.scenario import load_scenario
     from mns_drake.scoring.recall import recall_data
     from mns_drake.simulation import make_meshcat, phase_schedule, simulate

@@ -156,7 +156,7 @@ def view_tuning(*, model_path, scenario: Scenario, out_dir,
     from pydrake.common.yaml import yaml_dump_typed
 
     from mns_drake import shards
-    from mns_drake.experiment import check_fits, load_learned
+    from mns_drake.saved_model import check_fits, load_learned
     from mns_drake.figures import view_tuning_figure
     from mns_drake.sweeps.cluster import map_tasks
     from mns_drake.sweeps.runs import plugin_paths
@@ -276,7 +276,8 @@ def _recall_batch(scenario_yaml: str, model_path: str, plugins, *,
     ``model_path``): its per-view recall, or the one-line error it failed
     with."""
     from mns_drake.blocks import load_plugins
-    from mns_drake.experiment import load_learned, run_recall
+    from mns_drake.experiment import run_recall
+    from mns_drake.saved_model import load_learned
     from mns_drake.scenario import load_scenario
 
     try:

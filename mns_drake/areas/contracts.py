@@ -98,7 +98,7 @@ def _visual_memory(area, methods):
         inputs = []
         for s in streams:
             inputs += [Port(f"slow_features_{s.name}",
-                            s.n_features or n_features,
+                            s.width(n_features),
                             "the stream's slow features"),
                        Port(f"segment_{s.name}", size(Segment),
                             "the stream's last_segment")]

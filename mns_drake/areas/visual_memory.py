@@ -88,7 +88,8 @@ class Stream:
     passed (a trained camera's: one end frame loose, the path close).
 
     ``n_features``: the size of the stream's features (0: the memory's
-    ``n_features``; STSp's view-tolerant features may be fewer)."""
+    ``n_features``; STSp's view-tolerant features may be fewer:
+    ``width``)."""
     name: str
     feature_view: str
     n_features: int = 0
@@ -98,6 +99,11 @@ class Stream:
     path_vigilance: float | None = None
     fallback_end_vigilance: tuple | None = None
     retry: tuple | None = None
+
+    def width(self, n_features: int) -> int:
+        """The size of this stream's features in a memory of
+        ``n_features``."""
+        return self.n_features or n_features
 
 
 @dataclasses.dataclass
@@ -175,7 +181,7 @@ def recall_memory(memory, config):
     """A learned ``memory`` as it recalls under the scenario record
     ``config``: a TGAR-AM takes the record's ``recall_match`` (a recall
     setting, which ``mns-drake recall`` and ``replay`` may change); what
-    it learned with stays (``experiment.check_fits`` refuses a record
+    it learned with stays (``saved_model.check_fits`` refuses a record
     that says otherwise)."""
     if isinstance(memory, TGARAM) and \
             memory.recall_match != config.recall_match:
@@ -212,7 +218,7 @@ class VisualMemory(LeafSystem):
                 memory=memory if memory is not None else make_memory(
                     config, n_features=n_features),
                 responses=dict(responses or {}),
-                rings={s.name: np.zeros((rows, s.n_features or n_features))
+                rings={s.name: np.zeros((rows, s.width(n_features)))
                        for s in self.streams},
                 ring_frames={s: np.full(rows, -1) for s in names},
                 segments_seen={s: 0 for s in names},
@@ -222,7 +228,7 @@ class VisualMemory(LeafSystem):
         for s in self.streams:
             self._inputs[s.name] = (
                 self.DeclareVectorInputPort(f"slow_features_{s.name}",
-                                            s.n_features or n_features),
+                                            s.width(n_features)),
                 self.DeclareVectorInputPort(f"segment_{s.name}",
                                             size(Segment)))
         self._motor = self.DeclareVectorInputPort("motor_segment",

@@ -404,11 +404,13 @@ def _add_pathways(builder, scenario, phase, learned, shard, senses,
             memory=recall_memory(learned.stsa, scenario.stsa),
             responses=learned.stsa_units))
         # A view's segments are its fixed camera's; with a moving
-        # camera (association with viewpoint variety) it is what STSa
-        # learns from over those segments.
+        # camera (association with viewpoint variety) it is what the
+        # view-tolerant classes learn from over those segments, while
+        # the view's own classes learn its own camera.
         def stsa_features(s):
             view = s.name.removesuffix("_tolerant")
-            seen = f"{view}_moving" if f"{view}_moving" in stsp else view
+            seen = f"{view}_moving" if s.fallback_only \
+                and f"{view}_moving" in stsp else view
             return stsp[seen].GetOutputPort(
                 "tolerant_slow_features" if s.fallback_only
                 else "slow_features")

@@ -111,6 +111,30 @@ class TestViewTolerantFeatures(unittest.TestCase):
         self.assertEqual(state.rings["v1_tolerant"].shape[1], 6)
         self.assertEqual(state.rings["v1"].shape[1], 16)
 
+    def test_moving_cameras_in_the_association_teach_the_tolerant_classes(
+            self):
+        # viewpoint_variety.phases with "association": STSa's view-tolerant
+        # classes memorize the moving camera, its own classes the view's
+        # own camera, both over the fixed camera's segments.
+        scenario = load_scenario([str(TINY)], overrides=(
+            "{viewpoint_variety: {azimuth_deg: 10.0, "
+            "phases: [babbling, association]}}"))
+        mns = BuildMnsDiagram(
+            scenario=scenario, phase="association",
+            learned=untrained(scenario),
+            schedule=phase_schedule(scenario, "association"))
+        wires = {(sink.get_name(), sink.get_input_port(i).get_name()):
+                 (source.get_name(), source.get_output_port(j).get_name())
+                 for (sink, i), (source, j) in
+                 mns.diagram.connection_map().items()}
+        self.assertEqual(wires["stsa", "slow_features_v1"],
+                         ("stsp_v1", "slow_features"))
+        self.assertEqual(wires["stsa", "slow_features_v1_tolerant"],
+                         ("stsp_v1_moving", "tolerant_slow_features"))
+        for stream in ("v1", "v1_tolerant"):
+            self.assertEqual(wires["stsa", f"segment_{stream}"],
+                             ("stsp_v1", "last_segment"))
+
 
 class TestNoisyStreams(unittest.TestCase):
     def test_each_noisy_stream_is_cut_by_its_own_stsp(self):

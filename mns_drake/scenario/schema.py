@@ -104,8 +104,9 @@ class ViewpointVariety:
     recalls, and segments the fixed camera's frames with features learned
     from them as without it (learning/segmentation.py). All ranges 0: no
     moving cameras. With "association" in ``phases`` as well, each view's moving
-    camera is also what STSa memorizes from, over the segments of the
-    fixed camera."""
+    camera is also what STSa's view-tolerant classes memorize, over the
+    segments of the fixed camera (the view's own classes memorize the
+    fixed camera's frames, as without it)."""
     # Phases with moving cameras: "babbling", and optionally "association".
     phases: list[str] = dataclasses.field(
         default_factory=lambda: ["babbling"])

@@ -17,7 +17,10 @@ moves about 7): a camera at 1.0 / 1.2 / 0.6 m is 5.0 / 6.1 / 7.0 from the
 reference as it is, 0.2 / 0.4 / 2.0 registered (the head's top as the
 measure of size gave 2.5 / 1.8 / 2.2); rolled by -10 / 10 / 20 degrees,
 4.6 / 4.5 / 7.7 as it is, 0.03-0.04 turned back. Registering a vertical
-shift as well gained nothing (the cameras fixate the demonstrator).
+shift as well gained nothing (the cameras fixate the demonstrator). The
+silhouette's axis also turns with the camera's azimuth (up to 4 degrees
+7.5 degrees from a trained camera), so a turn is applied only when it
+registers the rest frame better than none.
 Pure numpy and OpenCV.
 """
 
@@ -170,14 +173,25 @@ def frame_warp(seen: FramingReference, reference: FramingReference,
     ``MIN_ZOOM_CHANGE`` and ``MIN_ROLL_CHANGE_DEG`` of the identity (the
     frame is used as it is)."""
     seen, reference = FramingReference(*seen), FramingReference(*reference)
+    turn = seen.roll_deg - reference.roll_deg
+    if abs(turn) < MIN_ROLL_CHANGE_DEG:
+        turn = 0.0
     if seen.frame is not reference.frame:
         registered = best_zoom(seen, reference)
         if abs(registered - 1) >= MIN_ZOOM_CHANGE and zoom_anisotropy(
                 seen, reference, registered) <= MAX_ZOOM_ANISOTROPY:
             zoom *= registered
-    turn = seen.roll_deg - reference.roll_deg
-    if abs(turn) < MIN_ROLL_CHANGE_DEG:
-        turn = 0.0
+        else:
+            registered = 1.0
+        # The silhouette's axis turns with the camera's azimuth too (by up
+        # to 4 degrees within 7.5 of it): only a turn that registers the
+        # rest frame better than none is a roll of the camera.
+        upright = FramingReference(seen.frame, reference.roll_deg)
+        if turn and _registration_error(
+                seen, reference, registered, registered) \
+                >= _registration_error(upright, reference, registered,
+                                       registered):
+            turn = 0.0
     if abs(zoom - 1) < 1e-9 and turn == 0.0:
         return None
     return _warp_matrix(shape, zoom, turn)

@@ -30,6 +30,23 @@ def figure(arm_deg: float = 0.0) -> np.ndarray:
     return img
 
 
+def lopsided(shift: int) -> np.ndarray:
+    """The figure at rest seen a little from one side: the head and the
+    arms shifted by ``shift`` pixels, the near arm farther out, the far
+    one nearer the torso. Its silhouette's axis tilts (by 2.7 degrees at
+    8 pixels) with no camera roll."""
+    img = np.full((H, W), BACKGROUND, np.uint8)
+    cx, cy = W // 2, H // 2
+    cv2.circle(img, (cx + shift // 2, cy - 55), 16, 220, -1)
+    cv2.rectangle(img, (cx - 22, cy - 38), (cx + 22, cy + 15), 40, -1)
+    for side, offset in ((-1, 26 - shift), (1, 26 + shift)):
+        cv2.line(img, (cx + side * offset, cy - 34),
+                 (cx + side * offset, cy + 26), 200, 9)
+        cv2.line(img, (cx + side * 12, cy + 15), (cx + side * 14, H + 40),
+                 90, 12)
+    return img
+
+
 def warp(img, zoom=1.0, roll_deg=0.0):
     M = cv2.getRotationMatrix2D(((W - 1) / 2, (H - 1) / 2), roll_deg, zoom)
     return framing.apply_warp(img, M)
@@ -107,6 +124,25 @@ class TestFraming(unittest.TestCase):
             framing.MAX_ZOOM_ANISOTROPY)
         self.assertIsNotNone(framing.frame_warp(seen, self.reference,
                                                 self.rest.shape))
+
+    def test_a_turn_of_the_axis_without_a_roll_is_not_undone(self):
+        # Another azimuth tilts the silhouette's axis too (by up to 4
+        # degrees 7.5 degrees from a trained camera): turning that back
+        # registers the rest frame worse, so it is left; a rolled camera,
+        # even by 2 degrees, is turned back.
+        for shift in (8, 12, 16):
+            seen = framing.measure_framing(lopsided(shift))
+            self.assertGreater(abs(seen.roll_deg - self.reference.roll_deg),
+                               2 * framing.MIN_ROLL_CHANGE_DEG, shift)
+            self.assertIsNone(framing.frame_warp(seen, self.reference,
+                                                 self.rest.shape), shift)
+        for roll in (-2.0, 5.0):
+            seen = framing.measure_framing(warp(self.rest, roll_deg=roll))
+            M = framing.frame_warp(seen, self.reference, self.rest.shape)
+            self.assertIsNotNone(M, roll)
+            # Turned back: getRotationMatrix2D's angle, of -roll.
+            self.assertAlmostEqual(np.degrees(np.arctan2(M[0, 1], M[0, 0])),
+                                   -roll, delta=0.5)
 
     def test_the_learned_view_is_left_as_it_is(self):
         self.assertIsNone(framing.frame_warp(self.reference, self.reference,

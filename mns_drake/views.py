@@ -113,15 +113,21 @@ def _same_pose(p: Perspective, q: Perspective) -> bool:
             and abs(p.roll_deg - q.roll_deg) < 1e-6)
 
 
-def half_max_width(azimuths, recall, centre_deg: float) -> float:
+def half_max_width(azimuths, recall, centre_deg: float,
+                   seen_through=None) -> float:
     """The span of azimuth (deg) around ``centre_deg`` over which ``recall``
     (on a ring of ``azimuths``, in any order and spacing) stays at or above
     half its value there, the crossings interpolated linearly; 360 if it
-    never falls that low."""
+    never falls that low. With ``seen_through`` (each azimuth's STSp), the
+    span is the centre's channel's alone: it ends half way to the first
+    view another channel reads, as a view-tuned unit's tuning is its own
+    (two trained cameras' spans that touch are not one)."""
     order = np.argsort(np.mod(azimuths, 360.0))
     az = np.mod(np.asarray(azimuths, float), 360.0)[order]
     r = np.asarray(recall, float)[order]
     n = len(az)
+    channel = None if seen_through is None else \
+        [seen_through[i] for i in order]
     k = int(np.argmin(np.abs((az - centre_deg + 180) % 360 - 180)))
     half = r[k] / 2
     if r[k] <= 0:
@@ -132,6 +138,11 @@ def half_max_width(azimuths, recall, centre_deg: float) -> float:
         for j in range(1, n):
             i, i_next = (k + sign * (j - 1)) % n, (k + sign * j) % n
             gap = (sign * (az[i_next] - az[i])) % 360.0
+            if channel is not None and channel[i_next] != channel[k]:
+                # Half way, or where recall falls below half before that.
+                span += gap / 2 if r[i_next] >= half else min(
+                    gap / 2, gap * (r[i] - half) / (r[i] - r[i_next]))
+                break
             if r[i_next] < half:
                 span += gap * (r[i] - half) / (r[i] - r[i_next])
                 break
@@ -248,7 +259,9 @@ def view_tuning(*, model_path, scenario: Scenario, out_dir,
                and abs(q.roll_deg) < 1e-6]
     widths = {q.name: half_max_width([r["value"] for r in ring],
                                      [r["recall_pct"] for r in ring],
-                                     q.azimuth_deg) for q in on_ring}
+                                     q.azimuth_deg,
+                                     [r["seen_through"] for r in ring])
+              for q in on_ring}
     result = {
         "model": str(model_path), "step_deg": step_deg,
         "ring_elevation_deg": ring_el, "around": centre.name,

@@ -38,6 +38,28 @@ class TestHalfMaxWidth(unittest.TestCase):
                                               [0, 100, 100, 0, 0], 45.0),
                                112.5)
 
+    def test_a_span_is_its_own_channels(self):
+        # 100 % from 45 to 135 degrees, read through v1 up to 90 and
+        # through v3 from 97.5: each camera's span ends half way between
+        # 90 and 97.5, not at the other's far side.
+        recall = [100.0 if 45 <= a <= 135 else 0.0 for a in self.ring]
+        channel = ["v1" if a <= 90 else "v3" for a in self.ring]
+        self.assertAlmostEqual(half_max_width(self.ring, recall, 45.0),
+                               90.0 + 7.5)
+        # Left of 45: from 100 to 0 over 7.5 degrees, half way.
+        self.assertAlmostEqual(
+            half_max_width(self.ring, recall, 45.0, channel),
+            3.75 + 45.0 + 3.75)
+        self.assertAlmostEqual(
+            half_max_width(self.ring, recall, 135.0, channel),
+            3.75 + 37.5 + 3.75)
+        # Falling below half before the half way: where it falls.
+        recall = [100.0 if 45 <= a <= 82.5 else 60.0 if a == 90 else 0.0
+                  for a in self.ring]
+        self.assertAlmostEqual(
+            half_max_width(self.ring, recall, 45.0, channel),
+            3.75 + 45.0 + 7.5 * 10 / 60)
+
     def test_the_ring_wraps_around(self):
         recall = [100.0 if abs((a + 180) % 360 - 180) <= 7.5 else 0.0
                   for a in self.ring]

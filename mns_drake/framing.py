@@ -178,11 +178,10 @@ def frame_warp(seen: FramingReference, reference: FramingReference,
         turn = 0.0
     if seen.frame is not reference.frame:
         registered = best_zoom(seen, reference)
-        if abs(registered - 1) >= MIN_ZOOM_CHANGE and zoom_anisotropy(
-                seen, reference, registered) <= MAX_ZOOM_ANISOTROPY:
-            zoom *= registered
-        else:
-            registered = 1.0
+        if abs(registered - 1) < MIN_ZOOM_CHANGE or zoom_anisotropy(
+                seen, reference, registered) > MAX_ZOOM_ANISOTROPY:
+            registered = 1.0            # no zoom is applied
+        zoom *= registered
         # The silhouette's axis turns with the camera's azimuth too (by up
         # to 4 degrees within 7.5 of it): only a turn that registers the
         # rest frame better than none is a roll of the camera.

@@ -138,13 +138,15 @@ def half_max_width(azimuths, recall, centre_deg: float,
         for j in range(1, n):
             i, i_next = (k + sign * (j - 1)) % n, (k + sign * j) % n
             gap = (sign * (az[i_next] - az[i])) % 360.0
-            if channel is not None and channel[i_next] != channel[k]:
-                # Half way, or where recall falls below half before that.
-                span += gap / 2 if r[i_next] >= half else min(
-                    gap / 2, gap * (r[i] - half) / (r[i] - r[i_next]))
-                break
+            # The span ends where recall falls below half, or half way to
+            # a view another channel reads, whichever comes first.
+            ends = []
             if r[i_next] < half:
-                span += gap * (r[i] - half) / (r[i] - r[i_next])
+                ends.append(gap * (r[i] - half) / (r[i] - r[i_next]))
+            if channel is not None and channel[i_next] != channel[k]:
+                ends.append(gap / 2)
+            if ends:
+                span += min(ends)
                 break
             span += gap
         else:

@@ -66,6 +66,7 @@ stsp:
   framing: body         # body | none
   framing_zoom: 1.0
   n_components: 16
+  segmentation_components: 0   # segments on the slowest so many (0 = all)
   whiten_tol: 0.001
   warm_up_frames: 150
   block_frames: 40

@@ -22,9 +22,9 @@ _LEARNED_WITH = ("vigilance", "initial_covariance", "covariance_floor",
 def check_fits(scenario: Scenario, learned: Learned) -> None:
     """Refuses a scenario that says otherwise than a saved model of what
     the model fixed: the number of slow features its STSp channels
-    learned (own and view-tolerant), and the settings PF's and STSa's
-    memories learned with (their recall_match may change). Raises
-    ``ScenarioError`` naming the first field."""
+    learned (own and view-tolerant) and segment on, and the settings
+    PF's and STSa's memories learned with (their recall_match may
+    change). Raises ``ScenarioError`` naming the first field."""
     def refuse(field, value, learned_value, what):
         raise ScenarioError(
             f"{field}: {value!r} is not the model's {learned_value!r} "
@@ -33,10 +33,17 @@ def check_fits(scenario: Scenario, learned: Learned) -> None:
 
     n, tolerant = scenario.stsp.n_components, \
         scenario.viewpoint_variety.components(scenario.stsp)
+    segmenting = scenario.stsp.segmentation_components or n
     for view, channel in learned.stsp.items():
         if channel.model.n_components != n:
             refuse("stsp.n_components", n, channel.model.n_components,
                    f"the slow features STSp {view} learned")
+        learned_segmenting = channel.segmentation_components or n
+        if learned_segmenting != segmenting:
+            refuse("stsp.segmentation_components",
+                   scenario.stsp.segmentation_components,
+                   channel.segmentation_components,
+                   f"the slow features STSp {view} segments on")
         t = channel.tolerant_model
         if t is not None and t.n_components != tolerant:
             refuse("viewpoint_variety.n_components",

@@ -395,6 +395,8 @@ class TestQuickRun(unittest.TestCase):
                 ("{stsp: {n_components: 24}}", "stsp.n_components"),
                 ("{viewpoint_variety: {n_components: 8}}",
                  "viewpoint_variety.n_components"),
+                ("{stsp: {segmentation_components: 8}}",
+                 "stsp.segmentation_components"),
                 ("{pf: {initial_covariance: 3.0}}", "pf.initial_covariance")):
             refused = subprocess.run(
                 [sys.executable, "-m", "mns_drake.cli", "recall", "--model",

@@ -136,6 +136,8 @@ class TestScenario(unittest.TestCase):
                 "viewpoint_variety.block_frames",
             "viewpoint_variety: {n_components: 300}":
                 "viewpoint_variety.n_components",
+            "stsp: {segmentation_components: 17}":
+                "stsp.segmentation_components",
             "pf: {vigilance_features: -1}": "pf.vigilance_features",
             "stsa: {vigilance_features: 16, memory: !Plugin {name: m}}":
                 "stsa.vigilance_features",

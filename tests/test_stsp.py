@@ -582,3 +582,39 @@ class TestFrozenChannel(unittest.TestCase):
         self.assertEqual(segmentation_scores(MOVES, found)["boundary_f1"],
                          1.0, found)
         self.assertEqual(len(channel.segmenter_.segments_), 2)
+
+
+class TestSegmentationComponents(unittest.TestCase):
+    def test_more_features_segment_as_the_slowest_few_do(self):
+        # The change (Eq 12) on the 4 slowest of 8 features is the change
+        # of a channel of 4: the channel segments alike and outputs 8;
+        # learning, and frozen over 2 h frames (a denoised stream's).
+        config = STSpConfig(image_width=40, image_height=30,
+                            warm_up_frames=30, features=IncKsfa(gamma=0.5),
+                            framing="none", n_components=4)
+        more = dataclasses.replace(config, n_components=8,
+                                   segmentation_components=4)
+        every = dataclasses.replace(more, segmentation_components=0)
+        channels = [make_channel(c) for c in (config, more, every)]
+        frames = _square_frames(config)
+        for h in (None, 2):
+            if h is not None:
+                channels = [c.frozen_copy(change_half_width=h)
+                            for c in channels]
+            zetas = []
+            for x in frames:
+                for channel in channels:
+                    channel.step(x)
+                zetas.append([c.zeta_ for c in channels])
+            # zeta is a ratio: inf where the mean change is still 0.
+            zetas = np.nan_to_num(np.array(zetas), nan=-1.0, posinf=-2.0)
+            few, many, every = channels
+            with self.subTest(change_half_width=h):
+                self.assertEqual(len(many.features_), 8)
+                np.testing.assert_allclose(zetas[:, 1], zetas[:, 0],
+                                           rtol=1e-6, atol=1e-12)
+                self.assertEqual(many.segmenter_.segments_,
+                                 few.segmenter_.segments_)
+                # All 8 measure another change.
+                self.assertGreater(np.max(np.abs(zetas[:, 2] - zetas[:, 0])),
+                                   1e-3 * np.max(zetas[:, 0]))

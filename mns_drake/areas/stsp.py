@@ -113,7 +113,8 @@ def make_channel(config, tolerant_dictionary: int | None = None,
         valley_frames=config.valley_frames, min_frames=config.min_frames,
         noise_floor_factor=config.noise_floor_factor,
         noise_floor_frames=config.noise_floor_frames,
-        change_half_width=config.change_half_width)
+        change_half_width=config.change_half_width,
+        segmentation_components=config.segmentation_components)
 
 
 def make_varied_channel(config, variety) -> SlowFeatureSegmenter:

@@ -49,6 +49,13 @@ class SlowFeatureSegmenter:
     eigen-update at up to 500 atoms); ``end_of_phase`` learns the last,
     partial block, so that every frame is learned.
 
+    With ``segmentation_components`` l > 0, the change is measured on the
+    l slowest features only (the l of Eq 12), while ``features_`` keeps
+    all of the model's: the slowest l of a model of more features are the
+    features of a model of l (Eqs 6-8 keep the eigenvectors of least
+    eigenvalue, the rest of the model is learned alike), so the channel
+    segments as one of l features does and PF and STSa memorize more.
+
     With ``change_half_width`` h > 0, the change of frame t is that of
     its slow features from frame t - h to frame t + h, per frame:
     delta_t = |y_{t+h} - y_{t-h}|^2 / (2h)^2 (Eq 12 over 2h frames).
@@ -64,6 +71,7 @@ class SlowFeatureSegmenter:
     tolerant_block_frames : the tolerant model's block (None: the first
         model's warm-up and blocks).
     change_half_width : h above (0: consecutive frames, Eq 12 as printed).
+    segmentation_components : l above (0: every feature).
     segmenter_params : keyword arguments of ``EpisodicSegmenter``.
 
     Copies share the model until one of them learns (copy on write): the
@@ -85,9 +93,11 @@ class SlowFeatureSegmenter:
 
     def __init__(self, model, *, warm_up_frames=150, block_frames=10,
                  tolerant_model=None, tolerant_block_frames=None,
-                 change_half_width=0, **segmenter_params):
+                 change_half_width=0, segmentation_components=0,
+                 **segmenter_params):
         self.model = model
         self.change_half_width = change_half_width
+        self.segmentation_components = segmentation_components
         # The slow features of the last 2 h + 1 frames (None: rejected).
         self.recent_features_ = []
         # The view-tolerant features' estimator (see the class), its block
@@ -223,8 +233,14 @@ class SlowFeatureSegmenter:
         z_prev = self._last_z
         if z_prev is None or len(z_prev) != len(z):
             z_prev = self.model.expand(self.last_frame_[None])[0]
-        dy = (z - z_prev) @ self.model.W_
+        dy = (z - z_prev) @ self._change_weights()
         return float(dy @ dy)
+
+    def _change_weights(self) -> np.ndarray:
+        """The columns of W that Eq 12 measures the change on."""
+        W = self.model.W_
+        return W[:, :self.segmentation_components] \
+            if self.segmentation_components else W
 
     def _push_change(self, features) -> None:
         """Adds frame t + h's features; segments frame t with the change
@@ -242,7 +258,7 @@ class SlowFeatureSegmenter:
             # frame, or features that grew in between, no change.
             self.segmenter_.skip()
             return
-        dy = last - first
+        dy = (last - first)[:self.segmentation_components or None]
         self.zeta_ = self.segmenter_.update(float(dy @ dy) / (2 * h) ** 2)
 
     def _learn_tolerant(self, y, block: int) -> None:

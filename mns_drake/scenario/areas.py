@@ -99,8 +99,12 @@ class STSp:
     # camera up to 1.3x nearer than the one learned from shows no part of
     # the frame it did not see).
     framing_zoom: float = 1.0
-    # Slow features used for the change delta (l of Eq 12).
+    # Slow features each frame gives (what PF and STSa memorize) ...
     n_components: int = 16
+    # ... and how many of the slowest the change delta is measured on (l
+    # of Eq 12; 0: all): the channel segments as one of that many
+    # features would (docs/view_invariance.md, "What is left").
+    segmentation_components: int = 0
     # Whitening floor, relative to the largest singular value.
     whiten_tol: float = 1e-3
     # Learning schedule: frame by frame at first, then in blocks (a novel

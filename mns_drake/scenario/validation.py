@@ -154,6 +154,10 @@ def validate(s: Scenario) -> None:
              a.median_filter, "0 (none), 3, 5 or 7")
     require(isinstance(a.n_components, int) and 1 <= a.n_components <= 200,
              "stsp.n_components", a.n_components, "1..200")
+    require(isinstance(a.segmentation_components, int)
+            and 0 <= a.segmentation_components <= a.n_components,
+            "stsp.segmentation_components", a.segmentation_components,
+            f"0..stsp.n_components ({a.n_components}; 0: all)")
     require(finite(a.whiten_tol) and 0 < a.whiten_tol < 1,
              "stsp.whiten_tol", a.whiten_tol, "(0, 1)")
     require(isinstance(a.warm_up_frames, int) and a.warm_up_frames >= 0,

@@ -46,6 +46,8 @@ viewpoint_variety:      # moving cameras while babbling (0 = none)
   max_dictionary: 500   # STSp's, for a view with a moving camera
   block_frames: 300     # ... whose view-tolerant features learn in these blocks
   n_components: 0       # ... and how many (0 = stsp.n_components)
+  tolerant_input: body_parts  # ... read from: body_parts (label image) | image
+  body_parts_gamma: 1.0 # ... their Inc-KSFA kernel's gamma on body parts
 babbling:
   actions: [RAR180, RBAF, RAL180, LBAF, LAR180, RLAF90, LAL180, LLAF90,
             BAR180, RRAF, BAL180, LRAF, LAR90, RRAF90, LAL90, LRAF90,
@@ -114,7 +116,7 @@ stsa:
   own_view_loose_end_vigilance: 0.85   # ... a second try: one end loose
   own_view_loose_path_vigilance: 0.9   # ... and its path close
   known_view_path_vigilance: 0.72    # ... and one framing registers (0 = off)
-  same_direction_tolerant_end_vigilance: 0.9    # ... at another distance:
+  same_direction_tolerant_end_vigilance: 0.95   # ... at another distance:
                                      # its view-tolerant classes (0 = memory's)
   new_direction_end_vigilance: [0.85, 0.75]   # a view in another direction
   new_direction_path_vigilance: 0.65          # ... and its path (0 = off)

@@ -26,6 +26,7 @@ from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
 from mns_drake.areas.stsp import STSp, make_varied_channel
 from mns_drake.areas.visual_memory import Stream, recall_memory
+from mns_drake.body_parts import PARTS
 from mns_drake.phase_types import (
     Learned, LoggedSignal, MnsDiagram, Replay, Shard, varied_views)
 from mns_drake.playback import Playback
@@ -251,22 +252,42 @@ def _add_senses(builder, scenario, schedule, phase, learned, shard,
     seen_through = feature_views(scenario)
     width, height = scenario.camera.width, scenario.camera.height
 
-    def add_stsp(name, image_port, channel_of, config=scenario.stsp,
-                 **segmentation):
+    # The label-image values of the demonstrator's body parts (Drake
+    # labels each pixel with its body's index), for view-tolerant
+    # features that read body parts.
+    part_labels = [int(scene.plant.GetBodyByName(
+        part, scene.instances[demonstrator]).index()) for part in PARTS]
+
+    def add_stsp(name, image_port, channel_of, config=scenario.stsp, *,
+                 label_port=None, **segmentation):
         channel = None if learned is None else \
             learned.stsp[channel_of].frozen_copy(**segmentation)
         moving = scene.moving_cameras.get(name) if phase == "babbling" \
             else None
         if moving is not None:
             channel = make_varied_channel(config, scenario.viewpoint_variety)
+        on_parts = channel is not None and channel.tolerant_model is not \
+            None and channel.tolerant_input == "body_parts"
+        label_port = label_port or scene.label_images.get(name)
+        if on_parts and label_port is None:
+            raise ValueError(
+                f"perspective {name}: STSp {channel_of}'s view-tolerant "
+                "features read body parts, and this view has no label "
+                "image (only a camera of its own has one)")
         area = builder.AddNamedSystem(f"stsp_{name}", area_block(
             "stsp", STSp, config=config, width=width, height=height,
             period=period, view=name, channel=channel,
-            learning_image=moving is not None))
+            learning_image=moving is not None,
+            body_part_labels=part_labels if on_parts else None))
         builder.Connect(image_port, area.GetInputPort("rgba_image"))
         if moving is not None:
             # Viewpoint variety: the features learn from the moving camera.
             builder.Connect(moving, area.GetInputPort("learning_image"))
+        if on_parts:
+            builder.Connect(label_port, area.GetInputPort("label_image"))
+            if moving is not None:
+                builder.Connect(scene.moving_label_images[name],
+                                area.GetInputPort("learning_label_image"))
         return area
 
     # The foreground share first: it has every camera render ahead of the
@@ -299,7 +320,9 @@ def _add_senses(builder, scenario, schedule, phase, learned, shard,
         # Viewpoint variety: what STSa memorizes is seen by the moving
         # camera, through the view's own STSp.
         for view, port in scene.moving_cameras.items():
-            stsp[f"{view}_moving"] = add_stsp(f"{view}_moving", port, view)
+            stsp[f"{view}_moving"] = add_stsp(
+                f"{view}_moving", port, view,
+                label_port=scene.moving_label_images[view])
     if phase == "recall":
         for k, (name, (density, median)) in enumerate(
                 scenario.noise_streams().items()):

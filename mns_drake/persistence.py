@@ -102,7 +102,7 @@ ADDED_FIELDS = {
         "tolerant_features_": None, "framing_reference_": None,
         "framing_seen_": None, "framing_warp_": None,
         "change_half_width": 0, "recent_features_": [],
-        "segmentation_components": 0},
+        "segmentation_components": 0, "tolerant_input": "image"},
     # No noise floor: the paper's rule.
     "EpisodicSegmenter": {"noise_floor_factor": 0.0,
                           "noise_floor_frames": 90, "_recent": [],

@@ -22,7 +22,8 @@ _LEARNED_WITH = ("vigilance", "initial_covariance", "covariance_floor",
 def check_fits(scenario: Scenario, learned: Learned) -> None:
     """Refuses a scenario that says otherwise than a saved model of what
     the model fixed: the number of slow features its STSp channels
-    learned (own and view-tolerant) and segment on, and the settings
+    learned (own and view-tolerant) and segment on, what the view-tolerant
+    ones read, and the settings
     PF's and STSa's memories learned with (their recall_match may
     change). Raises ``ScenarioError`` naming the first field."""
     def refuse(field, value, learned_value, what):
@@ -49,6 +50,11 @@ def check_fits(scenario: Scenario, learned: Learned) -> None:
             refuse("viewpoint_variety.n_components",
                    scenario.viewpoint_variety.n_components, t.n_components,
                    f"the view-tolerant features STSp {view} learned")
+        reads = scenario.viewpoint_variety.tolerant_input
+        if t is not None and channel.tolerant_input != reads:
+            refuse("viewpoint_variety.tolerant_input", reads,
+                   channel.tolerant_input,
+                   f"what STSp {view}'s view-tolerant features read")
     for area in ("pf", "stsa"):
         memory, config = getattr(learned, area), getattr(scenario, area)
         if not isinstance(memory, TGARAM):

@@ -117,14 +117,22 @@ class TestPersistence(unittest.TestCase):
         for field in ("framing_reference_", "framing_seen_",
                       "framing_warp_", "tolerant_model",
                       "tolerant_features_", "tolerant_pending_",
-                      "_tolerant_shared"):
+                      "_tolerant_shared", "tolerant_input"):
             state.pop(field, None)
         np.savez(self.path, metadata=np.frombuffer(
             json.dumps(metadata).encode(), dtype=np.uint8), **arrays)
         old = load_model(self.path)[0]["stsp"]
         self.assertIsNone(old.framing_reference_)
         self.assertIsNone(old.tolerant_model)
+        self.assertEqual(old.tolerant_input, "image")
         old.frozen_copy().step(rng.uniform(size=1200))
+        # A model's scenario written before the body-part input read
+        # images (scenario/loading.py, upgrade_model_scenario).
+        from mns_drake.scenario import load_scenario
+        self.assertEqual(load_scenario(
+            base=("model file", "viewpoint_variety: {azimuth_deg: 20.0}"),
+            overrides="viewpoint_variety: {body_parts_gamma: 2.0}")
+            .viewpoint_variety.tolerant_input, "image")
 
     def test_a_model_file_written_before_the_typed_blocks_loads(self):
         """tests/data/model_before_typed_blocks.npz was written by the code

@@ -397,6 +397,8 @@ class TestQuickRun(unittest.TestCase):
                  "viewpoint_variety.n_components"),
                 ("{stsp: {segmentation_components: 8}}",
                  "stsp.segmentation_components"),
+                ("{viewpoint_variety: {tolerant_input: body_parts}}",
+                 "viewpoint_variety.tolerant_input"),
                 ("{pf: {initial_covariance: 3.0}}", "pf.initial_covariance")):
             refused = subprocess.run(
                 [sys.executable, "-m", "mns_drake.cli", "recall", "--model",

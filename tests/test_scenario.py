@@ -138,6 +138,13 @@ class TestScenario(unittest.TestCase):
                 "viewpoint_variety.n_components",
             "stsp: {segmentation_components: 17}":
                 "stsp.segmentation_components",
+            "viewpoint_variety: {tolerant_input: skeleton}":
+                "viewpoint_variety.tolerant_input",
+            "viewpoint_variety: {body_parts_gamma: 0}":
+                "viewpoint_variety.body_parts_gamma",
+            "{viewpoint_variety: {tolerant_input: body_parts}, "
+            "stsp: {features: !Plugin {name: m}}}":
+                "viewpoint_variety.tolerant_input",
             "pf: {vigilance_features: -1}": "pf.vigilance_features",
             "stsa: {vigilance_features: 16, memory: !Plugin {name: m}}":
                 "stsa.vigilance_features",

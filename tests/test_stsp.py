@@ -9,8 +9,9 @@ import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
-from pydrake.systems.sensors import ImageRgba8U
+from pydrake.systems.sensors import ImageLabel16I, ImageRgba8U
 
+from mns_drake.body_parts import body_part_vector
 from mns_drake.areas.stsp import (
     STSp, make_channel, make_feature_model, preprocess, stsp_input,
     switching_median, impulses)
@@ -113,6 +114,64 @@ class TestSTSpArea(unittest.TestCase):
         np.testing.assert_array_equal(twin.model.W_, W)
         self.assertEqual(twin.n_frames_, frames)
         self.assertFalse(np.array_equal(channel.model.W_, W))
+
+    def test_view_tolerant_features_read_the_label_images_body_parts(self):
+        # body_part_labels: the tolerant model reads the body parts of
+        # label_image and learns those of learning_label_image; a label
+        # image without the torso holds the features.
+        channel = make_channel(self.config, tolerant_dictionary=20,
+                               tolerant_block_frames=5, tolerant_gamma=1.0,
+                               tolerant_input="body_parts")
+        labels = [1, 2, 3, 4, 5, 6]
+        stsp = STSp(self.config, width=W, height=H, period=1 / FPS,
+                    channel=channel, learning_image=True,
+                    body_part_labels=labels)
+        self.assertEqual(
+            [stsp.get_input_port(i).get_name()
+             for i in range(stsp.num_input_ports())],
+            ["rgba_image", "learning_image", "label_image",
+             "learning_label_image"])
+        context = stsp.CreateDefaultContext()
+
+        def figure(arm, torso=True):
+            image = ImageLabel16I(W, H)
+            a = image.mutable_data
+            a[:] = 0
+            if torso:
+                a[25:40, 35:45] = 1
+            a[15:22, 37:43] = 2                       # head
+            a[25:30, 30:34] = 3                       # left arm
+            a[30:35, 30:34] = 4
+            a[25 - arm:30 - arm, 46:50] = 5           # right arm
+            a[30 - 2 * arm:35 - 2 * arm, 46:50] = 6
+            return image
+
+        square = ImageRgba8U(W, H)
+        square.mutable_data[:] = 60
+        square.mutable_data[20:40, 20:32, :3] = 220
+        stsp.get_input_port(0).FixValue(context, square)
+        stsp.get_input_port(1).FixValue(context, square)
+        simulator = Simulator(stsp, context)
+        seen, learned = [], []
+        for k in range(12):
+            arm = k % 6
+            stsp.get_input_port(2).FixValue(context, figure(arm))
+            stsp.get_input_port(3).FixValue(context, figure(arm + 2))
+            seen.append(body_part_vector(figure(arm).data, labels))
+            learned.append(body_part_vector(figure(arm + 2).data, labels))
+            simulator.AdvanceTo((k + 0.5) / FPS)   # frame k's update
+        t = make_feature_model(dataclasses.replace(
+            self.config, features=IncKsfa(gamma=1.0, max_dictionary=20)))
+        t.partial_fit(np.array(learned[:5]))
+        t.partial_fit(np.array(learned[5:10]))
+        out = stsp.GetOutputPort("tolerant_slow_features").Eval(context)
+        np.testing.assert_allclose(
+            out[:len(t.W_[0])], (t.expand(seen[-1][None])[0] - t.mean_)
+            @ t.W_)
+        stsp.get_input_port(2).FixValue(context, figure(0, torso=False))
+        simulator.AdvanceTo(12.5 / FPS)
+        np.testing.assert_array_equal(
+            stsp.GetOutputPort("tolerant_slow_features").Eval(context), out)
 
     def test_bad_frames_are_skipped_counted_and_never_learned(self):
         diagram, stsp = build(self.config, bad=(60, 61))
@@ -558,6 +617,52 @@ class TestFrozenChannel(unittest.TestCase):
         for k in range(a.shape[1]):
             self.assertGreater(abs(np.corrcoef(a[:, k], b[:, k])[0, 1]),
                                0.99, k)
+
+    def test_tolerant_model_reads_an_input_of_its_own(self):
+        # viewpoint_variety.tolerant_input: body_parts. The tolerant model
+        # reads and learns other vectors than the frames (here 10 values
+        # that follow the square), the frames segment as without it, and
+        # a frame whose input could not be had holds its features and
+        # learns nothing.
+        config = STSpConfig(image_width=40, image_height=30,
+                            warm_up_frames=30, features=IncKsfa(gamma=0.5),
+                            framing="none")
+        channel = make_channel(config, tolerant_dictionary=40,
+                               tolerant_block_frames=50, tolerant_gamma=2.0,
+                               tolerant_input="body_parts")
+        self.assertEqual(channel.tolerant_model.gamma, 2.0)
+        own = make_channel(config)
+        t, block = make_feature_model(dataclasses.replace(
+            config, features=IncKsfa(gamma=2.0, max_dictionary=40))), []
+        frames = _square_frames(config)
+        for k, x in enumerate(frames):
+            v = np.full(10, MovingSquare.position(k) / W)
+            v[::2] *= -1.0
+            channel.step(x, learn_from=v + 0.1, tolerant_x=v)
+            own.step(x)
+            block.append(v + 0.1)
+            if len(block) == 50:
+                t.partial_fit(np.array(block))
+                block = []
+            if hasattr(t, "W_"):
+                np.testing.assert_allclose(
+                    channel.tolerant_features_,
+                    (t.expand(v[None])[0] - t.mean_) @ t.W_)
+        self.assertEqual(t.n_samples_seen_, 100)
+        np.testing.assert_array_equal(channel.features_, own.features_)
+        self.assertEqual(channel.segmenter_.segments_,
+                         own.segmenter_.segments_)
+        held, pending = channel.tolerant_features_.copy(), \
+            len(channel.tolerant_pending_)
+        channel.step(frames[0], learn_from=np.ones(10),
+                     tolerant_x=np.zeros(10), tolerant_seen=False)
+        np.testing.assert_array_equal(channel.tolerant_features_, held)
+        self.assertEqual(len(channel.tolerant_pending_), pending)
+        with self.assertRaisesRegex(ValueError, "learn_from has 3 values"):
+            channel.step(frames[0], learn_from=np.ones(3),
+                         tolerant_x=np.zeros(10))
+        with self.assertRaisesRegex(ValueError, "needs a tolerant_model"):
+            own.step(frames[0], tolerant_x=np.zeros(10))
 
     def test_a_frozen_channel_segments_but_learns_nothing(self):
         config = STSpConfig(image_width=40, image_height=30,

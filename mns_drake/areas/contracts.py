@@ -47,12 +47,20 @@ class AreaContract:
 
 
 def _stsp(config, width, height, period, view="v0", channel=None,
-          learning_image=False):
+          learning_image=False, body_part_labels=None):
     inputs = [Port("rgba_image", None, "the view's camera image")]
     if learning_image:
         inputs.append(Port("learning_image", None,
                            "a moving camera's image, what view-tolerant "
                            "features learn from"))
+    if body_part_labels is not None:
+        inputs.append(Port("label_image", None,
+                           "the view's label image, whose body parts "
+                           "view-tolerant features read"))
+        if learning_image:
+            inputs.append(Port("learning_label_image", None,
+                               "the moving camera's label image, whose "
+                               "body parts view-tolerant features learn"))
     n = config.n_components
     outputs = [
         Port("slow_features", n, "slow features of the frame"),

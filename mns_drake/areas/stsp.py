@@ -35,9 +35,10 @@ import cv2
 import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem
-from pydrake.systems.sensors import ImageRgba8U
+from pydrake.systems.sensors import ImageLabel16I, ImageRgba8U
 
 from mns_drake.areas.events import Segment, pack
+from mns_drake.body_parts import SIZE as BODY_PART_VALUES, body_part_vector
 from mns_drake.framing import apply_warp, frame_warp, measure_framing
 from mns_drake.learning.feature_stream import SlowFeatureSegmenter
 from mns_drake.learning.inc_ksfa import (
@@ -89,23 +90,28 @@ def make_feature_model(config, features=None, n_components=None):
 
 def make_channel(config, tolerant_dictionary: int | None = None,
                  tolerant_block_frames: int | None = None,
-                 tolerant_components: int | None = None
+                 tolerant_components: int | None = None,
+                 tolerant_gamma: float | None = None,
+                 tolerant_input: str = "image"
                  ) -> SlowFeatureSegmenter:
     """A new channel; with ``tolerant_dictionary``, also view-tolerant
     features (learned from a moving camera: ``SlowFeatureSegmenter``), of
-    that kernel dictionary budget when the features are Inc-KSFA, learned
-    in blocks of ``tolerant_block_frames`` (None: the channel's own),
+    that kernel dictionary budget and ``tolerant_gamma`` (None: the
+    channel's) when the features are Inc-KSFA, learned in blocks of
+    ``tolerant_block_frames`` (None: the channel's own),
     ``tolerant_components`` of them (None: as many as the channel's
-    own)."""
+    own), reading ``tolerant_input`` ("image" or "body_parts")."""
     tolerant = None
     if tolerant_dictionary is not None:
         f = config.features
         if isinstance(f, IncKsfa):
-            f = dataclasses.replace(f, max_dictionary=tolerant_dictionary)
+            f = dataclasses.replace(f, max_dictionary=tolerant_dictionary,
+                                    gamma=tolerant_gamma or f.gamma)
         tolerant = make_feature_model(config, f, tolerant_components)
     return SlowFeatureSegmenter(
         make_feature_model(config), tolerant_model=tolerant,
         tolerant_block_frames=tolerant_block_frames,
+        tolerant_input=tolerant_input,
         warm_up_frames=config.warm_up_frames,
         block_frames=config.block_frames, tau=config.tau,
         tau_end=config.tau_end, look_ahead=config.look_ahead,
@@ -121,9 +127,13 @@ def make_varied_channel(config, variety) -> SlowFeatureSegmenter:
     """A new channel of a view with a moving camera while babbling: its
     view-tolerant features as the scenario's ``viewpoint_variety`` record
     sets them."""
-    return make_channel(config, tolerant_dictionary=variety.max_dictionary,
-                        tolerant_block_frames=variety.block_frames,
-                        tolerant_components=variety.components(config))
+    return make_channel(
+        config, tolerant_dictionary=variety.max_dictionary,
+        tolerant_block_frames=variety.block_frames,
+        tolerant_components=variety.components(config),
+        tolerant_gamma=variety.body_parts_gamma
+        if variety.tolerant_input == "body_parts" else None,
+        tolerant_input=variety.tolerant_input)
 
 
 def stsp_input(rgba: np.ndarray, config, size, channel=None) -> tuple:
@@ -271,13 +281,18 @@ class STSp(LeafSystem):
 
     def __init__(self, config, *, width: int, height: int, period: float,
                  view: str = "v0", channel: SlowFeatureSegmenter | None = None,
-                 learning_image: bool = False):
+                 learning_image: bool = False,
+                 body_part_labels: list[int] | None = None):
         """``channel``: a learned channel to start from (a later phase's:
         see ``SlowFeatureSegmenter.frozen_copy``); default a new one.
         ``learning_image``: declare a second image input, what the
         channel's view-tolerant features learn from (a camera moving about
         this view's pose) while ``rgba_image`` is segmented; the channel
-        must have a tolerant model."""
+        must have a tolerant model. ``body_part_labels``: the label-image
+        values of the demonstrator's ``body_parts.PARTS``; given, the
+        view-tolerant features read (and learn) the body parts of the
+        inputs ``label_image`` (and ``learning_label_image``) instead of
+        the frames."""
         super().__init__()
         self._config = copy.deepcopy(config)
         self.view = view
@@ -287,12 +302,21 @@ class STSp(LeafSystem):
         self._learning_image = self.DeclareAbstractInputPort(
             "learning_image", Value(ImageRgba8U(width, height))) \
             if learning_image else None
+        self._part_labels = None if body_part_labels is None \
+            else list(body_part_labels)
+        self._label_images = []
+        if body_part_labels is not None:
+            self._label_images = [self.DeclareAbstractInputPort(
+                name, Value(ImageLabel16I(width, height)))
+                for name in ["label_image"] + (
+                    ["learning_label_image"] if learning_image else [])]
         channel = channel if channel is not None else make_channel(
             self._config)
-        if learning_image and channel.tolerant_model is None:
-            raise ValueError("a learning_image needs a channel with a "
-                             "tolerant model (make_channel's "
-                             "tolerant_dictionary)")
+        if (learning_image or body_part_labels is not None) \
+                and channel.tolerant_model is None:
+            raise ValueError("a learning_image or body_part_labels need a "
+                             "channel with a tolerant model "
+                             "(make_channel's tolerant_dictionary)")
         self._state_index = self.DeclareAbstractState(Value(channel))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
         # The outputs are numeric state the update writes: a state output
@@ -326,6 +350,18 @@ class STSp(LeafSystem):
                 "last_segment": pack(Segment, count=len(segments),
                                      first=start, last=end)}
 
+    def _step_on_body_parts(self, context, channel, x) -> None:
+        # A view that does not show the torso and head leaves the
+        # view-tolerant features as they were (and unlearned).
+        parts = [body_part_vector(port.Eval(context).data, self._part_labels)
+                 for port in self._label_images]
+        seen = parts[0] is not None
+        learn_from = parts[1] if len(parts) > 1 and channel.learning \
+            else None
+        channel.step(x, learn_from=learn_from,
+                     tolerant_x=parts[0] if seen else np.zeros(
+                         BODY_PART_VALUES), tolerant_seen=seen)
+
     def _channel(self, context) -> SlowFeatureSegmenter:
         return context.get_abstract_state(self._state_index).get_value()
 
@@ -341,13 +377,15 @@ class STSp(LeafSystem):
             self._config, self._size, channel)
         learn_from = None
         if problem is None and self._learning_image is not None \
-                and channel.learning:
+                and channel.learning and self._part_labels is None:
             # Framed as the view itself is; an unusable frame leaves the
             # view's own frame to learn from.
             learn_from, _ = stsp_input(
                 self._learning_image.Eval(context).data, self._config,
                 self._size, channel)
-        if problem is None:
+        if problem is None and self._part_labels is not None:
+            self._step_on_body_parts(context, channel, x)
+        elif problem is None:
             channel.step(x, learn_from)
         else:
             channel.reject()

@@ -70,6 +70,8 @@ class SlowFeatureSegmenter:
     tolerant_model : optional second estimator (see above).
     tolerant_block_frames : the tolerant model's block (None: the first
         model's warm-up and blocks).
+    tolerant_input : the name of what the tolerant model reads (the
+        caller's: STSp's ``viewpoint_variety.tolerant_input``).
     change_half_width : h above (0: consecutive frames, Eq 12 as printed).
     segmentation_components : l above (0: every feature).
     segmenter_params : keyword arguments of ``EpisodicSegmenter``.
@@ -93,8 +95,8 @@ class SlowFeatureSegmenter:
 
     def __init__(self, model, *, warm_up_frames=150, block_frames=10,
                  tolerant_model=None, tolerant_block_frames=None,
-                 change_half_width=0, segmentation_components=0,
-                 **segmenter_params):
+                 tolerant_input="image", change_half_width=0,
+                 segmentation_components=0, **segmenter_params):
         self.model = model
         self.change_half_width = change_half_width
         self.segmentation_components = segmentation_components
@@ -104,6 +106,7 @@ class SlowFeatureSegmenter:
         # under way and its latest features.
         self.tolerant_model = tolerant_model
         self.tolerant_block_frames = tolerant_block_frames
+        self.tolerant_input = tolerant_input
         self.tolerant_pending_ = []
         self.tolerant_features_ = None
         # STSp's framing (``mns_drake.framing``): the demonstrator at rest
@@ -177,20 +180,30 @@ class SlowFeatureSegmenter:
         self.baseline_.skip()
         self.n_frames_ += 1
 
-    def step(self, x: np.ndarray, learn_from: np.ndarray | None = None
-             ) -> None:
-        """Learns and segments the next frame; the tolerant model, if any,
-        learns ``learn_from`` (default ``x``)."""
+    def step(self, x: np.ndarray, learn_from: np.ndarray | None = None,
+             tolerant_x: np.ndarray | None = None,
+             tolerant_seen: bool = True) -> None:
+        """Learns and segments the next frame. The tolerant model, if any,
+        reads ``tolerant_x`` (default ``x``: another input, such as the
+        body parts of ``mns_drake.body_parts``, may stand in) and learns
+        ``learn_from`` (default what it reads); with ``tolerant_seen``
+        False it neither reads nor learns this frame (its input could not
+        be had) and its features hold."""
         x = np.asarray(x, dtype=float).ravel()
-        y = x if learn_from is None else np.asarray(
+        t_in = x if tolerant_x is None else np.asarray(
+            tolerant_x, dtype=float).ravel()
+        y = t_in if learn_from is None else np.asarray(
             learn_from, dtype=float).ravel()
-        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))
+                and np.all(np.isfinite(t_in))):
             raise ValueError("frame holds NaN or infinite values")
-        if y.shape != x.shape:
-            raise ValueError(f"learn_from has {y.size} values, the frame "
-                             f"{x.size}")
-        if learn_from is not None and self.tolerant_model is None:
-            raise ValueError("learn_from needs a tolerant_model")
+        if y.shape != t_in.shape:
+            raise ValueError(f"learn_from has {y.size} values, the "
+                             f"tolerant model's input {t_in.size}")
+        if (learn_from is not None or tolerant_x is not None) \
+                and self.tolerant_model is None:
+            raise ValueError("learn_from or tolerant_x needs a "
+                             "tolerant_model")
         novel = self.learning and self.model.is_novel(x)
         if self.learning:
             self.pending_.append(x)
@@ -205,7 +218,8 @@ class SlowFeatureSegmenter:
                 self._model_shared = False
             self.model.partial_fit(np.array(self.pending_))
             self.pending_ = []
-        if self.tolerant_model is not None and self.learning:
+        if self.tolerant_model is not None and self.learning \
+                and tolerant_seen:
             self._learn_tolerant(y, block if self.tolerant_block_frames
                                  is None else self.tolerant_block_frames)
         # Each frame is expanded once; the previous frame's expansion is
@@ -220,8 +234,9 @@ class SlowFeatureSegmenter:
             self.zeta_ = self.segmenter_.update(self._change(z))
         t = self.tolerant_model
         # None before the tolerant model's first block is learned.
-        if t is not None and hasattr(t, "W_"):
-            self.tolerant_features_ = (t.expand(x[None])[0] - t.mean_) @ t.W_
+        if t is not None and hasattr(t, "W_") and tolerant_seen:
+            self.tolerant_features_ = \
+                (t.expand(t_in[None])[0] - t.mean_) @ t.W_
         self.last_frame_, self._last_z = x, z
         self.n_frames_ += 1
 

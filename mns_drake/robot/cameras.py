@@ -262,10 +262,11 @@ def foreground_share(rgba: np.ndarray, background_rgb, tolerance=8) -> float:
 
 def add_cameras(builder, plant, scene_graph, camera, perspectives, *,
                  observer, target, moving=(), variety=None, seed=0
-                 ) -> tuple[dict, dict, dict]:
+                 ) -> tuple[dict, dict, dict, dict]:
     """The head camera "v0" on the observer's head, then each perspective:
     {view: colour image port}, {view: label image port}, {view: colour
-    image port of its moving camera}."""
+    image port of its moving camera}, {view: label image port of its
+    moving camera}."""
     cameras, labels = {}, {}
     head = plant.GetBodyByName("head", observer)
     mount = plant.GetJointByName("head_camera_mount", observer)
@@ -299,7 +300,7 @@ def add_cameras(builder, plant, scene_graph, camera, perspectives, *,
                         sensor.query_object_input_port())
         cameras[name] = sensor.color_image_output_port()
         labels[name] = sensor.label_image_output_port()
-    moving_cameras = {}
+    moving_cameras, moving_labels = {}, {}
     for p in movers:
         sensor = builder.AddSystem(_make_sensor(
             camera, name=f"{p.name}_moving", renderer=PERSPECTIVE_RENDERER,
@@ -307,6 +308,7 @@ def add_cameras(builder, plant, scene_graph, camera, perspectives, *,
         builder.Connect(scene_graph.get_query_output_port(),
                         sensor.query_object_input_port())
         moving_cameras[p.name] = sensor.color_image_output_port()
+        moving_labels[p.name] = sensor.label_image_output_port()
     for p in perspectives:
         if p.kind == "image_rotation":
             rotation = builder.AddNamedSystem(f"camera_{p.name}", ImageRotation(
@@ -316,4 +318,4 @@ def add_cameras(builder, plant, scene_graph, camera, perspectives, *,
             cameras[p.name] = rotation.get_output_port()
     return {name: cameras[name]
             for name in ["v0"] + [p.name for p in perspectives]}, labels, \
-        moving_cameras
+        moving_cameras, moving_labels

@@ -159,6 +159,8 @@ class Scene:
     # View name -> rgba image OutputPort of its moving twin camera
     # (MovingViewpoints), for the views given as ``moving``.
     moving_cameras: dict = dataclasses.field(default_factory=dict)
+    # ... and the label image OutputPort of that camera.
+    moving_label_images: dict = dataclasses.field(default_factory=dict)
 
     def SetPositions(self, root_context, name: str, q: np.ndarray) -> None:
         """Sets robot ``name``'s joint positions (ROBOTIS order, its own
@@ -281,13 +283,14 @@ def AddMirrorScene(builder: DiagramBuilder, *, plant_config:
         builder.Connect(to_pose.get_output_port(),
                         scene_graph.get_source_pose_port(plant.get_source_id()))
 
-    cameras, label_images, moving_cameras = add_cameras(
+    cameras, label_images, moving_cameras, moving_labels = add_cameras(
         builder, plant, scene_graph, camera, perspectives,
         observer=instances["observer"],
         target=[2 * mirror_distance_m, 0, CHEST_HEIGHT_M], moving=moving,
         variety=variety, seed=seed)
     return Scene(plant, scene_graph, motion, instances, maps, desired_state,
-                 q_sensed, cameras, label_images, moving_cameras)
+                 q_sensed, cameras, label_images, moving_cameras,
+                 moving_labels)
 
 
 def _position_start(plant, instance) -> int:

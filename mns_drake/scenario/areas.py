@@ -260,7 +260,7 @@ class STSa(PF):
     own_view_loose_end_vigilance: float = 0.85
     own_view_loose_path_vigilance: float = 0.9
     known_view_path_vigilance: float = 0.72
-    same_direction_tolerant_end_vigilance: float = 0.9
+    same_direction_tolerant_end_vigilance: float = 0.95
     new_direction_end_vigilance: list[float] = dataclasses.field(
         default_factory=lambda: [0.85, 0.75])
     new_direction_path_vigilance: float = 0.65

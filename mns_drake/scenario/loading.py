@@ -166,8 +166,9 @@ def _tagged_mapping(tag: str, mapping: dict) -> "_Tagged":
 def upgrade_model_scenario(data: dict) -> dict:
     """A model file's scenario written before the scenario's blocks were
     typed (``stsp.features``, ``f5.model`` and ``perspectives[].kind`` as
-    names, their settings beside them), in today's fields; a newer one as
-    it is."""
+    names, their settings beside them; view-tolerant features before
+    they could read body parts), in today's fields; a newer one as it
+    is."""
     stsp = data.get("stsp", {})
     if isinstance(stsp.get("features"), str):
         kind = stsp.pop("features")
@@ -189,6 +190,10 @@ def upgrade_model_scenario(data: dict) -> dict:
         f5["model"] = (_tagged_mapping("FixedHmm", {"n_states": n_states})
                        if kind == "fixed_hmm" else
                        _tagged_mapping("TgarHmm", settings))
+    variety = data.get("viewpoint_variety")
+    if isinstance(variety, dict):
+        # Written before the body-part input: its features read images.
+        variety.setdefault("tolerant_input", "image")
     for i, p in enumerate(data.get("perspectives", [])):
         kind = p.pop("kind", "camera") if isinstance(p, dict) else "camera"
         if kind == "image_rotation":

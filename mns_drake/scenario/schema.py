@@ -94,6 +94,10 @@ def _default_perspectives() -> list[typing.Union[Perspective, ImageRotation]]:
                     trained=False)]
 
 
+# What viewpoint_variety.tolerant_input may name.
+TOLERANT_INPUTS = ("image", "body_parts")
+
+
 @dataclasses.dataclass
 class ViewpointVariety:
     """Viewpoint variety while babbling: beside each trained perspective
@@ -129,6 +133,14 @@ class ViewpointVariety:
     # The number of view-tolerant slow features (0: stsp.n_components, as
     # many as each view's own).
     n_components: int = 0
+    # What the view-tolerant features learn from and read: "body_parts"
+    # (the demonstrator's body parts in the camera's label image,
+    # body-centred: mns_drake/body_parts.py) or "image" (the view's STSp
+    # frame, as before; docs/view_invariance.md, "Body parts").
+    tolerant_input: str = "body_parts"
+    # The Gaussian kernel's gamma of view-tolerant Inc-KSFA on body parts
+    # (their vector is in torso-head lengths, not grey levels).
+    body_parts_gamma: float = 1.0
 
     def components(self, stsp) -> int:
         """The number of view-tolerant features, given the ``stsp``

@@ -10,7 +10,7 @@ from mns_drake.robot.rendering import RENDERERS
 from mns_drake.robot.urdf import check_urdf
 from mns_drake.scenario.areas import Plugin
 from mns_drake.scenario.errors import ScenarioError, finite, require
-from mns_drake.scenario.schema import Scenario
+from mns_drake.scenario.schema import TOLERANT_INPUTS, Scenario
 
 
 def _check_range_pair(value, field: str, lo: float, hi: float) -> None:
@@ -129,6 +129,16 @@ def validate(s: Scenario) -> None:
     require(isinstance(v.n_components, int) and 0 <= v.n_components <= 200,
              "viewpoint_variety.n_components", v.n_components,
              "0..200 (0: stsp.n_components)")
+    require(v.tolerant_input in TOLERANT_INPUTS,
+             "viewpoint_variety.tolerant_input", v.tolerant_input,
+             " | ".join(TOLERANT_INPUTS))
+    require(finite(v.body_parts_gamma) and v.body_parts_gamma > 0,
+             "viewpoint_variety.body_parts_gamma", v.body_parts_gamma, "> 0")
+    if v.tolerant_input == "body_parts":
+        require(not isinstance(s.stsp.features, Plugin),
+                 "viewpoint_variety.tolerant_input", v.tolerant_input,
+                 "'image' with a plugin stsp.features block (a block "
+                 "from outside is held to STSp's image size)")
     for name in ("babbling", "association", "recall.schedule"):
         _check_schedule(s, name)
     g = s.ground_truth

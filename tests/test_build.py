@@ -44,7 +44,7 @@ class TestFeatureViews(unittest.TestCase):
         # are held to a stricter end test than its own.
         self.assertEqual(tests["v10"], ((), path, None))
         self.assertEqual(stsa_tests(s, feature_views(s))["v10"][
-            "fallback_end_vigilance"], (0.9,))
+            "fallback_end_vigilance"], (0.95,))
         # Between trained cameras (v7, v8) and higher (v9): past the
         # first test, one end frame only may pass the looser one alone.
         for view in ("v7", "v8", "v9"):
@@ -71,7 +71,7 @@ class TestFeatureViews(unittest.TestCase):
         self.assertEqual(streams["v8"].end_vigilance, (0.85, (0.85, 0.75)))
         self.assertEqual(streams["v1"].path_vigilance, 0.72)
         self.assertEqual(streams["v1"].retry, retry)
-        self.assertEqual(streams["v10"].fallback_end_vigilance, (0.9,))
+        self.assertEqual(streams["v10"].fallback_end_vigilance, (0.95,))
 
     def test_noise_streams(self):
         s = Scenario(recall=Recall(salt_pepper=[0.0, 0.25],

@@ -142,9 +142,6 @@ class TestScenario(unittest.TestCase):
                 "viewpoint_variety.tolerant_input",
             "viewpoint_variety: {body_parts_gamma: 0}":
                 "viewpoint_variety.body_parts_gamma",
-            "{viewpoint_variety: {tolerant_input: body_parts}, "
-            "stsp: {features: !Plugin {name: m}}}":
-                "viewpoint_variety.tolerant_input",
             "pf: {vigilance_features: -1}": "pf.vigilance_features",
             "stsa: {vigilance_features: 16, memory: !Plugin {name: m}}":
                 "stsa.vigilance_features",

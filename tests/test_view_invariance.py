@@ -9,7 +9,8 @@ Measured on this scenario (seed 1), of 8 primitives: both levers: every
 trained view 8, 'between' (15 degrees from v1) 8, 'farther' (1.25x) 8,
 'rolled' (10 degrees) 8, 'wider' (25 degrees) 6 (7 before the path test
 for a view in another direction), 'outside' 0, no wrong answer; without
-the recall tests 'wider' 4; framing alone: 'between' 0,
+the recall tests 'wider' 4 with view-tolerant features on frames, 6 on
+body parts (the default); framing alone: 'between' 0,
 'farther' 7, 'rolled' 8; neither: 0 on each view never trained, every
 failure explicit (in both, v2 7 of 8: the trained camera's stricter tests
 without view-tolerant classes behind them). Every primitive never babbled failed, but on 'wider'
@@ -88,14 +89,17 @@ class TestViewInvariance(unittest.TestCase):
         # Outside every sector: not recognised, and not mistaken.
         self.assertEqual(rows["outside"]["wrong"], 0, rows["outside"])
 
-    def test_recall_tests_reach_a_view_25_degrees_away(self):
+    def test_recall_tests_keep_a_view_25_degrees_away(self):
         returncode, stderr, untested = self.untested
         self.assertEqual(returncode, 0, stderr)
         rows, before = self.per_view(BOTH), untested["recall"]["per_view"]
         self.assertGreaterEqual(rows["wider"]["correct"], 6, rows["wider"])
         self.assertEqual(rows["wider"]["wrong"], 0, rows["wider"])
-        # The end tests at the memory's vigilance fail it.
-        self.assertLessEqual(before["wider"]["correct"], 5, before["wider"])
+        # With view-tolerant features on body parts the end tests at the
+        # memory's vigilance reach it too (6 of 8, measured; on frames
+        # they failed it, 4 of 8, and the recall tests took it to 6).
+        self.assertGreaterEqual(before["wider"]["correct"], 6,
+                                before["wider"])
         # The trained views and the framed ones as before.
         for view in ("v0", "v1", "v2", "between", "farther", "rolled"):
             self.assertEqual(before[view]["correct"], rows[view]["correct"],

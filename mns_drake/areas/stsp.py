@@ -64,10 +64,12 @@ _NETWORK_3X3 = [(i, i + 1) for r in range(9) for i in range(r % 2, 8, 2)]
 cv2.setNumThreads(1)
 
 
-def make_feature_model(config, features=None, n_components=None):
+def make_feature_model(config, features=None, n_components=None,
+                       n_inputs=None):
     """The feature block of an ``STSp`` scenario record (``features``: its
     ``features`` block, or another in its place; ``n_components``: slow
-    features, None the record's)."""
+    features, None the record's; ``n_inputs``: the values of its input,
+    None STSp's frame)."""
     f = config.features if features is None else features
     n = config.n_components if n_components is None else n_components
     if isinstance(f, Plugin):
@@ -75,7 +77,7 @@ def make_feature_model(config, features=None, n_components=None):
         def make():
             return make_feature_block(f.name, f.settings, n_components=n,
                                       whiten_tol=config.whiten_tol)
-        check_feature_block(f.name, make(),
+        check_feature_block(f.name, make(), n_inputs or
                             config.image_width * config.image_height)
         return make()
     if isinstance(f, IncKsfa):
@@ -107,7 +109,9 @@ def make_channel(config, tolerant_dictionary: int | None = None,
         if isinstance(f, IncKsfa):
             f = dataclasses.replace(f, max_dictionary=tolerant_dictionary,
                                     gamma=tolerant_gamma or f.gamma)
-        tolerant = make_feature_model(config, f, tolerant_components)
+        tolerant = make_feature_model(
+            config, f, tolerant_components,
+            BODY_PART_VALUES if tolerant_input == "body_parts" else None)
     return SlowFeatureSegmenter(
         make_feature_model(config), tolerant_model=tolerant,
         tolerant_block_frames=tolerant_block_frames,

@@ -134,11 +134,6 @@ def validate(s: Scenario) -> None:
              " | ".join(TOLERANT_INPUTS))
     require(finite(v.body_parts_gamma) and v.body_parts_gamma > 0,
              "viewpoint_variety.body_parts_gamma", v.body_parts_gamma, "> 0")
-    if v.tolerant_input == "body_parts":
-        require(not isinstance(s.stsp.features, Plugin),
-                 "viewpoint_variety.tolerant_input", v.tolerant_input,
-                 "'image' with a plugin stsp.features block (a block "
-                 "from outside is held to STSp's image size)")
     for name in ("babbling", "association", "recall.schedule"):
         _check_schedule(s, name)
     g = s.ground_truth

@@ -10,7 +10,9 @@ the context (abstract state), never on ``self``.
 Ports
 -----
 input ``rgba_image`` (and ``learning_image``, a moving camera's, for a
-channel with view-tolerant features); outputs ``slow_features``
+channel with view-tolerant features; with view-tolerant features on body
+parts, ``label_image`` and, while they learn, ``learning_label_image``:
+``mns_drake.body_parts``); outputs ``slow_features``
 (n_components; with view-tolerant features also
 ``tolerant_slow_features``, of the tolerant model's n_components),
 ``significance_ratio`` (zeta of Eq 13), ``smoothed_significance_ratio``

@@ -381,20 +381,19 @@ class STSp(LeafSystem):
         x, problem = stsp_input(
             self.GetInputPort("rgba_image").Eval(context).data,
             self._config, self._size, channel)
-        learn_from = None
-        if problem is None and self._learning_image is not None \
-                and channel.learning and self._part_labels is None:
-            # Framed as the view itself is; an unusable frame leaves the
-            # view's own frame to learn from.
-            learn_from, _ = stsp_input(
-                self._learning_image.Eval(context).data, self._config,
-                self._size, channel)
-        if problem is None and self._part_labels is not None:
-            self._step_on_body_parts(context, channel, x)
-        elif problem is None:
-            channel.step(x, learn_from)
-        else:
+        if problem is not None:
             channel.reject()
+        elif self._part_labels is not None:
+            self._step_on_body_parts(context, channel, x)
+        else:
+            learn_from = None
+            if self._learning_image is not None and channel.learning:
+                # Framed as the view itself is; an unusable frame leaves
+                # the view's own frame to learn from.
+                learn_from, _ = stsp_input(
+                    self._learning_image.Eval(context).data, self._config,
+                    self._size, channel)
+            channel.step(x, learn_from)
         for name, value in self._output_values(channel).items():
             state.get_mutable_discrete_state(self._outputs[name]) \
                 .SetFromVector(value)

@@ -2,7 +2,8 @@
 # "Recall tests"): every camera's end frames at the memory's vigilance,
 # no path test, no second try of a camera's own classes, no looser tests
 # for a view in another direction, a rolled camera tested as any other in
-# its direction, and a farther camera's view-tolerant classes as its own.
+# its direction, a farther camera's view-tolerant classes as its own, and
+# no check of a camera's own answer by its view-tolerant classes.
 stsa:
   own_view_end_vigilance: 0.85
   own_view_loose_end_vigilance: 0.0
@@ -12,3 +13,4 @@ stsa:
   new_direction_path_vigilance: 0.0
   new_direction_loose_ends: 2
   rolled_view_as_own: false
+  own_view_tolerant_end_vigilance: 0.0

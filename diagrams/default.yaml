@@ -122,6 +122,7 @@ stsa:
   new_direction_path_vigilance: 0.65          # ... and its path (0 = off)
   new_direction_loose_ends: 1        # ends that may pass a looser test alone
   rolled_view_as_own: true           # a trained camera only rolled: own tests
+  own_view_tolerant_end_vigilance: 0.8  # own answers checked by body parts
 recall:
   schedule:
     actions: []

@@ -67,7 +67,9 @@ def stsa_tests(scenario: Scenario, seen_through: dict) -> dict:
     ``new_direction_loose_ends`` of the two end frames pass them alone (a
     pair for ``LeftToRightHMM.resonance``). A camera's own
     classes get a second try with one loose end and a path test
-    (``own_view_loose_end_vigilance``)."""
+    (``own_view_loose_end_vigilance``), and what they answer is checked
+    against its view-tolerant class of the same motor class
+    (``own_view_tolerant_end_vigilance``)."""
     c = scenario.stsa
     by_name = {p.name: p for p in scenario.perspectives}
 
@@ -89,11 +91,12 @@ def stsa_tests(scenario: Scenario, seen_through: dict) -> dict:
     retry = ((own, c.own_view_loose_end_vigilance),
              c.own_view_loose_path_vigilance or None) \
         if c.own_view_loose_end_vigilance else None
+    check = c.own_view_tolerant_end_vigilance or None
     tests = {}
     for view, seen in seen_through.items():
         if view == seen or rolled_copy(view, seen):
             tests[view] = dict(end_vigilance=(own,), path_vigilance=path,
-                               retry=retry)
+                               retry=retry, fallback_check_vigilance=check)
         elif np.allclose(direction(view), direction(seen)):
             tolerant = c.same_direction_tolerant_end_vigilance
             tests[view] = dict(end_vigilance=(), path_vigilance=path,

@@ -72,6 +72,11 @@ class TestFeatureViews(unittest.TestCase):
         self.assertEqual(streams["v1"].path_vigilance, 0.72)
         self.assertEqual(streams["v1"].retry, retry)
         self.assertEqual(streams["v10"].fallback_end_vigilance, (0.95,))
+        # What a trained camera's own classes answer is checked by its
+        # view-tolerant ones (a camera without them has nothing to check).
+        self.assertEqual(streams["v1"].fallback_check_vigilance, 0.8)
+        self.assertIsNone(stsa_tests(before, feature_views(before))["v1"][
+            "fallback_check_vigilance"])
 
     def test_noise_streams(self):
         s = Scenario(recall=Recall(salt_pepper=[0.0, 0.25],

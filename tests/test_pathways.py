@@ -278,6 +278,33 @@ class TestPathways(unittest.TestCase):
         self.assertEqual(recall(None).label, label)
         self.assertIsNone(recall((0.95,)).label)
 
+    def test_a_cameras_own_answer_is_checked_by_its_fallbacks_class(self):
+        # v0's own classes take v0's sequence for motor class 0. The
+        # answer stands when the fallback's (v1's) class 0 resonates with
+        # the fallback's frames too; when those frames are another
+        # primitive's (from behind, both arms raised look like one arm in
+        # the frames, not in the body parts), the fallback's classes answer
+        # instead, and nothing when they match none of them.
+        def sequence(label):
+            return self.stsa_state.sequences[label][0][3]
+
+        def recall(W, check):
+            streams = [Stream("v0", "v0", fallback="v0_tolerant",
+                              fallback_check_vigilance=check),
+                       Stream("v0_tolerant", "v1", fallback_only=True)]
+            stsa = STSa(STSaConfig(initial_covariance=3.0), streams=streams,
+                        n_features=N, period=1 / FPS, learning=False,
+                        memory=self.stsa_state.memory)
+            frames = {"v0": sequence("v0:0"), "v0_tolerant": W}
+            stsa._frames = lambda st, s, first, last: frames[s]
+            return stsa._recall_sequence(self.stsa_state, streams[0], 0,
+                                         len(frames["v0"]) - 1).label
+
+        self.assertEqual(recall(sequence("v1:2"), None), "v0:0")
+        self.assertEqual(recall(sequence("v1:0"), 0.8), "v0:0")
+        self.assertEqual(recall(sequence("v1:2"), 0.8), "v1:2")
+        self.assertIsNone(recall(sequence("v1:0") + 5.0, 0.8))
+
     def test_the_scenarios_vigilance_per_feature_reaches_the_memory(self):
         # stsa.vigilance_features: the area's new memory states its
         # vigilances for that many features (learning/tgar_am.py).

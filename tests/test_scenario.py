@@ -126,6 +126,8 @@ class TestScenario(unittest.TestCase):
                 "stsa.known_view_path_vigilance",
             "stsa: {same_direction_tolerant_end_vigilance: 1.0}":
                 "stsa.same_direction_tolerant_end_vigilance",
+            "stsa: {own_view_tolerant_end_vigilance: 1.0}":
+                "stsa.own_view_tolerant_end_vigilance",
             "stsa: {new_direction_end_vigilance: [0.8, 0.0]}":
                 "stsa.new_direction_end_vigilance",
             "stsa: {new_direction_path_vigilance: 1.0}":

@@ -87,6 +87,13 @@ class Stream:
     classes are tried once more when neither they nor the fallback's
     passed (a trained camera's: one end frame loose, the path close).
 
+    ``fallback_check_vigilance``: the end vigilance at which the
+    fallback's class of the same motor class must also resonate with the
+    primitive for an answer of the stream's own classes to stand (a
+    trained camera's: what its frames cannot tell apart, the far arm
+    behind the torso, its view-tolerant features on body parts may);
+    None: no check.
+
     ``n_features``: the size of the stream's features (0: the memory's
     ``n_features``; STSp's view-tolerant features may be fewer:
     ``width``)."""
@@ -99,6 +106,7 @@ class Stream:
     path_vigilance: float | None = None
     fallback_end_vigilance: tuple | None = None
     retry: tuple | None = None
+    fallback_check_vigilance: float | None = None
 
     def width(self, n_features: int) -> int:
         """The size of this stream's features in a memory of
@@ -396,6 +404,7 @@ class VisualMemory(LeafSystem):
         ends = stream.end_vigilance or (None,)
         label, score = self._recall_in(st, V, stream.feature_view, ends[0],
                                        stream.path_vigilance)
+        label = self._checked(st, stream, label, first, last)
         if label is FAILED and stream.fallback is not None:
             # The view's own classes do not know it: its view-tolerant
             # ones may (a view never trained).
@@ -411,11 +420,28 @@ class VisualMemory(LeafSystem):
             # V is still the stream's own: a fallback that failed left it.
             label, score = self._recall_in(st, V, stream.feature_view,
                                            *stream.retry)
+            label = self._checked(st, stream, label, first, last)
         response = -1
         if label is not FAILED:
             r = st.memory.recall_hetero(label)
             response = -1 if r is FAILED else int(r)
         return RecallRecord(first, last, label, response, float(score), V)
+
+    def _checked(self, st, stream, label, first, last):
+        """``label`` (one of the stream's own classes), or FAILED when its
+        fallback's class of the same motor class does not resonate with
+        the primitive's frames there at ``fallback_check_vigilance``."""
+        rho = stream.fallback_check_vigilance
+        if label is FAILED or rho is None or stream.fallback is None:
+            return label
+        other = self._by_name[stream.fallback]
+        check = f"{other.feature_view}:{label.split(':', 1)[1]}"
+        if check not in st.memory.memory_:
+            return label       # nothing learned there to check against
+        W = self._frames(st, other.name, first, last)
+        checked, _ = st.memory.recall_auto(W, labels=[check],
+                                           end_vigilance=rho)
+        return FAILED if checked is FAILED else label
 
     def _recall(self, st, stream, segment):
         records = st.recalls[stream.name]

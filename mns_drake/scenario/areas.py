@@ -251,9 +251,16 @@ class STSa(PF):
     # one end frame at own_view_loose_end_vigilance (the other still at
     # own_view_end_vigilance; 0: no second try) and the whole path at
     # own_view_loose_path_vigilance: where a segment was cut moves one
-    # end, a primitive never learned leaves the path. The memory's
+    # end, a primitive never learned leaves the path. What a camera's own
+    # classes answer stands only if its view-tolerant class of the same
+    # motor class passes an end test at own_view_tolerant_end_vigilance
+    # too (0: no such check): from behind, the far arm hidden by the
+    # torso, a raise of both arms looks like one arm's in the frames and
+    # not in the body parts (docs/view_invariance.md, "Checked by body
+    # parts"). The memory's
     # vigilance everywhere (own 0.85, paths 0, new [0.85], no second try,
-    # no rolled view as own, same direction 0) is the rule before these
+    # no rolled view as own, same direction 0, no check) is the rule
+    # before these
     # tests
     # (diagrams/ablation_recall_tests.yaml).
     own_view_end_vigilance: float = 0.95
@@ -266,3 +273,4 @@ class STSa(PF):
     new_direction_path_vigilance: float = 0.65
     new_direction_loose_ends: int = 1
     rolled_view_as_own: bool = True
+    own_view_tolerant_end_vigilance: float = 0.8

@@ -228,6 +228,10 @@ def validate(s: Scenario) -> None:
             "stsa.same_direction_tolerant_end_vigilance",
             a.same_direction_tolerant_end_vigilance,
             "[0, 1) (0: the memory's vigilance)")
+    require(finite(a.own_view_tolerant_end_vigilance)
+            and 0 <= a.own_view_tolerant_end_vigilance < 1,
+            "stsa.own_view_tolerant_end_vigilance",
+            a.own_view_tolerant_end_vigilance, "[0, 1) (0: no check)")
     require(all(finite(v) and 0 < v < 1
                 for v in a.new_direction_end_vigilance),
              "stsa.new_direction_end_vigilance",

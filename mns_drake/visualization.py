@@ -139,7 +139,15 @@ def stage_scene(meshcat: Meshcat, *, observer_xyz, demonstrator_xyz,
     d = FRUSTUM_DEPTH_M
     y, x = d * np.tan(fov_y_rad / 2), d * np.tan(fov_y_rad / 2) * aspect
     corners = np.array([[-x, -y, d], [x, -y, d], [x, y, d], [-x, y, d]])
-    folder = pathlib.Path(tempfile.mkdtemp(prefix="mns_labels_"))
+    # Meshcat reads a mesh's files when it is set: the folder can go.
+    with tempfile.TemporaryDirectory(prefix="mns_labels_") as folder:
+        _stage_perspectives(meshcat, pathlib.Path(folder), perspectives,
+                            corners)
+
+
+def _stage_perspectives(meshcat, folder, perspectives, corners):
+    """Each perspective's frustum (``corners`` in its camera frame) and
+    name label, the label meshes written to ``folder``."""
     for name, X_WC in perspectives.items():
         apex = X_WC.translation()
         ends = np.array([X_WC.multiply(c) for c in corners])

@@ -118,5 +118,33 @@ class TestReplayInABrowser(unittest.TestCase):
                     f"/perspectives/{view}/{part}"), (view, part))
 
 
+class TestStaging(unittest.TestCase):
+    def test_labels_are_sent_and_their_files_removed(self):
+        # The label meshes are written to a temporary folder that Meshcat
+        # reads when they are set; nothing is left behind in /tmp.
+        from pydrake.geometry import Meshcat
+        from pydrake.math import RigidTransform
+
+        from mns_drake.visualization import stage_scene
+
+        meshcat = Meshcat()
+        with tempfile.TemporaryDirectory() as private:
+            before, tempfile.tempdir = tempfile.tempdir, private
+            try:
+                stage_scene(meshcat, observer_xyz=[0, 0, 0.3],
+                            demonstrator_xyz=[0.8, 0, 0.3], perspectives={
+                                "v1": RigidTransform([1.0, 1.0, 0.3]),
+                                "v2": RigidTransform([1.0, -1.0, 0.3])},
+                            fov_y_rad=0.8, aspect=4 / 3)
+            finally:
+                tempfile.tempdir = before
+            self.assertEqual(os.listdir(private), [])
+        html = meshcat.StaticHtml()
+        for view in ("v1", "v2"):
+            self.assertTrue(meshcat.HasPath(f"/perspectives/{view}/label"))
+        # Each label's texture travels with the scene.
+        self.assertGreaterEqual(html.count("image/png"), 2)
+
+
 if __name__ == "__main__":
     unittest.main()

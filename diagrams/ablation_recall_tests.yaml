@@ -3,7 +3,10 @@
 # no path test, no second try of a camera's own classes, no looser tests
 # for a view in another direction, a rolled camera tested as any other in
 # its direction, a farther camera's view-tolerant classes as its own, and
-# no check of a camera's own answer by its view-tolerant classes.
+# no check of a camera's own answer by its view-tolerant classes; PF's
+# self view without a path test.
+pf:
+  path_vigilance: 0.0
 stsa:
   own_view_end_vigilance: 0.85
   own_view_loose_end_vigilance: 0.0

@@ -104,6 +104,7 @@ pf:
   covariance_floor: 0.01
   recall_match: 0.01
   vigilance_features: 0   # features each vigilance is for (0 = as given)
+  path_vigilance: 0.8   # recall: the whole path's test too (0 = ends only)
 stsa:
   memory: !TgarAm {}
   vigilance: 0.85

@@ -400,9 +400,9 @@ def _add_pathways(builder, scenario, phase, learned, shard, senses,
     # by the clean self view's segments are a diagnostic beside it.
     noisy = [s for s in scenario.noise_streams() if shard is None
              or s in shard.noise] if phase == "recall" else []
-    pf_streams = [Stream("v0", "v0")] + [
-        Stream(name, "v0") for name in noisy] + [
-        Stream(clean_cut(name), "v0") for name in noisy]
+    path = scenario.pf.path_vigilance or None
+    pf_streams = [Stream(name, "v0", path_vigilance=path) for name in
+                  ["v0"] + noisy + [clean_cut(name) for name in noisy]]
     pf = builder.AddNamedSystem("pf", area_block(
         "pf", PF, config=scenario.pf, streams=pf_streams, n_features=n,
         period=period, learning=learning,

@@ -75,6 +75,10 @@ class TestFeatureViews(unittest.TestCase):
         # What a trained camera's own classes answer is checked by its
         # view-tolerant ones (a camera without them has nothing to check).
         self.assertEqual(streams["v1"].fallback_check_vigilance, 0.8)
+        # PF tests the path of what the self view and its noisy copies
+        # recall.
+        self.assertEqual({st.path_vigilance for st in mns.pf.streams},
+                         {0.8})
         self.assertIsNone(stsa_tests(before, feature_views(before))["v1"][
             "fallback_check_vigilance"])
 

@@ -278,6 +278,28 @@ class TestPathways(unittest.TestCase):
         self.assertEqual(recall(None).label, label)
         self.assertIsNone(recall((0.95,)).label)
 
+    def test_pf_tests_the_path_of_what_it_recalls(self):
+        # A primitive that starts and ends as v0's class for motor class 0
+        # and leaves its path between (from the front, a raise overhead
+        # through the front against one through the side) is that class
+        # to the end tests alone, and not to PF's path test.
+        V = self.pf_state.sequences["v0:0"][0][3]
+        off_path = V.copy()
+        off_path[3:-3] += 1.5
+
+        def recall(V, path_vigilance):
+            stream = Stream("v0", "v0", path_vigilance=path_vigilance)
+            pf = PF(PFConfig(initial_covariance=3.0), streams=[stream],
+                    n_features=N, period=1 / FPS, learning=False,
+                    memory=self.pf_state.memory)
+            pf._frames = lambda st, s, first, last: V
+            return pf._recall_sequence(self.pf_state, stream, 0,
+                                       len(V) - 1).label
+
+        self.assertEqual(recall(off_path, None), "v0:0")
+        self.assertIsNone(recall(off_path, 0.8))
+        self.assertEqual(recall(V, 0.8), "v0:0")
+
     def test_a_cameras_own_answer_is_checked_by_its_fallbacks_class(self):
         # v0's own classes take v0's sequence for motor class 0. The
         # answer stands when the fallback's (v1's) class 0 resonates with

@@ -115,6 +115,7 @@ class TestScenario(unittest.TestCase):
             "recall: {denoise_median: 4}": "recall.denoise_median",
             "pf: {vigilance: 1.0}": "pf.vigilance",
             "pf: {covariance_floor: 100.0}": "pf.covariance_floor",
+            "pf: {path_vigilance: 1.0}": "pf.path_vigilance",
             "stsa: {recall_match: -0.1}": "stsa.recall_match",
             "stsa: {own_view_end_vigilance: 1.0}":
                 "stsa.own_view_end_vigilance",

@@ -199,8 +199,8 @@ class TgarAm:
 
 
 @dataclasses.dataclass
-class PF:
-    """PF's TGAR-AM over the self view's slow features (Algorithm 2)."""
+class VisualMemory:
+    """What PF's and STSa's TGAR-AMs share (Algorithm 2)."""
     # The memory: !TgarAm (the paper, the default) or a registered
     # !Plugin (given the settings below).
     memory: typing.Union[TgarAm, Plugin] = dataclasses.field(
@@ -224,7 +224,19 @@ class PF:
 
 
 @dataclasses.dataclass
-class STSa(PF):
+class PF(VisualMemory):
+    """PF's TGAR-AM over the self view's slow features (Algorithm 2)."""
+    # Recall's path test: the frames of a primitive must resonate with
+    # their states under Y on the whole at this vigilance (0: no such
+    # test, the ends alone at the memory's vigilance, as the paper). From
+    # the front, a raise overhead through the front and one through the
+    # side start and end alike and differ only between (RLAF and LAR180:
+    # docs/view_invariance.md, "Checked by body parts").
+    path_vigilance: float = 0.8
+
+
+@dataclasses.dataclass
+class STSa(VisualMemory):
     """STSa's TGAR-AM over every trained view (``enabled: false`` is the
     ablation without STSa and the AIP pathway: only the self view is
     recalled)."""

@@ -203,6 +203,9 @@ def validate(s: Scenario) -> None:
         "f5.sweep_vigilance", f.sweep_vigilance,
         "two or more values in (0, 1)")
     _check_memory(s.pf, "pf")
+    require(finite(s.pf.path_vigilance) and 0 <= s.pf.path_vigilance < 1,
+            "pf.path_vigilance", s.pf.path_vigilance,
+            "[0, 1) (0: no path test)")
     _check_memory(s.stsa, "stsa")
     require(isinstance(s.stsa.enabled, bool), "stsa.enabled",
              s.stsa.enabled, "true or false")

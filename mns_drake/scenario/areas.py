@@ -269,11 +269,9 @@ class STSa(VisualMemory):
     # too (0: no such check): from behind, the far arm hidden by the
     # torso, a raise of both arms looks like one arm's in the frames and
     # not in the body parts (docs/view_invariance.md, "Checked by body
-    # parts"). The memory's
-    # vigilance everywhere (own 0.85, paths 0, new [0.85], no second try,
-    # no rolled view as own, same direction 0, no check) is the rule
-    # before these
-    # tests
+    # parts"). The memory's vigilance everywhere (own 0.85, paths 0, new
+    # [0.85], no second try, no rolled view as own, same direction 0, no
+    # check) is the rule before these tests
     # (diagrams/ablation_recall_tests.yaml).
     own_view_end_vigilance: float = 0.95
     own_view_loose_end_vigilance: float = 0.85

@@ -12,7 +12,9 @@ from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
 
 HERE = pathlib.Path(__file__).resolve().parent
 
-SMALL = ('"{babbling: {actions: [RAR90, BAR180], repetitions: 1}, '
+# Two pairs, each babbled twice: from one babble PF's path test
+# (pf.path_vigilance) fails two of the four primitives (docs/scenario.md).
+SMALL = ('"{babbling: {actions: [RAR90, BAR180], repetitions: 2}, '
          'recall: {salt_pepper: [0.0, 0.2]}}"')
 
 NOTEBOOKS = {

@@ -203,9 +203,6 @@ def validate(s: Scenario) -> None:
         "f5.sweep_vigilance", f.sweep_vigilance,
         "two or more values in (0, 1)")
     _check_memory(s.pf, "pf")
-    require(finite(s.pf.path_vigilance) and 0 <= s.pf.path_vigilance < 1,
-            "pf.path_vigilance", s.pf.path_vigilance,
-            "[0, 1) (0: no path test)")
     _check_memory(s.stsa, "stsa")
     require(isinstance(s.stsa.enabled, bool), "stsa.enabled",
              s.stsa.enabled, "true or false")
@@ -220,21 +217,18 @@ def validate(s: Scenario) -> None:
              "stsa.own_view_loose_end_vigilance",
              a.own_view_loose_end_vigilance,
              "[0, own_view_end_vigilance) (0: no second try)")
-    for name in ("own_view_loose_path_vigilance",
-                 "known_view_path_vigilance",
-                 "new_direction_path_vigilance"):
-        value = getattr(a, name)
-        require(finite(value) and 0 <= value < 1, f"stsa.{name}", value,
-                "[0, 1) (0: no path test)")
-    require(finite(a.same_direction_tolerant_end_vigilance)
-            and 0 <= a.same_direction_tolerant_end_vigilance < 1,
-            "stsa.same_direction_tolerant_end_vigilance",
-            a.same_direction_tolerant_end_vigilance,
-            "[0, 1) (0: the memory's vigilance)")
-    require(finite(a.own_view_tolerant_end_vigilance)
-            and 0 <= a.own_view_tolerant_end_vigilance < 1,
-            "stsa.own_view_tolerant_end_vigilance",
-            a.own_view_tolerant_end_vigilance, "[0, 1) (0: no check)")
+    # Recall tests that 0 switches off.
+    for block, name, off in (
+            ("pf", "path_vigilance", "no path test"),
+            ("stsa", "own_view_loose_path_vigilance", "no path test"),
+            ("stsa", "known_view_path_vigilance", "no path test"),
+            ("stsa", "new_direction_path_vigilance", "no path test"),
+            ("stsa", "same_direction_tolerant_end_vigilance",
+             "the memory's vigilance"),
+            ("stsa", "own_view_tolerant_end_vigilance", "no check")):
+        value = getattr(getattr(s, block), name)
+        require(finite(value) and 0 <= value < 1, f"{block}.{name}", value,
+                f"[0, 1) (0: {off})")
     require(all(finite(v) and 0 < v < 1
                 for v in a.new_direction_end_vigilance),
              "stsa.new_direction_end_vigilance",

@@ -25,7 +25,7 @@ from mns_drake.areas.f5 import F5, JointLayout
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
 from mns_drake.areas.stsp import STSp, make_varied_channel
-from mns_drake.areas.visual_memory import Stream, recall_memory
+from mns_drake.areas.visual_memory import recall_memory
 from mns_drake.body_parts import PARTS
 from mns_drake.phase_types import (
     Learned, LoggedSignal, MnsDiagram, Replay, Shard, varied_views)
@@ -38,18 +38,12 @@ from mns_drake.robot.scene import AddMirrorScene, MotorBabbling, Scene
 from mns_drake.robot.urdf import joint_limits
 from mns_drake.scenario import Scenario
 from mns_drake.seeds import stream
-from mns_drake.seen_through import feature_views, stsa_streams
+from mns_drake.seen_through import (
+    feature_views, pf_feature_stream, pf_segment_stream, pf_streams,
+    stsa_streams)
 from mns_drake.visualization import add_meshcat_visualizer
 
 PHASES = ("babbling", "association", "recall")
-
-# A noisy stream's features cut by the clean self view's segments (a PF
-# stream beside the stream cut by its own).
-CLEAN_CUT = "_clean_cut"
-
-
-def clean_cut(stream: str) -> str:
-    return stream + CLEAN_CUT
 
 # The foreground share is a check, not a signal: measured and logged at
 # 5 Hz (at 30 Hz it cost 3 % of a run).
@@ -400,19 +394,15 @@ def _add_pathways(builder, scenario, phase, learned, shard, senses,
     # by the clean self view's segments are a diagnostic beside it.
     noisy = [s for s in scenario.noise_streams() if shard is None
              or s in shard.noise] if phase == "recall" else []
-    path = scenario.pf.path_vigilance or None
-    pf_streams = [Stream(name, "v0", path_vigilance=path) for name in
-                  ["v0"] + noisy + [clean_cut(name) for name in noisy]]
+    streams = pf_streams(scenario, noisy)
     pf = builder.AddNamedSystem("pf", area_block(
-        "pf", PF, config=scenario.pf, streams=pf_streams, n_features=n,
+        "pf", PF, config=scenario.pf, streams=streams, n_features=n,
         period=period, learning=learning,
         memory=recall_memory(learned.pf, scenario.pf)))
     connect_streams(
-        pf, pf_streams,
-        segment_of=lambda s: "v0" if s.name.endswith(CLEAN_CUT)
-        else s.name,
-        features_of=lambda s: stsp[s.name.removesuffix(
-            CLEAN_CUT)].GetOutputPort("slow_features"))
+        pf, streams, segment_of=lambda s: pf_segment_stream(s.name),
+        features_of=lambda s: stsp[pf_feature_stream(s.name)]
+        .GetOutputPort("slow_features"))
     if scenario.stsa.enabled:
         views = senses.views
         # A view whose STSp has view-tolerant features (viewpoint

@@ -96,15 +96,15 @@ def _parser() -> argparse.ArgumentParser:
     _shard_options(views)
     _plugin_option(views)
     replay = commands.add_parser(
-        "replay", help="STSa's recall of a run decided again on its logged "
-                       "streams, under other recall tests (seconds, "
-                       "nothing simulated)")
+        "replay", help="PF's and STSa's recall of a run decided again on "
+                       "its logged streams, under other recall tests "
+                       "(seconds, nothing simulated)")
     replay.add_argument("run", metavar="RUN_DIR",
                         help="a folder of 'mns-drake run' or 'recall' "
                              "(report.json, signals.npz)")
     replay.add_argument("scenarios", nargs="*", metavar="SCENARIO.yaml",
-                        help="scenario files laid over the run's (stsa's "
-                             "fields only)")
+                        help="scenario files laid over the run's (pf's "
+                             "and stsa's fields only)")
     replay.add_argument("--set", dest="overrides", metavar="YAML",
                         help="YAML laid over them, e.g. '{stsa: "
                              "{new_direction_path_vigilance: 0.7}}'")
@@ -114,7 +114,8 @@ def _parser() -> argparse.ArgumentParser:
                              "folder's report names); refused if it is "
                              "not the one the report's model_sha256 names")
     replay.add_argument("--out", metavar="FILE.json",
-                        help="also write the per-view rows there")
+                        help="also write the per-view rows, the noisy "
+                             "copies' recall and every recall there")
     compare = commands.add_parser(
         "compare", help="the headline numbers of runs (or of sweeps: each "
                         "variant's means over seeds) side by side")
@@ -124,7 +125,8 @@ def _parser() -> argparse.ArgumentParser:
                       "tasks on Dask; means and intervals over seeds")
     tune = commands.add_parser(
         "tune", help="Optuna over scenario fields, its trials as tasks on "
-                     "Dask; resumes the study kept in --out")
+                     "Dask (runs, or replays of saved runs for the recall "
+                     "tests); resumes the study kept in --out")
     for command, what in ((sweep, "SWEEP.yaml"), (tune, "TUNE.yaml")):
         command.add_argument("file", metavar=what)
         command.add_argument("--out", required=True, metavar="DIR",
@@ -395,7 +397,7 @@ def _replay(args) -> int:
 
 
 def _sweep_or_tune(args) -> int:
-    from mns_drake.sweeps.schema import load_sweep, load_tune
+    from mns_drake.sweeps.schema import load_sweep, load_tune, replay_runs
     try:
         load_plugins(args.plugin)
         check_out_dir(args.out, make=False)
@@ -405,6 +407,8 @@ def _sweep_or_tune(args) -> int:
             raise ScenarioError(f"--trials {args.trials} must be >= 1")
         spec = (load_sweep if args.command == "sweep" else load_tune)(
             args.file)
+        if args.command == "tune" and spec.replay:
+            replay_runs(spec, f"tune file '{args.file}'")
     except (ScenarioError, OutputError, BlockError) as e:
         print(f"mns-drake: error: {e}", file=sys.stderr)
         return 2
@@ -418,10 +422,15 @@ def _sweep_or_tune(args) -> int:
             print(json.dumps({"out": args.out, **body["counts"],
                               "wall_s": round(body["wall_s"], 1)}))
             return 1 if body["counts"]["failed"] else 0
-        body = run_tune(spec, args.out, trials=args.trials, **options)
+        body = run_tune(spec, args.out, trials=args.trials,
+                        where=f"tune file '{args.file}'", **options)
     except ObjectiveError as e:
         print(f"mns-drake: error: tune file '{args.file}': {e}",
               file=sys.stderr)
+        return 2
+    except ScenarioError as e:
+        # A replay tune's runs refusing its values (a field of the model).
+        print(f"mns-drake: error: {e}", file=sys.stderr)
         return 2
     except (OSError, TimeoutError) as e:
         # An unreachable scheduler, most often.

@@ -1,22 +1,25 @@
-"""STSa's recall decided again on a run's logged streams: ``mns-drake
+"""The recall of a run decided again on its logged streams: ``mns-drake
 replay RUN_DIR [SCENARIO.yaml ...]``.
 
-The recall phase logs what STSa reads from every view (``signals.npz``:
-each view's slow features, its view-tolerant ones and the segments its
-STSp found) and the run saves what was learned (``model.npz``). So STSa's
-decisions, and AIP's answer to each, can be made again from them without
-simulating anything: STSa and AIP are built from the model, fed the logged
+The recall phase logs what PF and STSa read from every view
+(``signals.npz``: each view's slow features, its view-tolerant ones and
+the segments its STSp found, the self view's noisy copies too) and the run
+saves what was learned (``model.npz``). So PF's and STSa's decisions, and
+AIP's answer to each of STSa's, can be made again from them without
+simulating anything: the areas are built from the model, fed the logged
 streams (``VisualMemory.recall_logged``) and scored as the report scores
 them (``scoring.recall``). With the run's own scenario the replay is the
-report's recall, view by view and primitive by primitive
-(``tests/test_run.py``); with other recall tests (the ``stsa`` fields, laid
-over the run's scenario) it is what they would have recalled from the
-same frames, in seconds where ``mns-drake recall`` simulates for minutes.
-docs/view_invariance.md ("Replaying the recall") has what it was used for.
+report's recall, view by view and primitive by primitive, and its noise
+curve's recall rates (``tests/test_run.py``); with other recall tests
+(the ``pf`` and ``stsa`` fields, laid over the run's scenario) it is what
+they would have recalled from the same frames, in seconds where
+``mns-drake recall`` simulates for minutes. docs/view_invariance.md
+("Replaying the recall") has what it was used for.
 
-Only STSa's recall settings may differ from the run's scenario: anything
-else (the cameras, the schedule, STSp) changes the frames themselves,
-which only a new recall simulates.
+Only PF's and STSa's recall settings may differ from the run's scenario:
+anything else (the cameras, the schedule, STSp) changes the frames
+themselves, which only a new recall simulates. Imitation is F5 playing
+what PF recalled in the simulation, so it is not replayed.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ import numpy as np
 from pydrake.common.yaml import yaml_dump_typed
 
 from mns_drake.areas.aip import AIP
+from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
 from mns_drake.areas.visual_memory import recall_memory
 from mns_drake.saved_model import check_fits, load_learned
@@ -36,7 +40,9 @@ from mns_drake.persistence import ModelFileError, model_digest
 from mns_drake.scenario import ScenarioError, load_scenario
 from mns_drake.scoring.recall import recall_table
 from mns_drake.scoring.truth import truth_of
-from mns_drake.seen_through import feature_views, stsa_streams
+from mns_drake.seen_through import (
+    clean_cut, feature_views, pf_feature_stream, pf_segment_stream,
+    pf_streams, stsa_streams)
 from mns_drake.signals import load_signals
 from mns_drake.simulation import phase_schedule
 
@@ -90,15 +96,19 @@ def _top_level(scenario) -> dict:
     return blocks
 
 
-def _only_stsa_differs(ran, scenario) -> None:
+# The blocks whose recall settings a replay may change.
+REPLAYED = ("pf", "stsa")
+
+
+def _only_recall_differs(ran, scenario) -> None:
     a, b = _top_level(ran), _top_level(scenario)
-    for field in a.keys() | b.keys():
-        if field != "stsa" and a.get(field) != b.get(field):
+    for field in sorted(a.keys() | b.keys()):
+        if field not in REPLAYED and a.get(field) != b.get(field):
             raise ScenarioError(
                 f"{field}: differs from the run's scenario; a replay "
                 "decides the run's recall again from its logged frames, "
-                "so only stsa's fields may change (run 'mns-drake recall' "
-                "for anything else)")
+                "so only pf's and stsa's fields may change (run "
+                "'mns-drake recall' for anything else)")
 
 
 def _logged(signals, name, run_dir):
@@ -111,84 +121,134 @@ def _logged(signals, name, run_dir):
             "tolerant_slow_features and last_segment") from None
 
 
+def _logged_streams(signals, run_dir, streams, fps, *, port_of,
+                    features_of, segments_of) -> tuple:
+    """(features, segments) of ``streams`` as ``recall_logged`` takes
+    them, from the run's log: the STSp stream ``features_of(s)``'s
+    ``port_of(s)`` and ``segments_of(s)``'s segments (None: a stream that
+    only answers as another's fallback)."""
+    features, segments = {}, {}
+    for s in streams:
+        t, x = _logged(signals, f"stsp_{features_of(s)}.{port_of(s)}",
+                       run_dir)
+        # The sample at time t is what the memory read at that frame (both
+        # see STSp's output before its update at t).
+        features[s.name] = (np.round(t * fps).astype(int), x)
+        if segments_of(s) is not None:
+            t, x = _logged(signals, f"stsp_{segments_of(s)}.last_segment",
+                           run_dir)
+            new = np.flatnonzero(np.diff(np.r_[0, x[:, 0]]) > 0)
+            segments[s.name] = [(int(x[i, 1]), int(x[i, 2]),
+                                 int(round(t[i] * fps))) for i in new]
+    return features, segments
+
+
+def _records(recalls, answer, names) -> list:
+    return [{"first": r.first, "last": r.last,
+             "visual_class": None if r.label is FAILED else r.label,
+             "motor_class": names.get(answer(r)), "confidence": r.score}
+            for r in recalls]
+
+
 def replay_recall(run_dir, scenarios=(), *, overrides: str | None = None,
-                  model_path=None) -> dict:
-    """STSa's and AIP's recall of every perspective of the run in
-    ``run_dir`` decided again on its logged streams, under the run's
-    scenario with ``scenarios`` and ``overrides`` laid over it (STSa's
-    fields only). Returns {"per_view": view -> the report's per-view
-    recall row (``scoring.recall``), "recalls": view -> each recall's
-    frames, visual class, AIP's motor class (names; None: failed) and
-    confidence, "run": view -> the run's own row}."""
+                  model_path=None, extra=()) -> dict:
+    """PF's recall of the self view and its noisy copies, and STSa's and
+    AIP's of every other perspective, of the run in ``run_dir`` decided
+    again on its logged streams, under the run's scenario with
+    ``scenarios``, ``overrides`` and ``extra`` ((what it is, YAML text),
+    ...) laid over it (PF's and STSa's fields only). Returns {"per_view": view -> the report's per-view recall row
+    (``scoring.recall``; v0 is PF's), "noise": each noisy copy's recall
+    rate cut by its own STSp and by the clean view's segments (the
+    report's ``noise`` rows without the segmentation, which a replay does
+    not redo), "recalls": view -> each recall's frames, visual class,
+    motor class (names; None: failed) and confidence, "run": view -> the
+    run's own row}."""
     run_dir = pathlib.Path(run_dir)
     report_path, report, model_path, signals, logged_truth, fps = \
         _run_files(run_dir, model_path)
     base = (f"'{report_path}' (its scenario)", report["scenario"])
     ran = load_scenario(base=base)
-    scenario = load_scenario(scenarios, overrides=overrides, base=base)
-    _only_stsa_differs(ran, scenario)
-    if not scenario.stsa.enabled:
-        raise ScenarioError("stsa.enabled: false leaves nothing to replay")
-    if "stsa" in scenario.area_blocks or "aip" in scenario.area_blocks:
-        raise ScenarioError("area_blocks: a replay builds the shipped STSa "
-                            "and AIP, not the blocks the scenario names")
+    scenario = load_scenario(scenarios, overrides=overrides, base=base,
+                             extra=extra)
+    _only_recall_differs(ran, scenario)
+    replaced = [a for a in ("pf", "stsa", "aip")
+                if a in scenario.area_blocks]
+    if replaced:
+        raise ScenarioError(f"area_blocks: a replay builds the shipped "
+                            f"PF, STSa and AIP, not the {replaced[0]} "
+                            "block the scenario names")
     learned, names, _ = load_learned(model_path)
     check_fits(scenario, learned)
-    if learned.stsa is None or learned.aip is None:
+    if scenario.stsa.enabled and (learned.stsa is None or learned.aip is
+                                  None):
         raise ModelFileError(f"model file '{model_path}' has no STSa and "
                              "AIP to replay")
-    seen_through = feature_views(scenario)
-    views = [v for v in scenario.view_names() if v != "v0"]
-    tolerant = {v for v in views if learned.stsp[seen_through[v]]
-                .tolerant_model is not None}
-    streams = stsa_streams(scenario, views, tolerant)
-    n = scenario.stsp.n_components
-    period = 1.0 / scenario.camera.fps
-    stsa = STSa(config=scenario.stsa, streams=streams, n_features=n,
-                period=period, learning=False,
-                memory=recall_memory(learned.stsa, scenario.stsa),
-                responses=learned.stsa_units)
-    features, segments = {}, {}
-    for s in streams:
-        view = s.name.removesuffix("_tolerant")
-        port = "tolerant_slow_features" if s.fallback_only \
-            else "slow_features"
-        t, x = _logged(signals, f"stsp_{view}.{port}", run_dir)
-        # The sample at time t is what the memory read at that frame (both
-        # see STSp's output before its update at t).
-        features[s.name] = (np.round(t * fps).astype(int), x)
-        if not s.fallback_only:
-            t, x = _logged(signals, f"stsp_{view}.last_segment", run_dir)
-            new = np.flatnonzero(np.diff(np.r_[0, x[:, 0]]) > 0)
-            segments[s.name] = [(int(x[i, 1]), int(x[i, 2]),
-                                 int(round(t[i] * fps))) for i in new]
-    recalls = stsa.recall_logged(features, segments)
-    aip = AIP(streams=views, period=period, learning=False,
-              memory=learned.aip)
-    aip_context = aip.CreateDefaultContext()
-
-    def answer(record):
-        return aip.motor_class(aip_context, record.response, record.score)
-
     _, _, truth = truth_of(_logged(signals, "partner.q_sensed", run_dir),
                            phase_schedule(ran, "recall"), ran, "partner")
     if [(g.start, g.end) for g in truth] != [tuple(t) for t in
                                              logged_truth.tolist()]:
         raise ScenarioError(f"'{report_path}': its scenario's recall "
                             "schedule is not the one its signals logged")
-    trained = set(scenario.view_names(trained_only=True))
+    n = scenario.stsp.n_components
+    period = 1.0 / scenario.camera.fps
     run_rows = report["recall"]["per_view"]
     per_view, records = {}, {}
-    for v in views:
-        per_view[v], _, _ = recall_table(recalls[v], truth, answer, names,
-                                          trained=v in trained)
-        per_view[v]["seen_through"] = seen_through[v]
-        records[v] = [{"first": r.first, "last": r.last,
-                       "visual_class": None if r.label is FAILED
-                       else r.label, "motor_class": names.get(answer(r)),
-                       "confidence": r.score} for r in recalls[v]]
-    return {"per_view": per_view, "recalls": records,
-            "run": {v: run_rows.get(v) for v in views}}
+
+    noisy = list(scenario.noise_streams())
+    streams = pf_streams(scenario, noisy)
+    pf = PF(scenario.pf, streams=streams, n_features=n, period=period,
+            learning=False, memory=recall_memory(learned.pf, scenario.pf))
+    pf_recalls = pf.recall_logged(*_logged_streams(
+        signals, run_dir, streams, fps, port_of=lambda s: "slow_features",
+        features_of=lambda s: pf_feature_stream(s.name),
+        segments_of=lambda s: pf_segment_stream(s.name)))
+
+    def pf_row(stream):
+        return recall_table(pf_recalls[stream], truth, lambda r: r.response,
+                            names, trained=True)[0]
+    per_view["v0"] = pf_row("v0")
+    per_view["v0"]["seen_through"] = "v0"
+    records["v0"] = _records(pf_recalls["v0"], lambda r: r.response, names)
+    noise = [{"salt_pepper": density, "denoise": bool(median),
+              "stream": name,
+              "recall_rate_pct": pf_row(name)["recall_rate_pct"],
+              "clean_segments_recall_pct":
+                  pf_row(clean_cut(name))["recall_rate_pct"]}
+             for name, (density, median) in scenario.noise_streams().items()]
+    noise.sort(key=lambda row: (row["denoise"], row["salt_pepper"]))
+
+    if scenario.stsa.enabled:
+        seen_through = feature_views(scenario)
+        views = [v for v in scenario.view_names() if v != "v0"]
+        tolerant = {v for v in views if learned.stsp[seen_through[v]]
+                    .tolerant_model is not None}
+        streams = stsa_streams(scenario, views, tolerant)
+        stsa = STSa(config=scenario.stsa, streams=streams, n_features=n,
+                    period=period, learning=False,
+                    memory=recall_memory(learned.stsa, scenario.stsa),
+                    responses=learned.stsa_units)
+        recalls = stsa.recall_logged(*_logged_streams(
+            signals, run_dir, streams, fps,
+            port_of=lambda s: "tolerant_slow_features" if s.fallback_only
+            else "slow_features",
+            features_of=lambda s: s.name.removesuffix("_tolerant"),
+            segments_of=lambda s: None if s.fallback_only else s.name))
+        aip = AIP(streams=views, period=period, learning=False,
+                  memory=learned.aip)
+        aip_context = aip.CreateDefaultContext()
+
+        def answer(record):
+            return aip.motor_class(aip_context, record.response,
+                                   record.score)
+
+        trained = set(scenario.view_names(trained_only=True))
+        for v in views:
+            per_view[v], _, _ = recall_table(recalls[v], truth, answer,
+                                              names, trained=v in trained)
+            per_view[v]["seen_through"] = seen_through[v]
+            records[v] = _records(recalls[v], answer, names)
+    return {"per_view": per_view, "noise": noise, "recalls": records,
+            "run": {v: run_rows.get(v) for v in per_view}}
 
 
 def replay_table(result: dict) -> str:

@@ -7,8 +7,9 @@ a rolled copy of it, the same direction at another distance or roll, or
 another direction) sets
 STSa's recall tests for its stream (``stsa_tests``;
 docs/view_invariance.md, "Recall tests"); ``stsa_streams`` gives STSa's
-streams with their tests, for the diagram and for replaying a run's
-recall (``mns_drake/replay.py``).
+streams with their tests and ``pf_streams`` PF's (the self view and its
+noisy copies), for the diagram and for replaying a run's recall
+(``mns_drake/replay.py``).
 """
 
 from __future__ import annotations
@@ -17,6 +18,14 @@ import numpy as np
 
 from mns_drake.areas.visual_memory import Stream
 from mns_drake.scenario import Perspective, Scenario
+
+# A noisy stream's features cut by the clean self view's segments (a PF
+# stream beside the stream cut by its own).
+CLEAN_CUT = "_clean_cut"
+
+
+def clean_cut(stream: str) -> str:
+    return stream + CLEAN_CUT
 
 
 def feature_views(scenario: Scenario) -> dict:
@@ -133,3 +142,23 @@ def stsa_streams(scenario: Scenario, views, tolerant) -> list:
         else:
             streams.append(Stream(v, seen_through[v], **tests[v]))
     return streams
+
+
+def pf_streams(scenario: Scenario, noisy) -> list:
+    """PF's ``visual_memory.Stream``s: the self view, each noisy copy of
+    it in ``noisy`` cut by its own STSp, and the same copy cut by the
+    clean self view's segments (Fig 15's diagnostic, ``clean_cut``); each
+    with PF's path test."""
+    path = scenario.pf.path_vigilance or None
+    return [Stream(name, "v0", path_vigilance=path) for name in
+            ["v0"] + list(noisy) + [clean_cut(name) for name in noisy]]
+
+
+def pf_feature_stream(stream: str) -> str:
+    """The STSp stream whose slow features PF's ``stream`` reads."""
+    return stream.removesuffix(CLEAN_CUT)
+
+
+def pf_segment_stream(stream: str) -> str:
+    """The STSp stream whose segments cut PF's ``stream``."""
+    return "v0" if stream.endswith(CLEAN_CUT) else stream

@@ -313,7 +313,7 @@ class TestQuickRun(unittest.TestCase):
         self.assertEqual(again["model_sha256"], run["model_sha256"])
         from mns_drake.replay import replay_recall
         replayed = replay_recall(RECALL_OUT)["per_view"]
-        self.assertEqual(set(replayed), {"v1", "v2", "v3"})
+        self.assertEqual(set(replayed), {"v0", "v1", "v2", "v3"})
         for view, row in replayed.items():
             self.assertEqual(row, run["recall"]["per_view"][view], view)
         table = subprocess.run(
@@ -325,18 +325,30 @@ class TestQuickRun(unittest.TestCase):
     def test_replay_decides_the_recall_again(self):
         """``mns-drake replay`` on the run's logged streams and its model:
         with the run's scenario, every view's recall row is the report's
-        and every recall's confidence the one STSa logged (so it reads the
-        frames the recall read); stricter own-camera tests recall less on
-        the trained views; a field other than stsa's is refused."""
+        (the self view's PF's) and so is every noisy copy's recall rate,
+        and every recall's confidence the one PF or STSa logged (so it
+        reads the frames the recall read); stricter tests recall less (own
+        camera's on the trained views, PF's path on the self view); a
+        field other than pf's and stsa's is refused."""
         from mns_drake.replay import replay_recall
         result = replay_recall(OUT)
         report = json.loads((OUT / "report.json").read_text())
-        self.assertEqual(set(result["per_view"]), {"v1", "v2", "v3"})
+        self.assertEqual(set(result["per_view"]), {"v0", "v1", "v2", "v3"})
         for view, row in result["per_view"].items():
             self.assertEqual(row, report["recall"]["per_view"][view], view)
+        noise = {row["stream"]: row for row in report["noise"]}
+        self.assertEqual(len(result["noise"]), len(noise) - 1)
+        for row in result["noise"]:
+            for key in ("recall_rate_pct", "clean_segments_recall_pct"):
+                self.assertEqual(row[key], noise[row["stream"]][key],
+                                 (row["stream"], key))
+        # Not a copy of the report: the noisy copies recall differently.
+        self.assertGreater(len({row["recall_rate_pct"]
+                                for row in result["noise"]}), 1)
         with np.load(OUT / "signals.npz") as signals:
             for view, recalls in result["recalls"].items():
-                logged = signals[f"recall/stsa.recall_{view}/x"]
+                area = "pf" if view == "v0" else "stsa"
+                logged = signals[f"recall/{area}.recall_{view}/x"]
                 confidence = {int(n): c for n, c in logged[:, :3:2]}
                 self.assertEqual(len(recalls), int(logged[-1, 0]), view)
                 for i, r in enumerate(recalls):
@@ -348,6 +360,12 @@ class TestQuickRun(unittest.TestCase):
         for view in ("v1", "v2"):
             self.assertLess(strict[view]["correct"],
                             result["per_view"][view]["correct"] / 2, view)
+        self.assertEqual(strict["v0"], result["per_view"]["v0"])
+        strict_pf = replay_recall(OUT, overrides=(
+            "{pf: {path_vigilance: 0.9999}}"))["per_view"]
+        self.assertLess(strict_pf["v0"]["correct"],
+                        result["per_view"]["v0"]["correct"] / 2)
+        self.assertEqual(strict_pf["v1"], result["per_view"]["v1"])
         # recall_match is a recall setting: the replay's holds (no
         # resonance reaches 0.999); what the classes learned with is the
         # model's, and another value is refused, naming the field.

@@ -19,7 +19,7 @@ import numpy as np
 from scipy import stats
 
 from mns_drake.compare import compare_runs
-from mns_drake.scenario import load_scenario
+from mns_drake.scenario import ScenarioError, load_scenario
 from mns_drake.sweeps.cluster import worker_pids
 from mns_drake.sweeps.schema import load_sweep, load_tune
 from mns_drake.sweeps.sweep import run_sweep
@@ -206,6 +206,70 @@ class TestTune(unittest.TestCase):
         self.assertEqual(resumed["best_value"], max(values))
         for figure in ("optimization_history.png", "param_importances.png"):
             self.assertTrue((out / "figures" / figure).is_file())
+        self.replay_tune_on(out / "trials")
+
+    def replay_tune_on(self, runs):
+        """A tune over replays of saved runs (the trials' above): each
+        trial's value is its recall pooled over the runs, as replaying
+        them directly gives; the tune file's own values are the baseline,
+        and the best trial's and the baseline's are read on held-out
+        runs."""
+        import yaml
+        from mns_drake.replay import replay_recall
+        from mns_drake.sweeps.tune import (
+            objective_value, overlay, pooled_report)
+        out = runs.parent / "replay_tune"
+        tuned = sorted(runs.glob("000[0-3]/seed_0"))
+        held = sorted(runs.glob("000[45]/seed_0"))
+        (runs.parent / "replay.yaml").write_text(f"""
+replay: ["{runs}/000[0-3]/seed_0"]
+held_out: ["{runs}/000[45]/seed_0"]
+set: "{{stsa: {{own_view_loose_end_vigilance: 0}}}}"
+parameters:
+  - {{field: stsa.own_view_end_vigilance, low: 0.5, high: 0.9999}}
+  - {{field: pf.path_vigilance, low: 0.0, high: 0.95}}
+objective:
+  - {{path: recall.per_view.v0.recall_rate_pct, weight: 1.0}}
+  - {{path: recall.per_view.v1.recall_rate_pct, weight: 1.0}}
+trials: 4
+""")
+        tune = load_tune(runs.parent / "replay.yaml")
+        body = run_tune(tune, out, workers=2)
+        self.assertEqual(body["complete_trials"], 4)
+        self.assertEqual(body["replay"], [str(r.resolve()) for r in tuned])
+        self.assertEqual(len(list(out.glob("trials/*/replay.json"))), 4)
+        self.assertFalse(list(out.glob("trials/*/seed_*")))
+
+        def pooled(runs, params):
+            return pooled_report([replay_recall(
+                r, overrides="{stsa: {own_view_loose_end_vigilance: 0}}",
+                extra=[("params", yaml.safe_dump(overlay(params)))])
+                for r in runs])
+
+        best = body["best_params"]
+        self.assertEqual(objective_value(tune, [pooled(tuned, best)]),
+                         body["best_value"])
+        self.assertEqual(objective_value(tune, [pooled(tuned, {})]),
+                         body["baseline"]["value"])
+        self.assertEqual(objective_value(tune, [pooled(held, best)]),
+                         body["held_out"]["best"]["value"])
+        self.assertEqual(body["held_out"]["baseline"]["per_view"]["v0"][
+            "trials"], sum(json.loads((r / "report.json").read_text())[
+                "recall"]["per_view"]["v0"]["trials"] for r in held))
+        # A field the model fixed is refused before any trial, naming it.
+        (runs.parent / "bad.yaml").write_text(f"""
+replay: ["{runs}/0000/seed_0"]
+parameters: [{{field: stsa.vigilance, low: 0.7, high: 0.9}}]
+""")
+        with self.assertRaisesRegex(ScenarioError,
+                                    "parameters: .*stsa.vigilance"):
+            run_tune(load_tune(runs.parent / "bad.yaml"),
+                     runs.parent / "bad_out", workers=2)
+        self.assertFalse((runs.parent / "bad_out" / "trials").exists())
+        # The values differ between trials (a one-babble scenario's PF
+        # recalls a primitive only under a loose path test): the
+        # parameters reach the replayed tests.
+        self.assertGreater(len({t["value"] for t in body["trials"]}), 1)
 
 
 class TestSweepInput(unittest.TestCase):
@@ -231,18 +295,39 @@ class TestSweepInput(unittest.TestCase):
             "variants: [{name: a}, {name: a}]": "'variants[1].name'",
             "seeds: one": "'seeds' = 'one' must be a list",
         }
-        for text, needle in cases.items():
-            (d / "s.yaml").write_text(text)
-            result = cli("sweep", str(d / "s.yaml"), "--out", str(d / "o"))
-            self.assertEqual(result.returncode, 2, (text, result.stderr))
-            self.assertEqual(len(result.stderr.strip().splitlines()), 1)
-            self.assertIn(needle, result.stderr)
-            self.assertFalse((d / "o").exists())
+
+        def refused(command, cases):
+            for text, needle in cases.items():
+                (d / "f.yaml").write_text(text)
+                result = cli(command, str(d / "f.yaml"), "--out",
+                             str(d / "o"))
+                self.assertEqual(result.returncode, 2, (text, result.stderr))
+                self.assertEqual(len(result.stderr.strip().splitlines()), 1)
+                self.assertIn(needle, result.stderr)
+                self.assertFalse((d / "o").exists())
+        refused("sweep", cases)
+        (d / "s.yaml").write_text("seeds: one")
         (d / "t.yaml").write_text(
             "parameters: [{field: stsp.no_such, low: 0, high: 1}]")
         result = cli("tune", str(d / "t.yaml"), "--out", str(d / "o"))
         self.assertEqual(result.returncode, 2)
         self.assertIn("'parameters[0].field'", result.stderr)
+        run = d / "run"
+        run.mkdir()
+        (run / "report.json").write_text("{}")
+        stsa = "parameters: [{field: stsa.own_view_end_vigilance, low: 0.5, " \
+               "high: 0.9}]\n"
+        replay_cases = {
+            f"replay: ['{d}/no_such_*']\n" + stsa: "'replay[0]'",
+            f"replay: ['{run}']\nparameters: [{{field: stsp.tau, "
+            "low: 0.001, high: 0.01}]": "'parameters[0].field'",
+            f"replay: ['{run}']\nheld_out: ['{run}']\n" + stsa:
+                "'held_out'",
+            f"replay: ['{run}']\nscenarios: [diagrams/quick.yaml]\n" + stsa:
+                "'scenarios'",
+            f"held_out: ['{run}']\n" + stsa: "'held_out'",
+        }
+        refused("tune", replay_cases)
         result = cli("sweep", str(d / "s.yaml"), "--out", str(d / "o"),
                      "--workers", "0")
         self.assertEqual(result.returncode, 2)

@@ -103,7 +103,7 @@ class STSp:
     n_components: int = 16
     # ... and how many of the slowest the change delta is measured on (l
     # of Eq 12; 0: all): the channel segments as one of that many
-    # features would (docs/view_invariance.md, "What is left").
+    # features would (docs/view_invariance_log.md, "What is left").
     segmentation_components: int = 0
     # Whitening floor, relative to the largest singular value.
     whiten_tol: float = 1e-3

@@ -12,10 +12,8 @@ from collections import Counter
 
 import numpy as np
 
-from mns_drake.build import clean_cut
-
 from mns_drake.phase_types import MnsDiagram
-from mns_drake.seen_through import feature_views
+from mns_drake.seen_through import clean_cut, feature_views
 from mns_drake.intervals import frames, most_overlapping
 from mns_drake.robot.darwin_op import ARM_INDICES
 from mns_drake.scoring.metrics import aligned_rms, segmentation_scores
@@ -57,6 +55,66 @@ def recall_table(records, truth, class_of, names, *, trained: bool):
             "joined_recalls": sum(r.episodes > 1 for r in records),
             "confusion": {label: dict(row) for label, row in
                           confusion.items()}}, confusion, outcomes
+
+
+def recall_summary(per_view: dict) -> dict:
+    """Table 2's totals of per-view rows (``recall_table``): the trained
+    views' recall rate, the views never trained's right and wrong shares,
+    and the open set's share rejected (None where no row has any)."""
+    def share(rows, key="correct"):
+        return 100.0 * sum(v[key] for v in rows) / max(
+            sum(v["trials"] for v in rows), 1)
+
+    trained_rows = [v for v in per_view.values() if v["trained"]]
+    untrained_rows = [v for v in per_view.values() if not v["trained"]]
+    unknown = [v for v in per_view.values() if v.get("unknown_trials")]
+    return {
+        "overall_pct": share(trained_rows),
+        "never_trained": {
+            "recall_pct": share(untrained_rows),
+            "wrong_pct": share(untrained_rows, "wrong"),
+            "views": len(untrained_rows)} if untrained_rows else None,
+        "open_set": {
+            "rejected_pct": 100.0 * sum(v["unknown_rejected"]
+                                        for v in unknown)
+            / sum(v["unknown_trials"] for v in unknown),
+            "per_view_rejected_pct": {
+                view: v["unknown_rejected_pct"]
+                for view, v in per_view.items()
+                if v.get("unknown_trials")}} if unknown else None}
+
+
+# A per-view row's counts, which pool by summing.
+_COUNTS = ("trials", "correct", "failed", "wrong", "unknown_trials",
+           "unknown_rejected", "recalls", "joined_recalls")
+
+
+def pooled_rows(runs) -> dict:
+    """View -> one per-view row (``recall_table``'s fields) of the rows of
+    ``runs`` (each view -> row, e.g. several seeds' reports): the counts
+    summed, the rates of the sums, the confusions added."""
+    pooled = {}
+    for per_view in runs:
+        for view, row in per_view.items():
+            into = pooled.setdefault(view, {
+                "trained": row["trained"], **dict.fromkeys(_COUNTS, 0),
+                "confusion": {}, "seen_through": row.get("seen_through")})
+            if into["trained"] != row["trained"]:
+                raise ValueError(f"view '{view}' is trained in one run and "
+                                 "not in another: their rows do not pool")
+            for key in _COUNTS:
+                into[key] += row[key]
+            for label, recalled in row["confusion"].items():
+                total = into["confusion"].setdefault(label, {})
+                for name, n in recalled.items():
+                    total[name] = total.get(name, 0) + n
+    for row in pooled.values():
+        row["recall_rate_pct"] = 100.0 * row["correct"] / max(
+            row["trials"], 1)
+        row["unknown_rejected_pct"] = (
+            100.0 * row["unknown_rejected"] / row["unknown_trials"]
+            if row["unknown_trials"] else None)
+    return pooled
 
 
 def _merge_confusion(total: dict, confusion: dict) -> None:
@@ -164,24 +222,7 @@ def score_recall(data: RecallData, scenario, learned, names) -> dict:
     for v, row in per_view.items():
         row["seen_through"] = seen_through.get(v, v)
 
-    def share(rows, key="correct"):
-        return 100.0 * sum(v[key] for v in rows) / max(
-            sum(v["trials"] for v in rows), 1)
-
-    trained_rows = [v for v in per_view.values() if v["trained"]]
-    untrained_rows = [v for v in per_view.values() if not v["trained"]]
-    overall = share(trained_rows)
-    never_trained = {
-        "recall_pct": share(untrained_rows),
-        "wrong_pct": share(untrained_rows, "wrong"),
-        "views": len(untrained_rows)} if untrained_rows else None
-    unknown = [v for v in per_view.values() if v.get("unknown_trials")]
-    open_set = {
-        "rejected_pct": 100.0 * sum(v["unknown_rejected"] for v in unknown)
-        / sum(v["unknown_trials"] for v in unknown),
-        "per_view_rejected_pct": {
-            view: v["unknown_rejected_pct"] for view, v in per_view.items()
-            if v.get("unknown_trials")}} if unknown else None
+    summary = recall_summary(per_view)
 
     # Fig 15: the self view's noisy copies, each cut by its own STSp (the
     # headline) and by the clean self view's segments (a diagnostic).
@@ -236,9 +277,11 @@ def score_recall(data: RecallData, scenario, learned, names) -> dict:
                               "played": names.get(c),
                               "rms_rad": aligned_rms(executed, demo)})
     return {
-        "recall": {"per_view": per_view, "overall_pct": overall,
+        "recall": {"per_view": per_view,
+                   "overall_pct": summary["overall_pct"],
                    "not_recalled": not_recalled,
-                   "never_trained": never_trained, "open_set": open_set,
+                   "never_trained": summary["never_trained"],
+                   "open_set": summary["open_set"],
                    "confusion": confusion,
                    "pathways": {"pf": {"v0": per_view["v0"]},
                                 "aip": aip_per_view}},

@@ -7,6 +7,8 @@ field types.)
 """
 
 import dataclasses
+import glob
+import pathlib
 import typing
 
 from mns_drake.scenario import Scenario, ScenarioError
@@ -58,10 +60,22 @@ class Term:
 class Tune:
     """Optuna over ``parameters``: each trial runs the scenario at every
     seed; its value is the weighted sum of the ``objective`` terms,
-    averaged over the seeds."""
+    averaged over the seeds. With ``replay``, each trial instead decides
+    the recall of saved runs again (``mns-drake replay``) and its value is
+    the objective of their recall pooled (every view's counts summed over
+    the runs)."""
     scenarios: typing.List[str] = dataclasses.field(default_factory=list)
     set: str = ""
     seeds: typing.List[int] = dataclasses.field(default_factory=lambda: [0])
+    # Saved run folders (glob patterns; 'mns-drake run' or a sweep's
+    # runs) whose recall each trial replays with its values, seconds a
+    # run; only pf's and stsa's recall fields may then be tuned, and
+    # scenarios and seeds are not read.
+    replay: typing.List[str] = dataclasses.field(default_factory=list)
+    # More saved runs, kept out of the tuning: the best trial's values and
+    # the tune file's own (its set over each run's scenario) are replayed
+    # on them once the study ends.
+    held_out: typing.List[str] = dataclasses.field(default_factory=list)
     parameters: typing.List[Parameter] = dataclasses.field(
         default_factory=list)
     objective: typing.List[Term] = dataclasses.field(
@@ -112,11 +126,50 @@ def load_sweep(path) -> Sweep:
     return sweep
 
 
+def run_folders(patterns, where: str, field: str) -> list:
+    """The run folders (holding report.json) the glob ``patterns`` name,
+    sorted, each once; a pattern naming none is refused."""
+    folders = []
+    for i, pattern in enumerate(patterns):
+        found = sorted(pathlib.Path(p) for p in glob.glob(pattern)
+                       if (pathlib.Path(p) / "report.json").is_file())
+        _require(bool(found), where, f"{field}[{i}]", pattern,
+                 "a pattern naming run folders (with report.json)")
+        folders += [f for f in found if f not in folders]
+    return folders
+
+
+def replay_runs(tune, where: str) -> tuple[list, list]:
+    """The run folders a replay tune's ``replay`` and ``held_out`` name
+    (``run_folders``), absolute; a held-out run that is also tuned on is
+    refused. Checked when the tune starts, not when its file loads: the
+    runs are another command's output."""
+    tuned = [f.resolve() for f in run_folders(tune.replay, where,
+                                              "replay")]
+    held = [f.resolve() for f in run_folders(tune.held_out, where,
+                                             "held_out")]
+    both = [str(f) for f in held if f in tuned]
+    _require(not both, where, "held_out", both[:1],
+             "runs that are not also in replay")
+    return tuned, held
+
+
 def load_tune(path) -> Tune:
     where = f"tune file '{path}'"
     tune = load_typed(Tune, read_text_file(str(path), kind="tune"), where,
                       kind="tune")
     _check_seeds(tune.seeds, where)
+    if tune.replay:
+        _require(not tune.scenarios, where, "scenarios", tune.scenarios,
+                 "none with replay (the runs' own scenarios are replayed)")
+        for i, p in enumerate(tune.parameters):
+            _require(p.field.split(".")[0] in ("pf", "stsa"), where,
+                     f"parameters[{i}].field", p.field,
+                     "a pf or stsa field with replay (a replay decides "
+                     "the recall again from the logged frames)")
+    else:
+        _require(not tune.held_out, where, "held_out", tune.held_out,
+                 "only with replay")
     _require(len(tune.parameters) > 0, where, "parameters", [],
              "at least one")
     for i, p in enumerate(tune.parameters):

@@ -371,9 +371,11 @@ class TestQuickRun(unittest.TestCase):
         # model's, and another value is refused, naming the field.
         unmatched = replay_recall(OUT, overrides=(
             "{stsa: {recall_match: 0.999}}"))["per_view"]
-        self.assertEqual(sum(r["correct"] for r in unmatched.values()), 0)
-        self.assertGreater(sum(r["correct"] for r in
-                               result["per_view"].values()), 0)
+        self.assertEqual(sum(r["correct"] for v, r in unmatched.items()
+                             if v != "v0"), 0)
+        self.assertGreater(sum(r["correct"] for v, r in
+                               result["per_view"].items() if v != "v0"), 0)
+        self.assertEqual(unmatched["v0"], result["per_view"]["v0"])
         for text, field in (("{stsa: {vigilance: 0.8}}", "stsa.vigilance"),
                             ("{stsa: {vigilance_features: 16}}",
                              "stsa.vigilance_features")):

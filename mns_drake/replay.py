@@ -156,7 +156,8 @@ def replay_recall(run_dir, scenarios=(), *, overrides: str | None = None,
     AIP's of every other perspective, of the run in ``run_dir`` decided
     again on its logged streams, under the run's scenario with
     ``scenarios``, ``overrides`` and ``extra`` ((what it is, YAML text),
-    ...) laid over it (PF's and STSa's fields only). Returns {"per_view": view -> the report's per-view recall row
+    ...) laid over it (PF's and STSa's fields only). Returns
+    {"per_view": view -> the report's per-view recall row
     (``scoring.recall``; v0 is PF's), "noise": each noisy copy's recall
     rate cut by its own STSp and by the clean view's segments (the
     report's ``noise`` rows without the segmentation, which a replay does

@@ -38,11 +38,11 @@ from mns_drake.saved_model import check_fits, load_learned
 from mns_drake.learning.tgar_am import FAILED
 from mns_drake.persistence import ModelFileError, model_digest
 from mns_drake.scenario import ScenarioError, load_scenario
-from mns_drake.scoring.recall import recall_table
+from mns_drake.scoring.recall import noise_rows, recall_table
 from mns_drake.scoring.truth import truth_of
 from mns_drake.seen_through import (
-    clean_cut, feature_views, pf_feature_stream, pf_segment_stream,
-    pf_streams, stsa_streams)
+    feature_views, pf_feature_stream, pf_segment_stream, pf_streams,
+    stsa_streams)
 from mns_drake.signals import load_signals
 from mns_drake.simulation import phase_schedule
 
@@ -210,13 +210,8 @@ def replay_recall(run_dir, scenarios=(), *, overrides: str | None = None,
     per_view["v0"] = pf_row("v0")
     per_view["v0"]["seen_through"] = "v0"
     records["v0"] = _records(pf_recalls["v0"], lambda r: r.response, names)
-    noise = [{"salt_pepper": density, "denoise": bool(median),
-              "stream": name,
-              "recall_rate_pct": pf_row(name)["recall_rate_pct"],
-              "clean_segments_recall_pct":
-                  pf_row(clean_cut(name))["recall_rate_pct"]}
-             for name, (density, median) in scenario.noise_streams().items()]
-    noise.sort(key=lambda row: (row["denoise"], row["salt_pepper"]))
+    noise = noise_rows(
+        scenario, lambda stream: pf_row(stream)["recall_rate_pct"])
 
     if scenario.stsa.enabled:
         seen_through = feature_views(scenario)

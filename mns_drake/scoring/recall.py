@@ -117,6 +117,19 @@ def pooled_rows(runs) -> dict:
     return pooled
 
 
+def noise_rows(scenario, rate) -> list:
+    """Fig 15's rows of the self view's noisy copies (the clean view's
+    row aside), raw before denoised, each by density: ``rate(stream)`` is
+    a PF stream's recall rate, the copy's cut by its own STSp and by the
+    clean self view's segments (``clean_cut``)."""
+    rows = [{"salt_pepper": density, "denoise": bool(median),
+             "stream": name, "recall_rate_pct": rate(name),
+             "clean_segments_recall_pct": rate(clean_cut(name))}
+            for name, (density, median) in scenario.noise_streams().items()]
+    return sorted(rows, key=lambda row: (row["denoise"],
+                                         row["salt_pepper"]))
+
+
 def _merge_confusion(total: dict, confusion: dict) -> None:
     for label, row in confusion.items():
         total.setdefault(label, Counter()).update(row)
@@ -241,13 +254,9 @@ def score_recall(data: RecallData, scenario, learned, names) -> dict:
     noise = [{"salt_pepper": 0.0, "denoise": False, "stream": "v0",
               "recall_rate_pct": per_view["v0"]["recall_rate_pct"],
               "clean_segments_recall_pct": per_view["v0"]["recall_rate_pct"],
-              "segmentation": segmentation("v0")}]
-    for name, (density, median) in scenario.noise_streams().items():
-        noise.append({"salt_pepper": density, "denoise": bool(median),
-                      "stream": name, "recall_rate_pct": rate(name),
-                      "clean_segments_recall_pct": rate(clean_cut(name)),
-                      "segmentation": segmentation(name)})
-    noise.sort(key=lambda row: (row["denoise"], row["salt_pepper"]))
+              "segmentation": segmentation("v0")}] + [
+        dict(row, segmentation=segmentation(row["stream"]))
+        for row in noise_rows(scenario, rate)]
 
     # Early recognition on the self view (PF).
     labels = data.pf_labels_v0

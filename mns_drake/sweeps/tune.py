@@ -201,26 +201,15 @@ def _ran(client, tune, out_dir, asked, plugins) -> list:
     return out
 
 
-def run_tune(tune, out_dir, *, trials: int | None = None,
-             workers: int | None = None, scheduler: str | None = None,
-             progress: bool = False, plugins=(),
-             where: str = "tune file") -> dict:
-    """Runs (or resumes) the study of ``tune`` up to ``trials`` complete
-    trials; returns ``tune.json``'s body. ``where`` names the tune file in
-    a replay tune's errors (its runs refusing its values)."""
+def _study(study, tune, out_dir, left, replay, held_out, *, workers,
+           scheduler, progress, plugins, where) -> dict:
+    """Asks and tells ``left`` trials on a Dask cluster (a replay tune's
+    baseline before them and held-out totals after); returns those
+    totals for ``tune.json``."""
     import optuna
     import tqdm
 
-    # Absolute: workers (of a remote cluster too) write there.
-    out_dir = check_out_dir(out_dir).resolve()
-    remove_partial(out_dir)
-    t0 = time.perf_counter()
-    wanted = trials or tune.trials
-    study = open_study(tune, out_dir)
     distributions = _distributions(tune)
-    replay, held_out = replay_runs(tune, where) if tune.replay \
-        else ([], [])
-    left = wanted - len(_complete(study))
     extra = {}
     with dask_client(workers=workers, scheduler=scheduler) as client:
         if replay:
@@ -284,6 +273,32 @@ def run_tune(tune, out_dir, *, trials: int | None = None,
             extra["held_out"] = {"runs": [str(r) for r in held_out],
                                  "baseline": _totals(tune, base),
                                  "best": _totals(tune, tuned)}
+    return extra
+
+
+def run_tune(tune, out_dir, *, trials: int | None = None,
+             workers: int | None = None, scheduler: str | None = None,
+             progress: bool = False, plugins=(),
+             where: str = "tune file") -> dict:
+    """Runs (or resumes) the study of ``tune`` up to ``trials`` complete
+    trials; returns ``tune.json``'s body. ``where`` names the tune file in
+    a replay tune's errors (its runs refusing its values)."""
+    # Absolute: workers (of a remote cluster too) write there.
+    out_dir = check_out_dir(out_dir).resolve()
+    remove_partial(out_dir)
+    t0 = time.perf_counter()
+    wanted = trials or tune.trials
+    study = open_study(tune, out_dir)
+    replay, held_out = replay_runs(tune, where) if tune.replay \
+        else ([], [])
+    left = wanted - len(_complete(study))
+    extra = {}
+    if left > 0 or replay:
+        # A replay tune's baseline and held-out totals are replayed on
+        # every sitting; a run tune with nothing left needs no cluster.
+        extra = _study(study, tune, out_dir, left, replay, held_out,
+                       workers=workers, scheduler=scheduler,
+                       progress=progress, plugins=plugins, where=where)
     body = _summary(study, tune, out_dir)
     body.update(extra)
     if replay:

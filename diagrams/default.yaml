@@ -46,7 +46,8 @@ viewpoint_variety:      # moving cameras while babbling (0 = none)
   max_dictionary: 500   # STSp's, for a view with a moving camera
   block_frames: 300     # ... whose view-tolerant features learn in these blocks
   n_components: 0       # ... and how many (0 = stsp.n_components)
-  tolerant_input: body_parts  # ... read from: body_parts (label image) | image
+  tolerant_input: body_parts  # ... read from: body_parts | image
+  body_parts_from: detector   # ... found by: detector (learned, depth) | label_image
   body_parts_gamma: 1.0 # ... their Inc-KSFA kernel's gamma on body parts
 babbling:
   actions: [RAR180, RBAF, RAL180, LBAF, LAR180, RLAF90, LAL180, LLAF90,
@@ -134,6 +135,10 @@ recall:
   salt_pepper: [0.0, 0.1, 0.2, 0.3, 0.4]
   denoise_median: 3
   denoise_change_half_width: 4
+  partner:              # how the partner looks (default: as the twin)
+    colours: {}         # link or glob -> rgba: {"*_upper_arm": [0.15, 0.15, 0.18, 1]}
+    scale: 1.0          # uniform, about its torso
+    urdf: ""            # "" = robot.urdf
 ground_truth:
   speed_threshold_rad_s: 0.1
   min_frames: 3

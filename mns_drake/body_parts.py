@@ -42,16 +42,34 @@ def part_centroids(labels: np.ndarray, part_labels) -> np.ndarray | None:
     label-image values are ``part_labels`` (in PARTS order), hidden parts
     at their parent's; None when the torso or the head is not in view."""
     labels = np.ascontiguousarray(labels, np.int16)   # Drake's labels
-    cols = labels.shape[1]
     # One pass over the image, then over the parts' pixels alone (a pass
     # per part cost 1.5 ms a frame at 320 x 240, for each camera of each
     # view-tolerant channel).
     part = _lookup(tuple(int(v) for v in part_labels))[
         labels.reshape(-1).view(np.uint16)]
+    return _centroids(part, labels.shape[1])
+
+
+def detected_centroids(part_map: np.ndarray, min_pixels: int = 1
+                       ) -> np.ndarray | None:
+    """``part_centroids`` of a detector's part map (each pixel the index
+    of its part in PARTS; any other value is no part): a part of under
+    ``min_pixels`` pixels counts as hidden (a detector's stray
+    pixels are not a part in view)."""
+    part = np.asarray(part_map).reshape(-1).astype(np.intp)
+    part = np.where((part >= 0) & (part < len(PARTS)), part, len(PARTS))
+    return _centroids(part, np.shape(part_map)[1], min_pixels)
+
+
+def _centroids(part: np.ndarray, cols: int, min_pixels: int = 1
+               ) -> np.ndarray | None:
+    """Centroids of the flat part-index image ``part`` (len(PARTS): none)
+    of ``cols`` columns (see ``part_centroids``)."""
     k = len(PARTS)
     pixels = np.flatnonzero(part < k)
     part = part[pixels]
     counts = np.bincount(part, minlength=k)
+    counts[counts < min_pixels] = 0
     sums = np.stack([np.bincount(part, weights=pixels % cols, minlength=k),
                      np.bincount(part, weights=pixels // cols, minlength=k)],
                     axis=1)
@@ -74,11 +92,17 @@ def _lookup(part_labels: tuple) -> np.ndarray:
 
 
 def body_part_vector(labels: np.ndarray, part_labels) -> np.ndarray | None:
-    """The body-centred part vector (SIZE values) of a label image: each
-    part's centroid less the torso's, in units of the torso-head distance,
-    turned so that the head points up (image -y); None when the torso or
-    the head is not in view."""
-    c = part_centroids(labels, part_labels)
+    """The body-centred part vector (SIZE values) of a label image (see
+    ``centred_vector``); None when the torso or the head is not in
+    view."""
+    return centred_vector(part_centroids(labels, part_labels))
+
+
+def centred_vector(c: np.ndarray | None) -> np.ndarray | None:
+    """The body-centred part vector (SIZE values) of the parts' centroids
+    ``c``: each part's centroid less the torso's, in units of the
+    torso-head distance, turned so that the head points up (image -y);
+    None when there are none or the head sits on the torso."""
     if c is None:
         return None
     c = c - c[0]

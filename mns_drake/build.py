@@ -24,11 +24,12 @@ from mns_drake.areas.contracts import make_area
 from mns_drake.areas.f5 import F5, JointLayout
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
-from mns_drake.areas.stsp import STSp, make_varied_channel
+from mns_drake.areas.stsp import STSp
 from mns_drake.areas.visual_memory import recall_memory
 from mns_drake.body_parts import PARTS
 from mns_drake.phase_types import (
-    Learned, LoggedSignal, MnsDiagram, Replay, Shard, varied_views)
+    Learned, LoggedSignal, MnsDiagram, Replay, Shard, varied_channel,
+    varied_views)
 from mns_drake.playback import Playback
 from mns_drake.robot.actions import Schedule
 from mns_drake.robot.darwin_op import (
@@ -231,7 +232,7 @@ def _add_senses(builder, scenario, schedule, phase, learned, shard,
         moving=varied_views(scenario, phase),
         variety=scenario.viewpoint_variety,
         seed=stream(scenario.random_seed, "moving_viewpoints",
-                    PHASES.index(phase)))
+                    PHASES.index(phase)), partner=scenario.recall.partner)
 
     # Add the motor commands.
     babbling = builder.AddNamedSystem("motor_babbling",
@@ -251,37 +252,53 @@ def _add_senses(builder, scenario, schedule, phase, learned, shard,
     # features that read body parts.
     part_labels = [int(scene.plant.GetBodyByName(
         part, scene.instances[demonstrator]).index()) for part in PARTS]
+    body_labels = [int(b) for b in scene.plant.GetBodyIndices(
+        scene.instances[demonstrator])]
 
     def add_stsp(name, image_port, channel_of, config=scenario.stsp, *,
-                 label_port=None, **segmentation):
+                 label_port=None, depth_port=None, **segmentation):
         channel = None if learned is None else \
             learned.stsp[channel_of].frozen_copy(**segmentation)
         moving = scene.moving_cameras.get(name) if phase == "babbling" \
             else None
         if moving is not None:
-            channel = make_varied_channel(config, scenario.viewpoint_variety)
+            channel = varied_channel(scenario, name)
         on_parts = channel is not None and channel.tolerant_model is not \
             None and channel.tolerant_input == "body_parts"
-        label_port = label_port or scene.label_images.get(name)
-        if on_parts and label_port is None:
+        # A channel with a part detector learns it while babbling and
+        # reads body parts through it, from depth alone, later.
+        detector = on_parts and channel.part_detector is not None
+        detects = detector and not channel.learning
+        ports = {}
+        if on_parts and not detects:
+            ports["label_image"] = label_port or scene.label_images.get(name)
+        if detects:
+            ports["depth_image"] = depth_port or scene.depth_images.get(name)
+        if moving is not None and on_parts:
+            ports["learning_label_image"] = scene.moving_label_images[name]
+            if detector:
+                ports["learning_depth_image"] = \
+                    scene.moving_depth_images[name]
+        if None in ports.values():
             raise ValueError(
                 f"perspective {name}: STSp {channel_of}'s view-tolerant "
-                "features read body parts, and this view has no label "
-                "image (only a camera of its own has one)")
+                "features read body parts, and this view has no camera "
+                "of its own (an image rotation)")
         area = builder.AddNamedSystem(f"stsp_{name}", area_block(
             "stsp", STSp, config=config, width=width, height=height,
             period=period, view=name, channel=channel,
             learning_image=moving is not None,
-            body_part_labels=part_labels if on_parts else None))
+            body_part_labels=part_labels if on_parts and not detects
+            else None,
+            body_labels=body_labels if moving is not None and detector
+            else None,
+            detect_parts=detects))
         builder.Connect(image_port, area.GetInputPort("rgba_image"))
         if moving is not None:
             # Viewpoint variety: the features learn from the moving camera.
             builder.Connect(moving, area.GetInputPort("learning_image"))
-        if on_parts:
-            builder.Connect(label_port, area.GetInputPort("label_image"))
-            if moving is not None:
-                builder.Connect(scene.moving_label_images[name],
-                                area.GetInputPort("learning_label_image"))
+        for port_name, port in ports.items():
+            builder.Connect(port, area.GetInputPort(port_name))
         return area
 
     # The foreground share first: it has every camera render ahead of the
@@ -316,7 +333,8 @@ def _add_senses(builder, scenario, schedule, phase, learned, shard,
         for view, port in scene.moving_cameras.items():
             stsp[f"{view}_moving"] = add_stsp(
                 f"{view}_moving", port, view,
-                label_port=scene.moving_label_images[view])
+                label_port=scene.moving_label_images[view],
+                depth_port=scene.moving_depth_images[view])
     if phase == "recall":
         for k, (name, (density, median)) in enumerate(
                 scenario.noise_streams().items()):

@@ -38,6 +38,7 @@ from mns_drake.robot.actions import joint_segments
 from mns_drake.robot.darwin_op import ARM_JOINTS, ARM_INDICES
 from mns_drake.saved_model import load_learned, recall_scenario, save_learned
 from mns_drake.scenario import Scenario, load_scenario
+from mns_drake.scoring.body_parts import detector_accuracy
 from mns_drake.scoring.motor import f5_segments, score_f5, vigilance_point
 from mns_drake.scoring.recall import recall_data, score_recall
 from mns_drake.scoring.segmentation import score_segmentation
@@ -202,6 +203,8 @@ def run_recall(*, scenario: Scenario, learned: Learned, class_names: dict,
         logged = {name: mns.log(context, name) for name in mns.loggers}
         recording = meshcat.StaticHtml() if meshcat is not None else None
     result = score_recall(data, scenario, learned, class_names)
+    result["body_part_detector"] = detector_accuracy(scenario, learned,
+                                                     data.q_partner)
     if signals is not None:
         signals["recall"] = (logged, [(g.start, g.end) for g in data.truth])
     result["recall_wall_s"] = time.perf_counter() - t0

@@ -27,6 +27,7 @@ import zipfile
 
 import numpy as np
 
+from mns_drake.learning.body_part_detector import BodyPartDetector
 from mns_drake.learning.feature_stream import SlowFeatureSegmenter
 from mns_drake.learning.inc_ksfa import (
     IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA)
@@ -42,7 +43,7 @@ MODEL_SCHEMA = 1
 _CLASSES = {cls.__name__: cls for cls in (
     IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA,
     EpisodicSegmenter, SlowFeatureSegmenter, TGARM, TGARHMM, MotorClasses,
-    TGARAM, FixedHMM, GaussianNodes)}
+    TGARAM, FixedHMM, GaussianNodes, BodyPartDetector)}
 
 
 class _UnknownClass(Exception):
@@ -102,7 +103,8 @@ ADDED_FIELDS = {
         "tolerant_features_": None, "framing_reference_": None,
         "framing_seen_": None, "framing_warp_": None,
         "change_half_width": 0, "recent_features_": [],
-        "segmentation_components": 0, "tolerant_input": "image"},
+        "segmentation_components": 0, "tolerant_input": "image",
+        "part_detector": None},
     # No noise floor: the paper's rule.
     "EpisodicSegmenter": {"noise_floor_factor": 0.0,
                           "noise_floor_frames": 90, "_recent": [],

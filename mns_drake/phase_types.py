@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 from pydrake.geometry import MeshcatVisualizer
 from pydrake.systems.framework import Diagram
 from pydrake.systems.primitives import VectorLogSink
@@ -25,6 +26,7 @@ from mns_drake.learning.tgar_am import TGARAM
 from mns_drake.robot.actions import Schedule
 from mns_drake.robot.scene import Scene
 from mns_drake.scenario import Scenario
+from mns_drake.seeds import stream
 
 
 @dataclasses.dataclass
@@ -50,6 +52,18 @@ def varied_views(scenario: Scenario, phase: str = "babbling") -> list:
             if p.trained and p.kind == "camera"]
 
 
+def varied_channel(scenario: Scenario, view: str):
+    """A new STSp channel of ``view``, which has a moving camera while
+    babbling (``make_varied_channel``; its part detector, if any, seeded
+    from the scenario's seed and the view's place among the
+    perspectives)."""
+    k = [p.name for p in scenario.perspectives].index(view)
+    seed = np.random.SeedSequence(stream(
+        scenario.random_seed, "body_part_detector", k)).generate_state(1)
+    return make_varied_channel(scenario.stsp, scenario.viewpoint_variety,
+                               seed=int(seed[0]))
+
+
 def untrained(scenario: Scenario) -> Learned:
     """What a later phase's diagram can be built from before anything is
     learned (a diagram's structure does not depend on what is learned):
@@ -57,8 +71,8 @@ def untrained(scenario: Scenario) -> Learned:
     where babbling gives it a moving camera) and an empty F5."""
     varied = varied_views(scenario)
     return Learned(stsp={
-        v: make_varied_channel(scenario.stsp, scenario.viewpoint_variety)
-        if v in varied else make_channel(scenario.stsp)
+        v: varied_channel(scenario, v) if v in varied
+        else make_channel(scenario.stsp)
         for v in scenario.view_names(trained_only=True)},
         f5=make_repertoire(scenario.f5))
 

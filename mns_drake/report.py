@@ -9,6 +9,7 @@ import pathlib
 
 from pydrake.common.yaml import yaml_dump_typed
 
+from mns_drake.body_parts import PARTS
 from mns_drake.persistence import write_atomically
 from mns_drake.scenario import Scenario
 from mns_drake.visibility import HIDDEN_SHARE
@@ -159,7 +160,34 @@ def report_markdown(report: dict) -> str:
                   "played; joint RMS after DTW mean "
                   f"{imitation['joint_rmse_rad']:.4f} rad, max "
                   f"{imitation['max_rmse_rad']:.4f} rad."]
+    lines += _detector_lines(report.get("body_part_detector"))
     return "\n".join(lines) + "\n"
+
+
+def _detector_lines(detector: dict | None) -> list:
+    """The part detectors' accuracy on the partner and the routing they
+    would give (``scoring/body_parts.py``) as a table."""
+    if not detector:
+        return []
+    lines = ["", "## Body parts from depth (the part detectors)", "",
+             "Per view: the partner posed at its logged joint angles, the "
+             "detector of the channel it is seen through against the label "
+             "image (offline, outside the model's path): frames with torso "
+             "and head found, median centroid error per part (pixels); the "
+             "channel the detectors' vote shares would route it to (a "
+             "diagnostic).", "",
+             "| view | seen through | routed by detectors | frames | "
+             "found % | " + " | ".join(PARTS) + " | mean |",
+             "|---|---|---|---|---|" + "---|" * (len(PARTS) + 1)]
+    for view, v in detector["per_view"].items():
+        errors = v["centroid_error_px"]
+        lines.append(f"| {view} | {v['seen_through']} | "
+                     f"{v['routed_by_detectors']} | {v['frames']} | "
+                     f"{v['found_pct']:.0f} | "
+                     + " | ".join(f"{errors[p]:.1f}" if p in errors else "-"
+                                  for p in PARTS)
+                     + f" | {v['mean_centroid_error_px']:.1f} |")
+    return lines
 
 
 def write_report(out_dir, scenario: Scenario, body: dict) -> dict:

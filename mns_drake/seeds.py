@@ -12,6 +12,7 @@ STREAMS = {
     "recall_schedule": 2,
     "salt_pepper": 3,           # per noisy stream: the impulses' pixels
     "moving_viewpoints": 4,     # per phase: the moving cameras' poses
+    "body_part_detector": 5,    # per view: a channel's part detector
 }
 
 

@@ -145,6 +145,45 @@ class TestViewTolerantFeatures(unittest.TestCase):
                              ("stsp_v1", "last_segment"))
 
 
+class TestBodyPartsFromDepth(unittest.TestCase):
+    def wires(self, scenario, phase):
+        mns = BuildMnsDiagram(scenario=scenario, phase=phase,
+                              learned=untrained(scenario),
+                              schedule=phase_schedule(scenario, phase))
+        return {(sink.get_name(), sink.get_input_port(i).get_name()):
+                (source.get_name(), source.get_output_port(j).get_name())
+                for (sink, i), (source, j) in
+                mns.diagram.connection_map().items()}
+
+    def test_no_label_image_is_read_after_babbling(self):
+        scenario = load_scenario()
+        for phase in ("association", "recall"):
+            wires = self.wires(scenario, phase)
+            self.assertFalse([w for w in wires.values()
+                              if w[1] == "label_image"], phase)
+        # Every view-tolerant channel reads its camera's depth instead.
+        recall = self.wires(scenario, "recall")
+        for p in scenario.perspectives:
+            self.assertEqual(recall[f"stsp_{p.name}", "depth_image"],
+                             (f"camera_{p.name}", "depth_image_32f"))
+
+    def test_babbling_learns_the_detector_from_the_moving_camera(self):
+        wires = self.wires(load_scenario(), "babbling")
+        self.assertEqual(wires["stsp_v1", "learning_depth_image"],
+                         ("camera_v1_moving", "depth_image_32f"))
+        self.assertEqual(wires["stsp_v1", "learning_label_image"],
+                         ("camera_v1_moving", "label_image"))
+
+    def test_the_oracle_reads_label_images(self):
+        scenario = load_scenario(
+            [pathlib.Path(__file__).parents[1] / "diagrams" /
+             "ablation_label_parts.yaml"])
+        recall = self.wires(scenario, "recall")
+        self.assertEqual(recall["stsp_v7", "label_image"],
+                         ("camera_v7", "label_image"))
+        self.assertNotIn(("stsp_v7", "depth_image"), recall)
+
+
 class TestNoisyStreams(unittest.TestCase):
     def test_each_noisy_stream_is_cut_by_its_own_stsp(self):
         scenario = load_scenario([str(TINY)], overrides=(

@@ -279,6 +279,26 @@ class TestQuickRun(unittest.TestCase):
         self.assertIn("no signal 'f5.nothing'", result.stderr)
         self.assertEqual(result.stderr.strip().count("\n"), 0)
 
+    def test_body_parts_from_depth(self):
+        """The quick model's part detectors find the partner's parts
+        within a few pixels of the label image on the trained cameras and
+        would route each to itself (tests/test_build.py: the recall
+        diagram reads no label image)."""
+        report = json.loads((OUT / "report.json").read_text())
+        rows = report["body_part_detector"]["per_view"]
+        self.assertEqual(set(rows), {"v1", "v2", "v3"})
+        for view in ("v1", "v2"):
+            self.assertEqual(rows[view]["found_pct"], 100.0, view)
+            self.assertLess(rows[view]["mean_centroid_error_px"], 3.0, view)
+            self.assertEqual(rows[view]["routed_by_detectors"], view)
+        # v3 lies 45 degrees from both: outside either detector's sector.
+        self.assertGreater(rows["v3"]["mean_centroid_error_px"],
+                           rows["v1"]["mean_centroid_error_px"])
+        self.assertIn("## Body parts from depth",
+                      (OUT / "report.md").read_text())
+        self.assertIn(">depth_image<",
+                      (OUT / "diagram_recall.dot").read_text())
+
     def test_recall_command_reproduces_the_run(self):
         """``mns-drake recall`` on the saved model, in one process, gives
         the run's recall, which was sharded over two workers: every field
@@ -296,7 +316,8 @@ class TestQuickRun(unittest.TestCase):
         self.assertEqual(run["timing"]["recall_shards"], 2)
         self.assertEqual(again["timing"]["recall_shards"], 1)
         for key in ("recall", "noise", "early_recognition_fraction",
-                    "early_recognition", "imitation", "true_primitives"):
+                    "early_recognition", "imitation", "true_primitives",
+                    "body_part_detector"):
             self.assertEqual(again[key], run[key], key)
         with np.load(OUT / "signals.npz") as a, \
                 np.load(RECALL_OUT / "signals.npz") as b:

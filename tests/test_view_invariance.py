@@ -1,4 +1,5 @@
-"""Views never trained (tests/scenarios/view_invariance.yaml), end to end:
+"""Views never trained (tests/scenarios/view_invariance.yaml, body parts
+from the label image), end to end:
 with both levers (the defaults: body-centred framing, viewpoint variety
 while babbling), with framing alone (tests/scenarios/no_variety.yaml), and
 with neither (diagrams/ablation_view_specific.yaml); STSa's recall tests

@@ -47,7 +47,8 @@ class AreaContract:
 
 
 def _stsp(config, width, height, period, view="v0", channel=None,
-          learning_image=False, body_part_labels=None):
+          learning_image=False, body_part_labels=None, body_labels=None,
+          detect_parts=False):
     inputs = [Port("rgba_image", None, "the view's camera image")]
     if learning_image:
         inputs.append(Port("learning_image", None,
@@ -61,6 +62,14 @@ def _stsp(config, width, height, period, view="v0", channel=None,
             inputs.append(Port("learning_label_image", None,
                                "the moving camera's label image, whose "
                                "body parts view-tolerant features learn"))
+    if body_labels is not None:
+        inputs.append(Port("learning_depth_image", None,
+                           "the moving camera's depth image, what the "
+                           "channel's part detector learns from"))
+    if detect_parts:
+        inputs.append(Port("depth_image", None,
+                           "the view's depth image, where the channel's "
+                           "part detector finds body parts"))
     n = config.n_components
     outputs = [
         Port("slow_features", n, "slow features of the frame"),

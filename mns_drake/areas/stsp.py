@@ -12,7 +12,10 @@ Ports
 input ``rgba_image`` (and ``learning_image``, a moving camera's, for a
 channel with view-tolerant features; with view-tolerant features on body
 parts, ``label_image`` and, while they learn, ``learning_label_image``:
-``mns_drake.body_parts``); outputs ``slow_features``
+``mns_drake.body_parts``; a channel that learns its own part detector
+also reads ``learning_depth_image`` while it learns, and only
+``depth_image`` in later phases: ``learning/body_part_detector.py``);
+outputs ``slow_features``
 (n_components; with view-tolerant features also
 ``tolerant_slow_features``, of the tolerant model's n_components),
 ``significance_ratio`` (zeta of Eq 13), ``smoothed_significance_ratio``
@@ -37,10 +40,13 @@ import cv2
 import numpy as np
 from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem
-from pydrake.systems.sensors import ImageLabel16I, ImageRgba8U
+from pydrake.systems.sensors import ImageDepth32F, ImageLabel16I, ImageRgba8U
 
 from mns_drake.areas.events import Segment, pack
-from mns_drake.body_parts import SIZE as BODY_PART_VALUES, body_part_vector
+from mns_drake.body_parts import (
+    PARTS, SIZE as BODY_PART_VALUES, body_part_vector, centred_vector,
+    detected_centroids)
+from mns_drake.learning.body_part_detector import OUTSIDE, BodyPartDetector
 from mns_drake.framing import apply_warp, frame_warp, measure_framing
 from mns_drake.learning.feature_stream import SlowFeatureSegmenter
 from mns_drake.learning.inc_ksfa import (
@@ -129,17 +135,35 @@ def make_channel(config, tolerant_dictionary: int | None = None,
         segmentation_components=config.segmentation_components)
 
 
-def make_varied_channel(config, variety) -> SlowFeatureSegmenter:
+def make_varied_channel(config, variety, seed=0) -> SlowFeatureSegmenter:
     """A new channel of a view with a moving camera while babbling: its
     view-tolerant features as the scenario's ``viewpoint_variety`` record
-    sets them."""
-    return make_channel(
+    sets them, and on body parts read by a detector of its own
+    (``body_parts_from: detector``) a new ``BodyPartDetector`` seeded by
+    ``seed`` (a ``seeds.stream``)."""
+    on_parts = variety.tolerant_input == "body_parts"
+    channel = make_channel(
         config, tolerant_dictionary=variety.max_dictionary,
         tolerant_block_frames=variety.block_frames,
         tolerant_components=variety.components(config),
-        tolerant_gamma=variety.body_parts_gamma
-        if variety.tolerant_input == "body_parts" else None,
+        tolerant_gamma=variety.body_parts_gamma if on_parts else None,
         tolerant_input=variety.tolerant_input)
+    if on_parts and variety.body_parts_from == "detector":
+        channel.part_detector = BodyPartDetector(
+            n_parts=len(PARTS), random_state=seed)
+    return channel
+
+
+def part_targets(body_part_labels, body_labels) -> np.ndarray:
+    """Label value (16 bits) -> the part detector's training target: the
+    index in PARTS of each value of ``body_part_labels``, len(PARTS) for
+    the demonstrator's other bodies (``body_labels``), OUTSIDE for the
+    rest (another robot, the background)."""
+    table = np.full(1 << 16, OUTSIDE, np.int8)
+    table[np.asarray(body_labels, np.int64) & 0xFFFF] = len(PARTS)
+    table[np.asarray(body_part_labels, np.int64) & 0xFFFF] = np.arange(
+        len(PARTS))
+    return table
 
 
 def stsp_input(rgba: np.ndarray, config, size, channel=None) -> tuple:
@@ -288,7 +312,9 @@ class STSp(LeafSystem):
     def __init__(self, config, *, width: int, height: int, period: float,
                  view: str = "v0", channel: SlowFeatureSegmenter | None = None,
                  learning_image: bool = False,
-                 body_part_labels: list[int] | None = None):
+                 body_part_labels: list[int] | None = None,
+                 body_labels: list[int] | None = None,
+                 detect_parts: bool = False):
         """``channel``: a learned channel to start from (a later phase's:
         see ``SlowFeatureSegmenter.frozen_copy``); default a new one.
         ``learning_image``: declare a second image input, what the
@@ -298,7 +324,13 @@ class STSp(LeafSystem):
         values of the demonstrator's ``body_parts.PARTS``; given, the
         view-tolerant features read (and learn) the body parts of the
         inputs ``label_image`` (and ``learning_label_image``) instead of
-        the frames."""
+        the frames. ``body_labels``: the label-image values of all the
+        demonstrator's bodies; given (with ``learning_image``), the
+        channel's part detector learns from the input
+        ``learning_depth_image`` and the learning label image.
+        ``detect_parts``: the view-tolerant features read the body parts
+        the channel's detector finds in the input ``depth_image`` (no
+        label image)."""
         super().__init__()
         self._config = copy.deepcopy(config)
         self.view = view
@@ -316,10 +348,24 @@ class STSp(LeafSystem):
                 name, Value(ImageLabel16I(width, height)))
                 for name in ["label_image"] + (
                     ["learning_label_image"] if learning_image else [])]
+        self._depth_image = self.DeclareAbstractInputPort(
+            "depth_image", Value(ImageDepth32F(width, height))) \
+            if detect_parts else None
+        self._learning_depth = None
+        if body_labels is not None:
+            if not learning_image or body_part_labels is None:
+                raise ValueError("body_labels need a learning_image and "
+                                 "body_part_labels")
+            self._targets = part_targets(body_part_labels, body_labels)
+            self._learning_depth = self.DeclareAbstractInputPort(
+                "learning_depth_image", Value(ImageDepth32F(width, height)))
         channel = channel if channel is not None else make_channel(
             self._config)
-        if (learning_image or body_part_labels is not None) \
-                and channel.tolerant_model is None:
+        if detect_parts and channel.part_detector is None:
+            raise ValueError("detect_parts needs a channel with a part "
+                             "detector (make_varied_channel)")
+        if (learning_image or body_part_labels is not None
+                or detect_parts) and channel.tolerant_model is None:
             raise ValueError("a learning_image or body_part_labels need a "
                              "channel with a tolerant model "
                              "(make_channel's tolerant_dictionary)")
@@ -359,13 +405,26 @@ class STSp(LeafSystem):
     def _step_on_body_parts(self, context, channel, x) -> None:
         # A view that does not show the torso and head leaves the
         # view-tolerant features as they were (and unlearned).
-        parts = [body_part_vector(port.Eval(context).data, self._part_labels)
-                 for port in self._label_images]
-        seen = parts[0] is not None
-        learn_from = parts[1] if len(parts) > 1 and channel.learning \
-            else None
+        if self._depth_image is not None:
+            depth = self._depth_image.Eval(context).data[..., 0]
+            seen_parts = centred_vector(detected_centroids(
+                channel.detect_parts(depth),
+                channel.part_detector.min_part_pixels))
+        else:
+            seen_parts = body_part_vector(
+                self._label_images[0].Eval(context).data, self._part_labels)
+        learn_from = None
+        if len(self._label_images) > 1 and channel.learning:
+            labels = self._label_images[1].Eval(context).data[..., 0]
+            learn_from = body_part_vector(labels, self._part_labels)
+            if self._learning_depth is not None and channel.parts_due():
+                channel.learn_parts(
+                    self._learning_depth.Eval(context).data[..., 0],
+                    self._targets[np.ascontiguousarray(labels, np.int16)
+                                  .view(np.uint16)])
+        seen = seen_parts is not None
         channel.step(x, learn_from=learn_from,
-                     tolerant_x=parts[0] if seen else np.zeros(
+                     tolerant_x=seen_parts if seen else np.zeros(
                          BODY_PART_VALUES), tolerant_seen=seen)
 
     def _channel(self, context) -> SlowFeatureSegmenter:
@@ -383,7 +442,8 @@ class STSp(LeafSystem):
             self._config, self._size, channel)
         if problem is not None:
             channel.reject()
-        elif self._part_labels is not None:
+        elif self._part_labels is not None or \
+                self._depth_image is not None:
             self._step_on_body_parts(context, channel, x)
         else:
             learn_from = None

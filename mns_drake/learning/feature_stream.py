@@ -64,6 +64,13 @@ class SlowFeatureSegmenter:
     frame t waits h frames longer. A denoised noisy stream uses it (h = 4
     cuts the change noise 64-fold; docs/scenario.md, "Noise").
 
+    With a ``part_detector`` (``BodyPartDetector``; view-tolerant features
+    on body parts), the channel also learns to find the demonstrator's
+    body parts in its depth images while it learns (``learn_parts``, from
+    its own body: the moving camera's view of the mirror twin and that
+    camera's label image), fitted by ``end_of_phase``; a later phase reads
+    body parts through it (``detect_parts``) instead of a label image.
+
     Parameters
     ----------
     model : an estimator of ``mns_drake.learning.inc_ksfa``.
@@ -74,6 +81,7 @@ class SlowFeatureSegmenter:
         caller's: STSp's ``viewpoint_variety.tolerant_input``).
     change_half_width : h above (0: consecutive frames, Eq 12 as printed).
     segmentation_components : l above (0: every feature).
+    part_detector : optional ``BodyPartDetector`` (see above).
     segmenter_params : keyword arguments of ``EpisodicSegmenter``.
 
     Copies share the model until one of them learns (copy on write): the
@@ -96,8 +104,10 @@ class SlowFeatureSegmenter:
     def __init__(self, model, *, warm_up_frames=150, block_frames=10,
                  tolerant_model=None, tolerant_block_frames=None,
                  tolerant_input="image", change_half_width=0,
-                 segmentation_components=0, **segmenter_params):
+                 segmentation_components=0, part_detector=None,
+                 **segmenter_params):
         self.model = model
+        self.part_detector = part_detector
         self.change_half_width = change_half_width
         self.segmentation_components = segmentation_components
         # The slow features of the last 2 h + 1 frames (None: rejected).
@@ -162,12 +172,36 @@ class SlowFeatureSegmenter:
         nothing is pending."""
         # Only a learning channel has frames pending (frozen_copy drops
         # them, and a frozen channel adds none).
-        if not self.tolerant_pending_:
+        detector = self.part_detector
+        unfitted = detector is not None and bool(detector.samples_)
+        if not self.tolerant_pending_ and not unfitted:
             return self
         other = copy.deepcopy(self)
-        other._fit_tolerant(other.tolerant_pending_)
-        other.tolerant_pending_ = []
+        if self.tolerant_pending_:
+            other._fit_tolerant(other.tolerant_pending_)
+            other.tolerant_pending_ = []
+        if unfitted:
+            other.part_detector = copy.copy(detector).fit()
         return other
+
+    def parts_due(self) -> bool:
+        """Whether the part detector learns from this frame: every
+        ``frame_stride``-th frame of a learning channel with one."""
+        detector = self.part_detector
+        return detector is not None and self.learning and \
+            self.n_frames_ % detector.frame_stride == 0
+
+    def learn_parts(self, depth: np.ndarray, targets: np.ndarray) -> None:
+        """Gives the part detector one frame of its own body to learn
+        from (``BodyPartDetector.partial_fit``)."""
+        # Copy on write: copies of this channel share the detector.
+        self.part_detector = copy.copy(self.part_detector).partial_fit(
+            depth, targets)
+
+    def detect_parts(self, depth: np.ndarray) -> np.ndarray:
+        """The part detector's part map of a depth image
+        (``BodyPartDetector.part_map``)."""
+        return self.part_detector.part_map(depth)
 
     def reject(self) -> None:
         """Skips a frame that failed its checks: nothing is learned, the

@@ -262,12 +262,13 @@ def foreground_share(rgba: np.ndarray, background_rgb, tolerance=8) -> float:
 
 def add_cameras(builder, plant, scene_graph, camera, perspectives, *,
                  observer, target, moving=(), variety=None, seed=0
-                 ) -> tuple[dict, dict, dict, dict]:
+                 ) -> tuple[dict, dict, dict, dict, dict, dict]:
     """The head camera "v0" on the observer's head, then each perspective:
     {view: colour image port}, {view: label image port}, {view: colour
     image port of its moving camera}, {view: label image port of its
-    moving camera}."""
-    cameras, labels = {}, {}
+    moving camera}, {view: depth image port}, {view: depth image port of
+    its moving camera}."""
+    cameras, labels, depths = {}, {}, {}
     head = plant.GetBodyByName("head", observer)
     mount = plant.GetJointByName("head_camera_mount", observer)
     X_HC = mount.frame_on_parent().GetFixedPoseInBodyFrame()
@@ -300,7 +301,8 @@ def add_cameras(builder, plant, scene_graph, camera, perspectives, *,
                         sensor.query_object_input_port())
         cameras[name] = sensor.color_image_output_port()
         labels[name] = sensor.label_image_output_port()
-    moving_cameras, moving_labels = {}, {}
+        depths[name] = sensor.depth_image_32F_output_port()
+    moving_cameras, moving_labels, moving_depths = {}, {}, {}
     for p in movers:
         sensor = builder.AddSystem(_make_sensor(
             camera, name=f"{p.name}_moving", renderer=PERSPECTIVE_RENDERER,
@@ -309,6 +311,7 @@ def add_cameras(builder, plant, scene_graph, camera, perspectives, *,
                         sensor.query_object_input_port())
         moving_cameras[p.name] = sensor.color_image_output_port()
         moving_labels[p.name] = sensor.label_image_output_port()
+        moving_depths[p.name] = sensor.depth_image_32F_output_port()
     for p in perspectives:
         if p.kind == "image_rotation":
             rotation = builder.AddNamedSystem(f"camera_{p.name}", ImageRotation(
@@ -318,4 +321,4 @@ def add_cameras(builder, plant, scene_graph, camera, perspectives, *,
             cameras[p.name] = rotation.get_output_port()
     return {name: cameras[name]
             for name in ["v0"] + [p.name for p in perspectives]}, labels, \
-        moving_cameras, moving_labels
+        moving_cameras, moving_labels, depths, moving_depths

@@ -32,6 +32,7 @@ from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 from pydrake.systems.sensors import CameraConfig
 
 from mns_drake.robot.actions import Schedule
+from mns_drake.robot.appearance import dressed
 from mns_drake.robot.cameras import (
     PERSPECTIVE_RENDERER, SELF_RENDERER, add_cameras)
 from mns_drake.robot.rendering import make_render_engine
@@ -59,17 +60,24 @@ def _swap_side_colours(text: str) -> str:
 
 
 def AddDarwinOp(plant: MultibodyPlant, *, name: str, X_WT: RigidTransform,
-                renderers=None, mirror_colours: bool = False, urdf=None):
+                renderers=None, mirror_colours: bool = False, urdf=None,
+                looks=None):
     """Adds one DARwIn-OP named ``name`` with its torso welded at X_WT.
 
     With ``renderers``, only those renderers draw its perception geometry.
     With ``mirror_colours`` its left limbs wear the right limbs' colours and
     vice versa, as a mirror image does. ``urdf`` replaces the built-in
-    model (a path).
+    model (a path). ``looks`` (a ``scenario.Partner``) dresses it in
+    other colours and scales it (``appearance.dressed``; its own URDF
+    in place of ``urdf``).
     """
+    if looks is not None and looks.urdf:
+        urdf = looks.urdf
     text = pathlib.Path(urdf or URDF_PATH).read_text()
     if mirror_colours:
         text = _swap_side_colours(text)
+    if looks is not None:
+        text = dressed(text, colours=looks.colours, scale=looks.scale)
     if renderers is not None:
         tags = "".join(f'<drake:accepting_renderer name="{r}"/>'
                        for r in renderers)
@@ -161,6 +169,10 @@ class Scene:
     moving_cameras: dict = dataclasses.field(default_factory=dict)
     # ... and the label image OutputPort of that camera.
     moving_label_images: dict = dataclasses.field(default_factory=dict)
+    # View name -> depth image OutputPort (ImageDepth32F, metres), of the
+    # views with a camera of their own, and of the moving cameras.
+    depth_images: dict = dataclasses.field(default_factory=dict)
+    moving_depth_images: dict = dataclasses.field(default_factory=dict)
 
     def SetPositions(self, root_context, name: str, q: np.ndarray) -> None:
         """Sets robot ``name``'s joint positions (ROBOTIS order, its own
@@ -177,7 +189,7 @@ def AddMirrorScene(builder: DiagramBuilder, *, plant_config:
                    MultibodyPlantConfig, motion: str, kp: float, kd: float,
                    mirror_distance_m: float, demonstrator: str,
                    camera: CameraConfig, perspectives, urdf=None,
-                   moving=(), variety=None, seed=0) -> Scene:
+                   moving=(), variety=None, seed=0, partner=None) -> Scene:
     """Adds the plant, the observer, the demonstrator and every camera.
 
     ``demonstrator`` is "twin" (the mirror image, babbling phase) or
@@ -189,7 +201,8 @@ def AddMirrorScene(builder: DiagramBuilder, *, plant_config:
     camera whose pose changes every frame within ``variety``
     (``MovingViewpoints``, drawn from ``seed`` and its place in
     ``moving``, which may name perspectives of other shards), in
-    ``moving_cameras``.
+    ``moving_cameras``. ``partner`` (a ``scenario.Partner``) is how a
+    partner looks (default: as the twin).
     """
     if demonstrator not in ("twin", "partner"):
         raise ValueError(f"demonstrator must be 'twin' or 'partner', "
@@ -209,8 +222,9 @@ def AddMirrorScene(builder: DiagramBuilder, *, plant_config:
     instances = {
         "observer": AddDarwinOp(plant, name="observer", X_WT=X_WO,
                                 renderers=[SELF_RENDERER], urdf=urdf),
-        demonstrator: AddDarwinOp(plant, name=demonstrator, X_WT=X_WD,
-                                  mirror_colours=True, urdf=urdf)}
+        demonstrator: AddDarwinOp(
+            plant, name=demonstrator, X_WT=X_WD, mirror_colours=True,
+            urdf=urdf, looks=partner if demonstrator == "partner" else None)}
     if motion == "pd":
         for a in plant.GetJointActuatorIndices():
             plant.get_joint_actuator(a).set_controller_gains(
@@ -283,14 +297,15 @@ def AddMirrorScene(builder: DiagramBuilder, *, plant_config:
         builder.Connect(to_pose.get_output_port(),
                         scene_graph.get_source_pose_port(plant.get_source_id()))
 
-    cameras, label_images, moving_cameras, moving_labels = add_cameras(
+    cameras, label_images, moving_cameras, moving_labels, depths, \
+        moving_depths = add_cameras(
         builder, plant, scene_graph, camera, perspectives,
         observer=instances["observer"],
         target=[2 * mirror_distance_m, 0, CHEST_HEIGHT_M], moving=moving,
         variety=variety, seed=seed)
     return Scene(plant, scene_graph, motion, instances, maps, desired_state,
                  q_sensed, cameras, label_images, moving_cameras,
-                 moving_labels)
+                 moving_labels, depths, moving_depths)
 
 
 def _position_start(plant, instance) -> int:

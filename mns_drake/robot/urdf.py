@@ -9,6 +9,7 @@ import numpy as np
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
+from mns_drake.body_parts import PARTS
 from mns_drake.robot.darwin_op import JOINT_NAMES
 
 
@@ -16,7 +17,8 @@ def check_urdf(path) -> None:
     """Raises ``ValueError`` naming the problem of a replacement URDF:
     missing, malformed (with the line), or not a DARwIn-OP that the mirror
     and cameras can use (its 20 revolute joints as ROBOTIS names them, a
-    ``head_camera`` link, positive masses, parsed by Drake)."""
+    ``head_camera`` link, the links of ``body_parts.PARTS``, positive
+    masses, parsed by Drake)."""
     where = f"file '{path}'"
     file = pathlib.Path(path)
     if not file.is_file():
@@ -33,8 +35,13 @@ def check_urdf(path) -> None:
     if root.tag != "robot" or missing:
         raise ValueError(f"{where} is not a DARwIn-OP model: missing the "
                          f"revolute joints {', '.join(missing)}")
-    if "head_camera" not in {link.get("name") for link in root.iter("link")}:
+    links = {link.get("name") for link in root.iter("link")}
+    if "head_camera" not in links:
         raise ValueError(f"{where} has no 'head_camera' link")
+    lacking = [part for part in PARTS if part not in links]
+    if lacking:
+        raise ValueError(f"{where} has no link of the body parts "
+                         f"{', '.join(lacking)}")
     for link in root.iter("link"):
         for mass in link.iter("mass"):
             try:

@@ -96,6 +96,8 @@ def _default_perspectives() -> list[typing.Union[Perspective, ImageRotation]]:
 
 # What viewpoint_variety.tolerant_input may name.
 TOLERANT_INPUTS = ("image", "body_parts")
+# What viewpoint_variety.body_parts_from may name.
+BODY_PARTS_FROM = ("detector", "label_image")
 
 
 @dataclasses.dataclass
@@ -134,10 +136,16 @@ class ViewpointVariety:
     # many as each view's own).
     n_components: int = 0
     # What the view-tolerant features learn from and read: "body_parts"
-    # (the demonstrator's body parts in the camera's label image,
-    # body-centred: mns_drake/body_parts.py) or "image" (the view's STSp
-    # frame, as before; docs/view_invariance.md, "Body parts").
+    # (the demonstrator's body parts, body-centred: mns_drake/body_parts.py)
+    # or "image" (the view's STSp frame, as before; docs/
+    # view_invariance.md, "Body parts").
     tolerant_input: str = "body_parts"
+    # Where body parts come from after babbling: "detector" (each channel
+    # learns a part detector from its own body while babbling, and later
+    # phases read the demonstrator's parts from the depth image alone:
+    # learning/body_part_detector.py) or "label_image" (Drake's label
+    # image in every phase: an ideal detector, the oracle).
+    body_parts_from: str = "detector"
     # The Gaussian kernel's gamma of view-tolerant Inc-KSFA on body parts
     # (their vector is in torso-head lengths, not grey levels).
     body_parts_gamma: float = 1.0
@@ -204,6 +212,25 @@ class GroundTruth:
 
 
 @dataclasses.dataclass
+class Partner:
+    """How the recall phase's partner looks: by default as the observer's
+    mirror twin did (the same URDF and colours, its sides' colours
+    swapped as a mirror image's). The observer learned its body parts from
+    its own body; a partner in other colours or of another size tests
+    that it reads what it sees (mns_drake/robot/appearance.py)."""
+    # Link name or glob pattern -> rgba (each in [0, 1]), laid over its
+    # colours in order: {"*_upper_arm": [0.15, 0.15, 0.18, 1.0]} dresses
+    # both upper arms in the torso's grey.
+    colours: dict[str, list[float]] = dataclasses.field(default_factory=dict)
+    # A uniform scale of its body about the torso (0.5-2; 1: the
+    # observer's size). Its torso stays where the twin's stood.
+    scale: float = 1.0
+    # Its own URDF, with the DARwIn-OP's 20 joint names and the links of
+    # the body parts ("": robot.urdf).
+    urdf: str = ""
+
+
+@dataclasses.dataclass
 class Recall:
     """The recall phase: a partner performs primitives before the cameras.
 
@@ -224,6 +251,8 @@ class Recall:
     # With the filter, a noisy stream's change is also taken over
     # 2 denoise_change_half_width frames (stsp.change_half_width).
     denoise_change_half_width: int = 4
+    # Who performs: the partner's looks.
+    partner: Partner = dataclasses.field(default_factory=Partner)
 
 
 def _default_association() -> Babbling:

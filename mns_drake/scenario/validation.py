@@ -3,14 +3,17 @@ types were checked by ``loading``)."""
 
 
 import fnmatch
+import xml.etree.ElementTree as ET
 
 from mns_drake.blocks import AREAS
 from mns_drake.robot.actions import LABELS
 from mns_drake.robot.rendering import RENDERERS
+from mns_drake.robot.darwin_op import URDF_PATH
 from mns_drake.robot.urdf import check_urdf
 from mns_drake.scenario.areas import Plugin
 from mns_drake.scenario.errors import ScenarioError, finite, require
-from mns_drake.scenario.schema import TOLERANT_INPUTS, Scenario
+from mns_drake.scenario.schema import (
+    BODY_PARTS_FROM, TOLERANT_INPUTS, Scenario)
 
 
 def _check_range_pair(value, field: str, lo: float, hi: float) -> None:
@@ -90,6 +93,7 @@ def validate(s: Scenario) -> None:
             check_urdf(r.urdf)
         except ValueError as e:
             raise ScenarioError(f"scenario field 'robot.urdf': {e}") from None
+    _check_partner(s.recall.partner, r.urdf)
     c = s.camera
     require(isinstance(c.width, int) and 16 <= c.width <= 1280,
              "camera.width", c.width, "16..1280 pixels")
@@ -132,6 +136,9 @@ def validate(s: Scenario) -> None:
     require(v.tolerant_input in TOLERANT_INPUTS,
              "viewpoint_variety.tolerant_input", v.tolerant_input,
              " | ".join(TOLERANT_INPUTS))
+    require(v.body_parts_from in BODY_PARTS_FROM,
+             "viewpoint_variety.body_parts_from", v.body_parts_from,
+             " | ".join(BODY_PARTS_FROM))
     require(finite(v.body_parts_gamma) and v.body_parts_gamma > 0,
              "viewpoint_variety.body_parts_gamma", v.body_parts_gamma, "> 0")
     for name in ("babbling", "association", "recall.schedule"):
@@ -266,3 +273,26 @@ def validate(s: Scenario) -> None:
              and 1e-3 <= s.visualization.publish_period <= 1.0,
              "visualization.publish_period", s.visualization.publish_period,
              "[0.001, 1] s")
+
+
+def _check_partner(p, robot_urdf: str) -> None:
+    """recall.partner: its URDF a DARwIn-OP, its colours rgba values of
+    links it has, its scale in [0.5, 2]."""
+    if p.urdf:
+        try:
+            check_urdf(p.urdf)
+        except ValueError as e:
+            raise ScenarioError(
+                f"scenario field 'recall.partner.urdf': {e}") from None
+    require(finite(p.scale) and 0.5 <= p.scale <= 2.0,
+             "recall.partner.scale", p.scale, "[0.5, 2]")
+    urdf = p.urdf or robot_urdf or URDF_PATH
+    links = [link.get("name") for link in ET.parse(urdf).getroot()
+             .iter("link")]
+    for pattern, rgba in p.colours.items():
+        field = f"recall.partner.colours.{pattern}"
+        require(len(rgba) == 4 and all(finite(c) and 0 <= c <= 1
+                                       for c in rgba),
+                 field, rgba, "[r, g, b, a], each in [0, 1]")
+        require(bool(fnmatch.filter(links, pattern)), field, pattern,
+                 "a link name or glob pattern of the partner's URDF")

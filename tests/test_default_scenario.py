@@ -98,11 +98,12 @@ class TestDefaultScenario(unittest.TestCase):
         self.assertEqual(stsa["per_stream"], {
             "v0": 48, **{v: 48 for v in trained},
             **{f"{v}_tolerant": 48 for v in trained}})
-        # Views never trained, floored at what seed 0 reached: between
-        # trained cameras (22.5 deg from the nearest), higher (15 deg),
-        # farther (1.25x), rolled (10 deg).
-        for view, least in (("v7", 20), ("v8", 19), ("v9", 18),
-                            ("v10", 23), ("v11", 23)):
+        # Views never trained, floored at what seed 0 reached with body
+        # parts from depth (docs/results.md): between trained cameras
+        # (22.5 deg from the nearest), higher (15 deg), farther (1.25x),
+        # rolled (10 deg).
+        for view, least in (("v7", 17), ("v8", 19), ("v9", 16),
+                            ("v10", 24), ("v11", 22)):
             self.assertFalse(per_view[view]["trained"])
             self.assertEqual(per_view[view]["trials"], 24)
             self.assertGreaterEqual(per_view[view]["correct"], least, view)

@@ -47,32 +47,35 @@ def part_centroids(labels: np.ndarray, part_labels) -> np.ndarray | None:
     # view-tolerant channel).
     part = _lookup(tuple(int(v) for v in part_labels))[
         labels.reshape(-1).view(np.uint16)]
-    return _centroids(part, labels.shape[1])
+    pixels = np.flatnonzero(part < len(PARTS))
+    cols = labels.shape[1]
+    return centroids_of(pixels // cols, pixels % cols, part[pixels])
 
 
 def detected_centroids(part_map: np.ndarray, min_pixels: int = 1
                        ) -> np.ndarray | None:
     """``part_centroids`` of a detector's part map (each pixel the index
-    of its part in PARTS; any other value is no part): a part of under
-    ``min_pixels`` pixels counts as hidden (a detector's stray
-    pixels are not a part in view)."""
-    part = np.asarray(part_map).reshape(-1).astype(np.intp)
-    part = np.where((part >= 0) & (part < len(PARTS)), part, len(PARTS))
-    return _centroids(part, np.shape(part_map)[1], min_pixels)
+    of its part in PARTS; any other value is no part; see
+    ``centroids_of``)."""
+    part_map = np.asarray(part_map)
+    rows, cols = np.nonzero((part_map >= 0) & (part_map < len(PARTS)))
+    return centroids_of(rows, cols, part_map[rows, cols], min_pixels)
 
 
-def _centroids(part: np.ndarray, cols: int, min_pixels: int = 1
-               ) -> np.ndarray | None:
-    """Centroids of the flat part-index image ``part`` (len(PARTS): none)
-    of ``cols`` columns (see ``part_centroids``)."""
+def centroids_of(rows: np.ndarray, cols: np.ndarray, parts: np.ndarray,
+                 min_pixels: int = 1) -> np.ndarray | None:
+    """``part_centroids`` of the pixels (rows, cols) showing ``parts``
+    (indices in PARTS; any other value is no part): a part of under
+    ``min_pixels`` pixels counts as hidden (a detector's stray pixels are
+    not a part in view)."""
     k = len(PARTS)
-    pixels = np.flatnonzero(part < k)
-    part = part[pixels]
+    parts = np.asarray(parts, np.intp)
+    mine = (parts >= 0) & (parts < k)
+    part, rows, cols = parts[mine], rows[mine], cols[mine]
     counts = np.bincount(part, minlength=k)
     counts[counts < min_pixels] = 0
-    sums = np.stack([np.bincount(part, weights=pixels % cols, minlength=k),
-                     np.bincount(part, weights=pixels // cols, minlength=k)],
-                    axis=1)
+    sums = np.stack([np.bincount(part, weights=cols, minlength=k),
+                     np.bincount(part, weights=rows, minlength=k)], axis=1)
     if counts[0] == 0 or counts[1] == 0:
         return None
     centroids = sums / np.maximum(counts, 1)[:, None]

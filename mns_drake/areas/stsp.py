@@ -44,8 +44,7 @@ from pydrake.systems.sensors import ImageDepth32F, ImageLabel16I, ImageRgba8U
 
 from mns_drake.areas.events import Segment, pack
 from mns_drake.body_parts import (
-    PARTS, SIZE as BODY_PART_VALUES, body_part_vector, centred_vector,
-    detected_centroids)
+    PARTS, SIZE as BODY_PART_VALUES, body_part_vector, centred_vector)
 from mns_drake.learning.body_part_detector import OUTSIDE, BodyPartDetector
 from mns_drake.framing import apply_warp, frame_warp, measure_framing
 from mns_drake.learning.feature_stream import SlowFeatureSegmenter
@@ -407,9 +406,7 @@ class STSp(LeafSystem):
         # view-tolerant features as they were (and unlearned).
         if self._depth_image is not None:
             depth = self._depth_image.Eval(context).data[..., 0]
-            seen_parts = centred_vector(detected_centroids(
-                channel.detect_parts(depth),
-                channel.part_detector.min_part_pixels))
+            seen_parts = centred_vector(channel.part_centroids(depth))
         else:
             seen_parts = body_part_vector(
                 self._label_images[0].Eval(context).data, self._part_labels)

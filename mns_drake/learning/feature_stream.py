@@ -8,6 +8,7 @@ import copy
 
 import numpy as np
 
+from mns_drake.body_parts import centroids_of
 from mns_drake.learning.segmentation import EpisodicSegmenter
 
 
@@ -202,6 +203,13 @@ class SlowFeatureSegmenter:
         """The part detector's part map of a depth image
         (``BodyPartDetector.part_map``)."""
         return self.part_detector.part_map(depth)
+
+    def part_centroids(self, depth: np.ndarray) -> np.ndarray | None:
+        """``body_parts.part_centroids`` of the parts the part detector
+        finds in a depth image (None: torso or head not found)."""
+        rows, cols, parts = self.part_detector.predict(depth)
+        return centroids_of(rows, cols, parts,
+                            self.part_detector.min_part_pixels)
 
     def reject(self) -> None:
         """Skips a frame that failed its checks: nothing is learned, the

@@ -25,7 +25,7 @@ import dataclasses
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
-from mns_drake.body_parts import PARTS, detected_centroids, part_centroids
+from mns_drake.body_parts import PARTS, part_centroids
 from mns_drake.robot.darwin_op import NUM_JOINTS, rest_pose
 from mns_drake.robot.scene import AddMirrorScene
 from mns_drake.seen_through import feature_views
@@ -83,15 +83,13 @@ def _render_partner(scenario, views, q_partner, samples) -> _Renders:
 
 def _centroid_errors(channel, renders: _Renders, view) -> dict:
     """``detector_accuracy``'s row of one view read by ``channel``."""
-    detector = channel.part_detector
     errors = {p: [] for p in PARTS}
     found = []
     for depth, labels in zip(renders.depth[view], renders.labels[view]):
         truth = part_centroids(labels, renders.part_labels)
         if truth is None:
             continue
-        seen = detected_centroids(channel.detect_parts(depth),
-                                  detector.min_part_pixels)
+        seen = channel.part_centroids(depth)
         found.append(seen is not None)
         if seen is None:
             continue
@@ -121,14 +119,12 @@ def detector_accuracy(scenario, learned, q_partner, *, samples: int = 40
              and seen.get(p.name) in channels]
     if not views or len(q_partner) == 0:
         return {}
-    renders = _render_partner(scenario, set(views) | set(channels),
-                              q_partner, samples)
+    # Every trained camera with a detector reads itself: it is a view.
+    renders = _render_partner(scenario, views, q_partner, samples)
     share = {(view, k): np.mean([channel.part_detector.confidence(d)
                                  for d in renders.depth[view]])
              for view in views for k, channel in channels.items()}
-    own = {k: share.get((k, k)) or np.mean([
-        channels[k].part_detector.confidence(d)
-        for d in renders.depth[k]]) for k in channels}
+    own = {k: share[k, k] for k in channels}
     rows = {}
     for view in views:
         rows[view] = _centroid_errors(channels[seen[view]], renders, view)

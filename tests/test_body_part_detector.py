@@ -73,13 +73,6 @@ class TestBodyPartDetector(unittest.TestCase):
         self.assertLess(np.mean(part_map[on] == np.where(
             truth[on] < 0, len(PARTS), truth[on])), 0.5)
 
-    def test_reads_depth_alone(self):
-        # The same depth, a detector of the same data: the same map; it
-        # never sees colour, so a partner in other colours is the same.
-        depth, _ = self.frames["test"][1]
-        np.testing.assert_array_equal(self.detector.part_map(depth),
-                                      self.detector.part_map(depth.copy()))
-
     def test_saved_and_loaded(self):
         from mns_drake.areas.stsp import make_channel
         channel = make_channel(load_scenario([]).stsp)

@@ -118,12 +118,9 @@ stsa:
   own_view_loose_end_vigilance: 0.85   # ... a second try: one end loose
   own_view_loose_path_vigilance: 0.9   # ... and its path close
   known_view_path_vigilance: 0.72    # ... and one framing registers (0 = off)
-  same_direction_tolerant_end_vigilance: 0.95   # ... at another distance:
-                                     # its view-tolerant classes (0 = memory's)
-  new_direction_end_vigilance: [0.85, 0.75]   # a view in another direction
+  new_direction_end_vigilance: [0.85, 0.75]   # a view read through another's
   new_direction_path_vigilance: 0.65          # ... and its path (0 = off)
   new_direction_loose_ends: 1        # ends that may pass a looser test alone
-  rolled_view_as_own: true           # a trained camera only rolled: own tests
   own_view_tolerant_end_vigilance: 0.8  # own answers checked by body parts
 recall:
   schedule:
@@ -139,6 +136,7 @@ recall:
     colours: {}         # link or glob -> rgba: {"*_upper_arm": [0.15, 0.15, 0.18, 1]}
     scale: 1.0          # uniform, about its torso
     urdf: ""            # "" = robot.urdf
+  routing: pixels       # a camera's STSp: pixels (its part detectors) | declared (pose)
 ground_truth:
   speed_threshold_rad_s: 0.1
   min_frames: 3

@@ -39,9 +39,9 @@ from mns_drake.robot.scene import AddMirrorScene, MotorBabbling, Scene
 from mns_drake.robot.urdf import joint_limits
 from mns_drake.scenario import Scenario
 from mns_drake.seeds import stream
+from mns_drake.routing import view_routes
 from mns_drake.seen_through import (
-    feature_views, pf_feature_stream, pf_segment_stream, pf_streams,
-    stsa_streams)
+    pf_feature_stream, pf_segment_stream, pf_streams, stsa_streams)
 from mns_drake.visualization import add_meshcat_visualizer
 
 PHASES = ("babbling", "association", "recall")
@@ -88,6 +88,10 @@ class _Senses:
     signals: dict
     # The cameras whose foreground share is logged.
     shared: tuple = ()
+    # View -> routing.Route of each perspective (recall), and view -> the
+    # channel that reads it (every view's own before recall).
+    routes: dict = dataclasses.field(default_factory=dict)
+    seen_through: dict = dataclasses.field(default_factory=dict)
 
 
 def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
@@ -180,7 +184,8 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     diagram = builder.Build()
     diagram.set_name(f"mns_{phase}")
     return MnsDiagram(diagram, scene, schedule, phase, loggers, visualizer,
-                      stsp, f5, pf, stsa, aip, share_columns=senses.shared)
+                      stsp, f5, pf, stsa, aip, share_columns=senses.shared,
+                      routes=senses.routes)
 
 
 def pathway_inputs(stsp: dict, f5) -> dict:
@@ -209,7 +214,8 @@ def _add_playback(builder, replay: Replay, period: float) -> _Senses:
     stsp = {system.removeprefix("stsp_"): p for system, p in playback.items()
             if system.startswith("stsp_")}
     return _Senses(scene=None, stsp=stsp, f5=playback["f5"],
-                   views=list(replay.views), signals={})
+                   views=list(replay.views), signals={},
+                   seen_through={v: v for v in replay.views})
 
 
 def _add_senses(builder, scenario, schedule, phase, learned, shard,
@@ -241,10 +247,14 @@ def _add_senses(builder, scenario, schedule, phase, learned, shard,
     builder.Connect(babbling.get_output_port(), scene.desired_state[actor])
 
     # Add an STSp channel per view (frozen after babbling); in the recall
-    # phase a view never trained is seen through its nearest trained
-    # view's STSp, and the self view's noisy copies through v0's.
+    # phase each perspective is seen through the trained view's STSp its
+    # route picks (mns_drake/routing.py), and the self view's noisy
+    # copies through v0's.
     period = 1.0 / scenario.camera.fps
-    seen_through = feature_views(scenario)
+    routes = view_routes(scenario, learned, schedule, [
+        p.name for p in perspectives]) if phase == "recall" else {}
+    seen_through = {"v0": "v0", **{p.name: p.name for p in perspectives},
+                    **{v: r.channel for v, r in routes.items()}}
     width, height = scenario.camera.width, scenario.camera.height
 
     # The label-image values of the demonstrator's body parts (Drake
@@ -382,7 +392,8 @@ def _add_senses(builder, scenario, schedule, phase, learned, shard,
         "cameras.foreground_share": share.get_output_port(),
     }
     return _Senses(scene=scene, stsp=stsp, f5=f5, views=list(scene.cameras),
-                   signals=signals, shared=tuple(shared))
+                   signals=signals, shared=tuple(shared), routes=routes,
+                   seen_through=seen_through)
 
 
 def _add_pathways(builder, scenario, phase, learned, shard, senses,
@@ -428,7 +439,8 @@ def _add_pathways(builder, scenario, phase, learned, shard, senses,
         # not recall, its view-tolerant ones may.
         tolerant = {v for v in views if stsp[v].HasOutputPort(
             "tolerant_slow_features")}
-        streams = stsa_streams(scenario, views, tolerant)
+        streams = stsa_streams(scenario, views, tolerant,
+                               senses.seen_through)
         stsa = builder.AddNamedSystem("stsa", area_block(
             "stsa", STSa, config=scenario.stsa, streams=streams,
             n_features=n, period=period, learning=learning,

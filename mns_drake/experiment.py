@@ -203,8 +203,10 @@ def run_recall(*, scenario: Scenario, learned: Learned, class_names: dict,
         logged = {name: mns.log(context, name) for name in mns.loggers}
         recording = meshcat.StaticHtml() if meshcat is not None else None
     result = score_recall(data, scenario, learned, class_names)
-    result["body_part_detector"] = detector_accuracy(scenario, learned,
-                                                     data.q_partner)
+    result["body_part_detector"] = detector_accuracy(
+        scenario, learned, data.q_partner,
+        {v: row["seen_through"]
+         for v, row in result["recall"]["per_view"].items()})
     if signals is not None:
         signals["recall"] = (logged, [(g.start, g.end) for g in data.truth])
     result["recall_wall_s"] = time.perf_counter() - t0

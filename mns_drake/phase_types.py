@@ -129,6 +129,8 @@ class MnsDiagram:
     aip: AIP | None = None
     # The cameras whose foreground share is logged, in its columns' order.
     share_columns: tuple = ()
+    # Recall: view -> routing.Route of each perspective.
+    routes: dict = dataclasses.field(default_factory=dict)
 
     def learned(self, root_context) -> Learned:
         """What the diagram's areas hold in ``root_context``."""

@@ -41,8 +41,7 @@ from mns_drake.scenario import ScenarioError, load_scenario
 from mns_drake.scoring.recall import noise_rows, recall_table
 from mns_drake.scoring.truth import truth_of
 from mns_drake.seen_through import (
-    feature_views, pf_feature_stream, pf_segment_stream, pf_streams,
-    stsa_streams)
+    pf_feature_stream, pf_segment_stream, pf_streams, stsa_streams)
 from mns_drake.signals import load_signals
 from mns_drake.simulation import phase_schedule
 
@@ -95,6 +94,10 @@ def _top_level(scenario) -> dict:
         blocks.setdefault(key, []).append(line)
     return blocks
 
+
+# A view's row fields that say how the run routed it.
+ROUTE_FIELDS = ("seen_through", "routed_by", "vote_shares",
+                "nearest_by_geometry")
 
 # The blocks whose recall settings a replay may change.
 REPLAYED = ("pf", "stsa")
@@ -208,17 +211,18 @@ def replay_recall(run_dir, scenarios=(), *, overrides: str | None = None,
         return recall_table(pf_recalls[stream], truth, lambda r: r.response,
                             names, trained=True)[0]
     per_view["v0"] = pf_row("v0")
-    per_view["v0"]["seen_through"] = "v0"
     records["v0"] = _records(pf_recalls["v0"], lambda r: r.response, names)
     noise = noise_rows(
         scenario, lambda stream: pf_row(stream)["recall_rate_pct"])
 
     if scenario.stsa.enabled:
-        seen_through = feature_views(scenario)
+        # Each view as the run routed it: its features were read so.
         views = [v for v in scenario.view_names() if v != "v0"]
+        seen_through = {v: (run_rows.get(v) or {}).get("seen_through", v)
+                        for v in views}
         tolerant = {v for v in views if learned.stsp[seen_through[v]]
                     .tolerant_model is not None}
-        streams = stsa_streams(scenario, views, tolerant)
+        streams = stsa_streams(scenario, views, tolerant, seen_through)
         stsa = STSa(config=scenario.stsa, streams=streams, n_features=n,
                     period=period, learning=False,
                     memory=recall_memory(learned.stsa, scenario.stsa),
@@ -241,8 +245,11 @@ def replay_recall(run_dir, scenarios=(), *, overrides: str | None = None,
         for v in views:
             per_view[v], _, _ = recall_table(recalls[v], truth, answer,
                                               names, trained=v in trained)
-            per_view[v]["seen_through"] = seen_through[v]
             records[v] = _records(recalls[v], answer, names)
+    for v, row in per_view.items():
+        # The route is the run's (the features were read through it).
+        row.update({key: value for key, value in (run_rows.get(v) or {})
+                    .items() if key in ROUTE_FIELDS})
     return {"per_view": per_view, "noise": noise, "recalls": records,
             "run": {v: run_rows.get(v) for v in per_view}}
 

@@ -113,16 +113,23 @@ def report_markdown(report: dict) -> str:
         lines += ["", "## Recall (Table 2)", "",
                   "Per view: the partner's primitives whose recalled motor "
                   "class is the true action (self view: PF; others: STSa -> "
-                  "AIP).", "",
-                  "| view | trained | trials | correct | wrong | failed | "
+                  "AIP); the trained channel it is read through and how it "
+                  "was chosen (pixels: its part detectors' vote shares; "
+                  "declared: its pose), beside the one nearest by declared "
+                  "pose (a diagnostic).", "",
+                  "| view | trained | read through | by | nearest by pose | "
+                  "trials | correct | wrong | failed | "
                   "recall % | recalls of joined episodes | never babbled: "
                   "rejected |",
-                  "|---|---|---|---|---|---|---|---|---|"]
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for view, v in recall["per_view"].items():
             wrong = v["trials"] - v["correct"] - v["failed"]
             unknown = (f"{v['unknown_rejected']} / {v['unknown_trials']}"
                        if v.get("unknown_trials") else "-")
             lines.append(f"| {view} | {'yes' if v['trained'] else 'no'} | "
+                         f"{v.get('seen_through', view)} | "
+                         f"{v.get('routed_by', '-')} | "
+                         f"{v.get('nearest_by_geometry', '-')} | "
                          f"{v['trials']} | {v['correct']} | {wrong} | "
                          f"{v['failed']} | {v['recall_rate_pct']:.1f} | "
                          f"{v.get('joined_recalls', 0)} | {unknown} |")
@@ -173,16 +180,13 @@ def _detector_lines(detector: dict | None) -> list:
              "Per view: the partner posed at its logged joint angles, the "
              "detector of the channel it is seen through against the label "
              "image (offline, outside the model's path): frames with torso "
-             "and head found, median centroid error per part (pixels); the "
-             "channel the detectors' vote shares would route it to (a "
-             "diagnostic).", "",
-             "| view | seen through | routed by detectors | frames | "
+             "and head found, median centroid error per part (pixels).", "",
+             "| view | seen through | frames | "
              "found % | " + " | ".join(PARTS) + " | mean |",
-             "|---|---|---|---|---|" + "---|" * (len(PARTS) + 1)]
+             "|---|---|---|---|" + "---|" * (len(PARTS) + 1)]
     for view, v in detector["per_view"].items():
         errors = v["centroid_error_px"]
-        lines.append(f"| {view} | {v['seen_through']} | "
-                     f"{v['routed_by_detectors']} | {v['frames']} | "
+        lines.append(f"| {view} | {v['seen_through']} | {v['frames']} | "
                      f"{v['found_pct']:.0f} | "
                      + " | ".join(f"{errors[p]:.1f}" if p in errors else "-"
                                   for p in PARTS)

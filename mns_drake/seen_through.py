@@ -1,10 +1,11 @@
-"""Which trained STSp sees each camera, and how STSa tests what it recalls.
+"""Which trained STSp sees each camera as declared, and how STSa tests
+what it recalls.
 
-A trained camera has its own STSp channel; a camera never trained is seen
-through the channel of the trained perspective nearest in direction
-(``feature_views``). How the camera relates to that channel (its own or
-a rolled copy of it, the same direction at another distance or roll, or
-another direction) sets
+A trained camera has its own STSp channel; the oracle route of a camera
+never trained is the channel of the trained perspective nearest in
+declared direction (``feature_views``; ``recall.routing: declared``; the
+model's own route is measured from pixels, ``mns_drake/routing.py``).
+Whether a camera is read through its own channel or another's sets
 STSa's recall tests for its stream (``stsa_tests``;
 docs/view_invariance.md, "Recall tests"); ``stsa_streams`` gives STSa's
 streams with their tests and ``pf_streams`` PF's (the self view and its
@@ -59,75 +60,45 @@ def feature_views(scenario: Scenario) -> dict:
 
 def stsa_tests(scenario: Scenario, seen_through: dict) -> dict:
     """View -> the recall tests of its STSa stream (the keywords
-    ``end_vigilance``, ``path_vigilance``, ``fallback_end_vigilance`` and
-    ``retry`` of
-    ``visual_memory.Stream``), by how the camera relates to the STSp it
-    is seen through (``scenario.stsa``'s recall tests): its own, or with
-    ``rolled_view_as_own`` a perspective camera where it is, only rolled
-    (body framing turns the demonstrator upright: measured, the rolled
-    camera's known primitives end as close to their classes as the
-    camera's own, the never-learned ones do not); another in the same
-    direction (azimuth and elevation; an image rotation is the head
-    camera's), whose view-tolerant classes are held to a stricter end test
-    than its own (``same_direction_tolerant_end_vigilance``: framing
-    makes it nearly the trained camera, and those classes, learned over a
-    range of viewpoints, take more for what they know); or another direction,
-    whose looser end tests past the first let only
-    ``new_direction_loose_ends`` of the two end frames pass them alone (a
-    pair for ``LeftToRightHMM.resonance``). A camera's own
-    classes get a second try with one loose end and a path test
-    (``own_view_loose_end_vigilance``), and what they answer is checked
-    against its view-tolerant class of the same motor class
-    (``own_view_tolerant_end_vigilance``)."""
+    ``end_vigilance``, ``path_vigilance``, ``fallback_check_vigilance`` and
+    ``retry`` of ``visual_memory.Stream``), by whether the view is read
+    through its own channel (``seen_through``: view -> channel), nothing
+    else (docs/view_invariance.md, "Recall tests"). Its own: both end
+    frames of a class at ``own_view_end_vigilance``, its path at
+    ``known_view_path_vigilance``, a second try with one loose end and a
+    path test (``own_view_loose_end_vigilance``), and what its own classes
+    answer checked against its view-tolerant class of the same motor class
+    (``own_view_tolerant_end_vigilance``). Another's: the first end at
+    ``new_direction_end_vigilance[0]``, the looser ones past it for
+    ``new_direction_loose_ends`` of the two end frames alone (a pair for
+    ``LeftToRightHMM.resonance``), and its path at
+    ``new_direction_path_vigilance``."""
     c = scenario.stsa
-    by_name = {p.name: p for p in scenario.perspectives}
-
-    def direction(view):
-        p = by_name.get(view)
-        if p is None or p.kind == "image_rotation":
-            return (0.0, 0.0)
-        return (p.azimuth_deg % 360.0, p.elevation_deg)
-
-    def rolled_copy(view, seen):
-        p, q = by_name.get(view), by_name.get(seen)
-        return (c.rolled_view_as_own and p is not None and q is not None
-                and p.kind == q.kind == "camera"
-                and np.allclose(direction(view), direction(seen))
-                and np.isclose(p.distance_m, q.distance_m))
-
     path = c.known_view_path_vigilance or None
     own = c.own_view_end_vigilance
     retry = ((own, c.own_view_loose_end_vigilance),
              c.own_view_loose_path_vigilance or None) \
         if c.own_view_loose_end_vigilance else None
     check = c.own_view_tolerant_end_vigilance or None
-    tests = {}
-    for view, seen in seen_through.items():
-        if view == seen or rolled_copy(view, seen):
-            tests[view] = dict(end_vigilance=(own,), path_vigilance=path,
-                               retry=retry, fallback_check_vigilance=check)
-        elif np.allclose(direction(view), direction(seen)):
-            tolerant = c.same_direction_tolerant_end_vigilance
-            tests[view] = dict(end_vigilance=(), path_vigilance=path,
-                               fallback_end_vigilance=(tolerant,)
-                               if tolerant else None)
-        else:
-            ends = tuple(c.new_direction_end_vigilance)
-            if c.new_direction_loose_ends == 1:
-                ends = ends[:1] + tuple((ends[0], rho) for rho in ends[1:])
-            tests[view] = dict(
-                end_vigilance=ends,
-                path_vigilance=c.new_direction_path_vigilance or None)
-    return tests
+    ends = tuple(c.new_direction_end_vigilance)
+    if c.new_direction_loose_ends == 1:
+        ends = ends[:1] + tuple((ends[0], rho) for rho in ends[1:])
+    another = dict(end_vigilance=ends,
+                   path_vigilance=c.new_direction_path_vigilance or None)
+    return {view: dict(end_vigilance=(own,), path_vigilance=path,
+                       retry=retry, fallback_check_vigilance=check)
+            if view == seen else dict(another)
+            for view, seen in seen_through.items()}
 
 
-def stsa_streams(scenario: Scenario, views, tolerant) -> list:
-    """STSa's ``visual_memory.Stream``s of ``views``, each with its
-    ``stsa_tests``; a view in ``tolerant`` (its STSp has view-tolerant
-    features) is memorized in both sets, and what its own classes do not
-    recall its view-tolerant ones may (a stream ``<view>_tolerant`` that
-    only answers as the view's fallback)."""
-    seen_through = feature_views(scenario)
+def stsa_streams(scenario: Scenario, views, tolerant,
+                 seen_through: dict) -> list:
+    """STSa's ``visual_memory.Stream``s of ``views``, each read through
+    ``seen_through``'s channel with its ``stsa_tests``; a view in
+    ``tolerant`` (its STSp has view-tolerant features) is memorized in
+    both sets, and what its own classes do not recall its view-tolerant
+    ones may (a stream ``<view>_tolerant`` that only answers as the view's
+    fallback)."""
     tests = stsa_tests(scenario, seen_through)
     streams = []
     for v in views:

@@ -238,7 +238,7 @@ def merge_recall(parts: list[RecallData], views: list) -> RecallData:
         first, views=list(views), pf_recalls=union("pf_recalls"),
         stsa_recalls=union("stsa_recalls") if stsa else None,
         aip_classes=union("aip_classes") if stsa else None,
-        segments=union("segments"))
+        segments=union("segments"), routes=union("routes"))
 
 
 def merge_signals(parts: list[dict], names: list, part_columns: list,

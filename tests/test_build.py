@@ -7,7 +7,8 @@ from mns_drake.build import BuildMnsDiagram
 from mns_drake.phase_types import untrained
 from mns_drake.seen_through import feature_views, stsa_tests
 from mns_drake.scenario import (
-    ImageRotation, Perspective, Recall, Scenario, load_scenario)
+    ImageRotation, Perspective, Recall, Scenario, ScenarioError,
+    load_scenario)
 from mns_drake.simulation import phase_schedule
 
 TINY = pathlib.Path(__file__).parent / "sweeps" / "tiny.yaml"
@@ -28,42 +29,41 @@ class TestFeatureViews(unittest.TestCase):
             "v0": "v0", "v1": "v1", "v2": "v2", "u1": "v1", "u2": "v2",
             "u3": "v0", "r1": "r1", "r2": "r1"})
 
-    def test_recall_tests_follow_how_a_view_relates_to_its_stsp(self):
+    def test_recall_tests_follow_only_whether_the_channel_is_its_own(self):
         s = load_scenario()
         def as_tuples(tests):
             return {v: (t["end_vigilance"], t["path_vigilance"],
                         t.get("retry")) for v, t in tests.items()}
 
-        tests = as_tuples(stsa_tests(s, feature_views(s)))
         own, path, retry = (0.95,), 0.72, ((0.95, 0.85), 0.9)
-        # The trained cameras, and v11, v6 only rolled (framing turns the
-        # demonstrator upright): their own classes get a second try.
-        for view in ("v0", "v1", "v2", "v6", "v11"):
+        another = ((0.85, (0.85, 0.75)), 0.65, None)
+        # One family: a camera read through its own channel gets the own
+        # tests, any other (past the first end test, one end frame only
+        # may pass the looser one alone) the other's, whatever its pose.
+        routes = {"v0": "v0", "v1": "v1", "v2": "v2", "v6": "v1",
+                  "v7": "v1", "v10": "v4", "v11": "v6"}
+        tests = as_tuples(stsa_tests(s, routes))
+        for view in ("v0", "v1", "v2"):
             self.assertEqual(tests[view], (own, path, retry), view)
-        # Farther (v10): framing registers it; its view-tolerant classes
-        # are held to a stricter end test than its own.
-        self.assertEqual(tests["v10"], ((), path, None))
-        self.assertEqual(stsa_tests(s, feature_views(s))["v10"][
-            "fallback_end_vigilance"], (0.95,))
-        # Between trained cameras (v7, v8) and higher (v9): past the
-        # first test, one end frame only may pass the looser one alone.
-        for view in ("v7", "v8", "v9"):
-            self.assertEqual(tests[view],
-                             ((0.85, (0.85, 0.75)), 0.65, None), view)
+        for view in ("v6", "v7", "v10", "v11"):
+            self.assertEqual(tests[view], another, view)
         both = load_scenario(overrides=(
-            "{stsa: {new_direction_loose_ends: 2, rolled_view_as_own: "
-            "false}}"))
-        tests = as_tuples(stsa_tests(both, feature_views(both)))
+            "{stsa: {new_direction_loose_ends: 2}}"))
+        tests = as_tuples(stsa_tests(both, routes))
         self.assertEqual(tests["v7"], ((0.85, 0.75), 0.65, None))
-        self.assertEqual(tests["v11"], ((), path, None))
         before = load_scenario([pathlib.Path(__file__).parents[1] /
                                 "diagrams" / "ablation_recall_tests.yaml"])
-        tests = as_tuples(stsa_tests(before, feature_views(before)))
+        tests = as_tuples(stsa_tests(before, routes))
         self.assertEqual(tests["v7"], ((0.85,), None, None))
-        self.assertEqual(tests["v11"], ((), None, None))
         self.assertEqual(tests["v1"], ((0.85,), None, None))
-        self.assertIsNone(stsa_tests(before, feature_views(before))["v10"][
-            "fallback_end_vigilance"])
+        # A scenario file that still sets a retired test is refused by
+        # name; a model file that holds one loads without it.
+        with self.assertRaisesRegex(ScenarioError, "stsa.rolled_view_as_own"):
+            load_scenario(overrides="{stsa: {rolled_view_as_own: true}}")
+        old = load_scenario(base=("model", "stsa: {rolled_view_as_own: "
+                                  "true, same_direction_tolerant_end_"
+                                  "vigilance: 0.9}\n"))
+        self.assertEqual(old.stsa, Scenario().stsa)
         # The visual memory's streams carry them.
         mns = BuildMnsDiagram(scenario=s, schedule=phase_schedule(
             s, "recall"), phase="recall", learned=untrained(s))
@@ -71,7 +71,6 @@ class TestFeatureViews(unittest.TestCase):
         self.assertEqual(streams["v8"].end_vigilance, (0.85, (0.85, 0.75)))
         self.assertEqual(streams["v1"].path_vigilance, 0.72)
         self.assertEqual(streams["v1"].retry, retry)
-        self.assertEqual(streams["v10"].fallback_end_vigilance, (0.95,))
         # What a trained camera's own classes answer is checked by its
         # view-tolerant ones (a camera without them has nothing to check).
         self.assertEqual(streams["v1"].fallback_check_vigilance, 0.8)

@@ -253,20 +253,19 @@ class TestPathways(unittest.TestCase):
         self.assertEqual(record.response, self.stsa_state.responses[0])
         self.assertIsNone(recall(off_path, retry).label)
 
-    def test_a_fallback_may_be_held_to_its_own_end_test(self):
+    def test_a_fallback_is_held_to_the_streams_end_tests(self):
         # A camera whose own classes know nothing, its fallback v1's: a
         # sequence of v1's class for motor class 0 with its last frame
-        # between the memory's vigilance (0.85) and the own camera's test
-        # (0.95) is recalled by the fallback at the memory's vigilance,
-        # and not when the fallback is held to 0.95 (a camera at another
-        # distance: stsa.same_direction_tolerant_end_vigilance).
+        # between the memory's vigilance (0.85) and 0.95 is recalled by
+        # the fallback at the memory's vigilance, and not when the
+        # stream's end test is 0.95.
         memory = self.stsa_state.memory
         label = "v1:0"
         V, _ = self._last_frame_loose(label)
 
-        def recall(fallback_end_vigilance):
+        def recall(end_vigilance):
             streams = [Stream("far", "none", fallback="far_tolerant",
-                              fallback_end_vigilance=fallback_end_vigilance),
+                              end_vigilance=end_vigilance),
                        Stream("far_tolerant", "v1", fallback_only=True)]
             stsa = STSa(STSaConfig(initial_covariance=3.0), streams=streams,
                         n_features=N, period=1 / FPS, learning=False,
@@ -275,7 +274,7 @@ class TestPathways(unittest.TestCase):
             return stsa._recall_sequence(self.stsa_state, streams[0], 0,
                                          len(V) - 1)
 
-        self.assertEqual(recall(None).label, label)
+        self.assertEqual(recall(()).label, label)
         self.assertIsNone(recall((0.95,)).label)
 
     def test_pf_tests_the_path_of_what_it_recalls(self):

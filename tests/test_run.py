@@ -1,6 +1,8 @@
 """`mns-drake run diagrams/quick.yaml --out X`, end to end."""
 
 import base64
+import contextlib
+import dataclasses
 import json
 import pathlib
 import re
@@ -8,6 +10,7 @@ import shutil
 import subprocess
 import sys
 import unittest
+from unittest import mock
 
 import cv2
 import msgpack
@@ -39,6 +42,23 @@ def animation_tracks(html: str, track: str = ".position") -> dict:
                             [k["value"] for k in t["keys"]])
             return tracks
     return {}
+
+
+@contextlib.contextmanager
+def rendered_at(scenario):
+    """Every scene built meanwhile renders its perspectives where
+    ``scenario`` puts them, whatever the scenario it is built from says."""
+    import mns_drake.build
+    import mns_drake.routing
+    real = mns_drake.build.AddMirrorScene
+    poses = {p.name: p for p in scenario.perspectives}
+
+    def add(builder, *, perspectives, **kwargs):
+        return real(builder, perspectives=[poses.get(p.name, p)
+                                           for p in perspectives], **kwargs)
+    with mock.patch.object(mns_drake.build, "AddMirrorScene", add), \
+            mock.patch.object(mns_drake.routing, "AddMirrorScene", add):
+        yield
 
 
 class TestQuickRun(unittest.TestCase):
@@ -282,15 +302,13 @@ class TestQuickRun(unittest.TestCase):
     def test_body_parts_from_depth(self):
         """The quick model's part detectors find the partner's parts
         within a few pixels of the label image on the trained cameras and
-        would route each to itself (tests/test_build.py: the recall
-        diagram reads no label image)."""
+        (tests/test_build.py: the recall diagram reads no label image)."""
         report = json.loads((OUT / "report.json").read_text())
         rows = report["body_part_detector"]["per_view"]
         self.assertEqual(set(rows), {"v1", "v2", "v3"})
         for view in ("v1", "v2"):
             self.assertEqual(rows[view]["found_pct"], 100.0, view)
             self.assertLess(rows[view]["mean_centroid_error_px"], 3.0, view)
-            self.assertEqual(rows[view]["routed_by_detectors"], view)
         # v3 lies 45 degrees from both: outside either detector's sector.
         self.assertGreater(rows["v3"]["mean_centroid_error_px"],
                            rows["v1"]["mean_centroid_error_px"])
@@ -298,6 +316,83 @@ class TestQuickRun(unittest.TestCase):
                       (OUT / "report.md").read_text())
         self.assertIn(">depth_image<",
                       (OUT / "diagram_recall.dot").read_text())
+
+    def test_routes_from_pixels_alone(self):
+        """Every perspective is routed by its part detectors' vote shares
+        (the trained cameras to themselves), and the router reads the
+        images alone: cameras 15 degrees from each trained one, declared
+        at each other's pose, go to the right channel by pixels and to the
+        wrong one with the lever off (``recall.routing: declared``)."""
+        from mns_drake.routing import detector_channels, view_routes
+        from mns_drake.saved_model import load_learned
+        from mns_drake.simulation import phase_schedule
+        rows = json.loads((OUT / "report.json").read_text())[
+            "recall"]["per_view"]
+        for view in ("v1", "v2", "v3"):
+            self.assertEqual(rows[view]["routed_by"], "pixels", view)
+        for view in ("v1", "v2"):
+            self.assertEqual(rows[view]["seen_through"], view)
+            shares = rows[view]["vote_shares"]
+            self.assertEqual(set(shares), {"v1", "v2"})
+            self.assertEqual(max(shares, key=shares.get), view)
+        learned, _, yaml_text = load_learned(OUT / "model.npz")
+        self.assertEqual(set(detector_channels(learned)), {"v1", "v2"})
+        truth = load_scenario(base=("model", yaml_text), overrides=(
+            "{perspectives: [{name: v1, azimuth_deg: 90.0}, {name: v2, "
+            "azimuth_deg: 180.0}, {name: u1, azimuth_deg: 105.0, "
+            "trained: false}, {name: u2, azimuth_deg: 165.0, "
+            "trained: false}]}"))
+        lie = load_scenario(base=("model", yaml_text), overrides=(
+            "{perspectives: [{name: v1, azimuth_deg: 90.0}, {name: v2, "
+            "azimuth_deg: 180.0}, {name: u1, azimuth_deg: 165.0, "
+            "trained: false}, {name: u2, azimuth_deg: 105.0, "
+            "trained: false}]}"))
+        schedule = phase_schedule(truth, "recall")
+        with rendered_at(truth):
+            routes = view_routes(lie, learned, schedule, ["u1", "u2"])
+            self.assertEqual({v: r.channel for v, r in routes.items()},
+                             {"u1": "v1", "u2": "v2"})
+            off = dataclasses.replace(lie, recall=dataclasses.replace(
+                lie.recall, routing="declared"))
+            routes = view_routes(off, learned, schedule, ["u1", "u2"])
+            self.assertEqual({v: r.channel for v, r in routes.items()},
+                             {"u1": "v2", "u2": "v1"})
+            self.assertEqual({r.by for r in routes.values()}, {"declared"})
+
+    def test_recall_reads_no_declared_pose(self):
+        """The recall with the untrained view's declared pose withheld from
+        everything but the renderer (the scenario says v3 is elsewhere; the
+        cameras render where it is) gives the run's report: routing, the
+        recall tests and everything after read no declared pose."""
+        from mns_drake.experiment import recall_only
+        out = ROOT / "tests" / "artifacts" / "quick_recall_posed_elsewhere"
+        shutil.rmtree(out, ignore_errors=True)
+        _, yaml_text = load_model(OUT / "model.npz")
+        truth = load_scenario(base=("model", yaml_text))
+        elsewhere = load_scenario(base=("model", yaml_text), overrides=(
+            "{perspectives: [{name: v1, azimuth_deg: 90.0}, {name: v2, "
+            "azimuth_deg: 180.0}, {name: v3, azimuth_deg: 100.0, "
+            "elevation_deg: 40.0, distance_m: 1.1, roll_deg: 20.0, "
+            "trained: false}]}"))
+        with rendered_at(truth):
+            again = recall_only(model_path=OUT / "model.npz",
+                                scenario=elsewhere, out_dir=out)
+        run = json.loads((OUT / "report.json").read_text())
+
+        def posed(value):
+            # The report less its diagnostic of the declared pose.
+            if isinstance(value, dict):
+                return {k: posed(v) for k, v in value.items()
+                        if k != "nearest_by_geometry"}
+            return [posed(v) for v in value] if isinstance(
+                value, list) else value
+        self.assertEqual(run["recall"]["per_view"]["v3"][
+            "nearest_by_geometry"], "v2")
+        self.assertEqual(again["recall"]["per_view"]["v3"][
+            "nearest_by_geometry"], "v1")
+        for key in ("recall", "noise", "imitation", "body_part_detector"):
+            self.assertEqual(posed(json.loads(json.dumps(again[key]))),
+                             posed(run[key]), key)
 
     def test_recall_command_reproduces_the_run(self):
         """``mns-drake recall`` on the saved model, in one process, gives

@@ -125,8 +125,7 @@ class TestScenario(unittest.TestCase):
                 "stsa.own_view_loose_path_vigilance",
             "stsa: {known_view_path_vigilance: -0.5}":
                 "stsa.known_view_path_vigilance",
-            "stsa: {same_direction_tolerant_end_vigilance: 1.0}":
-                "stsa.same_direction_tolerant_end_vigilance",
+            "recall: {routing: nearest}": "recall.routing",
             "stsa: {own_view_tolerant_end_vigilance: 1.0}":
                 "stsa.own_view_tolerant_end_vigilance",
             "stsa: {new_direction_end_vigilance: [0.8, 0.0]}":

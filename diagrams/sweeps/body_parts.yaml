@@ -1,13 +1,13 @@
 # View-tolerant features on the demonstrator's body parts
 # (viewpoint_variety.tolerant_input: body_parts, the default since this
-# sweep; it ran with the farther camera's view-tolerant test at 0.9, and
-# 0.95, today's default, was replayed on its models) over the default
+# sweep; it ran with a farther camera's view-tolerant test at 0.9, a
+# test since retired with routing from pixels) over the default
 # scenario and the open set, seeds 0-4 (docs/view_invariance.md, "Body
 # parts"):
 #   mns-drake sweep diagrams/sweeps/body_parts.yaml --out sweeps/body_parts
 # 10 runs, about 45 minutes on two cores.
 scenarios: [diagrams/default.yaml]
 variants:
-  - {name: body_parts, set: &lever "{viewpoint_variety: {tolerant_input: body_parts}, stsa: {same_direction_tolerant_end_vigilance: 0.9}}"}
+  - {name: body_parts, set: &lever "{viewpoint_variety: {tolerant_input: body_parts}}"}
   - {name: open_set_body_parts, overlays: [diagrams/open_set.yaml], set: *lever}
 seeds: [0, 1, 2, 3, 4]

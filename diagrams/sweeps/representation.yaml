@@ -16,7 +16,7 @@ variants:
   # 24 slow features, every vigilance and recall_match raised to the
   # power 24/16: the same per-feature distance as with 16.
   - {name: features_24_per_feature,
-     set: &per_feature "{stsp: {n_components: 24}, pf: {vigilance: 0.7837, recall_match: 0.001}, stsa: {vigilance: 0.7837, recall_match: 0.001, own_view_end_vigilance: 0.926, own_view_loose_end_vigilance: 0.7837, own_view_loose_path_vigilance: 0.8538, known_view_path_vigilance: 0.6109, same_direction_tolerant_end_vigilance: 0.8538, new_direction_end_vigilance: [0.7837, 0.6495], new_direction_path_vigilance: 0.5240}}"}
+     set: &per_feature "{stsp: {n_components: 24}, pf: {vigilance: 0.7837, recall_match: 0.001}, stsa: {vigilance: 0.7837, recall_match: 0.001, own_view_end_vigilance: 0.926, own_view_loose_end_vigilance: 0.7837, own_view_loose_path_vigilance: 0.8538, known_view_path_vigilance: 0.6109, new_direction_end_vigilance: [0.7837, 0.6495], new_direction_path_vigilance: 0.5240}}"}
   - {name: open_set_features_24_per_feature,
      overlays: [diagrams/open_set.yaml], set: *per_feature}
   # A view-tolerant kernel dictionary of 800 atoms (500 by default).

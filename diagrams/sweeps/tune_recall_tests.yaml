@@ -17,7 +17,6 @@ parameters:
   - {field: stsa.own_view_loose_end_vigilance, low: 0.75, high: 0.89}
   - {field: stsa.own_view_loose_path_vigilance, low: 0.8, high: 0.97}
   - {field: stsa.known_view_path_vigilance, low: 0.5, high: 0.9}
-  - {field: stsa.same_direction_tolerant_end_vigilance, low: 0.85, high: 0.99}
   - {field: stsa.new_direction_path_vigilance, low: 0.5, high: 0.8}
   - {field: stsa.own_view_tolerant_end_vigilance, low: 0.5, high: 0.95}
   - {field: pf.path_vigilance, low: 0.6, high: 0.95}

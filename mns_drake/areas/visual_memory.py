@@ -79,10 +79,6 @@ class Stream:
     learned; an entry may be a pair, one end frame's test and the
     other's); () is the memory's own vigilance, None no path test.
 
-    ``fallback_end_vigilance``: the fallback's end tests in place of
-    ``end_vigilance``, when given (a camera at another distance: its
-    view-tolerant classes held to a stricter test than its own).
-
     ``retry``: (end vigilance, path vigilance) at which the stream's own
     classes are tried once more when neither they nor the fallback's
     passed (a trained camera's: one end frame loose, the path close).
@@ -104,7 +100,6 @@ class Stream:
     fallback_only: bool = False
     end_vigilance: tuple = ()
     path_vigilance: float | None = None
-    fallback_end_vigilance: tuple | None = None
     retry: tuple | None = None
     fallback_check_vigilance: float | None = None
 
@@ -410,7 +405,7 @@ class VisualMemory(LeafSystem):
             # ones may (a view never trained).
             other = self._by_name[stream.fallback]
             W = self._frames(st, other.name, first, last)
-            for rho in stream.fallback_end_vigilance or ends:
+            for rho in ends:
                 fallback, fallback_score = self._recall_in(
                     st, W, other.feature_view, rho, stream.path_vigilance)
                 if fallback is not FAILED:

@@ -241,26 +241,19 @@ class STSa(VisualMemory):
     ablation without STSa and the AIP pathway: only the self view is
     recalled)."""
     enabled: bool = True
-    # Recall's vigilance tests by how a camera relates to the STSp it is
-    # seen through (docs/view_invariance.md, "Recall tests"). A trained
-    # camera's own: its end frames tested at own_view_end_vigilance (and,
-    # with rolled_view_as_own, a camera where a trained one is, only
-    # rolled: body framing turns the demonstrator upright). A
-    # camera in a direction STSp knows (its own, or one at another
-    # distance or roll, which framing registers): its frames must resonate
-    # with their states on the whole, at known_view_path_vigilance (0: no
-    # such test); one that is not its own (another distance, or rolled
-    # without rolled_view_as_own) has its view-tolerant classes' end
-    # frames tested at same_direction_tolerant_end_vigilance (0: the
-    # memory's vigilance, as its own classes'). A camera in another direction (a view never trained
-    # between or above trained ones): its view-tolerant classes' end
-    # frames tested at each of new_direction_end_vigilance in turn until
-    # a class passes (past the first, only new_direction_loose_ends of
-    # the two end frames may pass the looser test alone, 1 or 2), and its
-    # frames on the whole at new_direction_path_vigilance (0: no such
-    # test). When neither a camera's own classes nor its view-tolerant
-    # ones pass its own tests, its own classes are tried once more with
-    # one end frame at own_view_loose_end_vigilance (the other still at
+    # Recall's vigilance tests by whether a camera is read through its
+    # own channel or another's (docs/view_invariance.md, "Recall tests").
+    # Its own: its end frames tested at own_view_end_vigilance and its
+    # frames on the whole at known_view_path_vigilance (0: no such test).
+    # Another's (a view never trained, routed to a trained channel): its
+    # view-tolerant classes' end frames tested at each of
+    # new_direction_end_vigilance in turn until a class passes (past the
+    # first, only new_direction_loose_ends of the two end frames may pass
+    # the looser test alone, 1 or 2), and its frames on the whole at
+    # new_direction_path_vigilance (0: no such test). When neither a
+    # camera's own classes nor its view-tolerant ones pass its own tests,
+    # its own classes are tried once more with one end frame at
+    # own_view_loose_end_vigilance (the other still at
     # own_view_end_vigilance; 0: no second try) and the whole path at
     # own_view_loose_path_vigilance: where a segment was cut moves one
     # end, a primitive never learned leaves the path. What a camera's own
@@ -270,17 +263,14 @@ class STSa(VisualMemory):
     # torso, a raise of both arms looks like one arm's in the frames and
     # not in the body parts (docs/view_invariance.md, "Checked by body
     # parts"). The memory's vigilance everywhere (own 0.85, paths 0, new
-    # [0.85], no second try, no rolled view as own, same direction 0, no
-    # check) is the rule before these tests
+    # [0.85], no second try, no check) is the rule before these tests
     # (diagrams/ablation_recall_tests.yaml).
     own_view_end_vigilance: float = 0.95
     own_view_loose_end_vigilance: float = 0.85
     own_view_loose_path_vigilance: float = 0.9
     known_view_path_vigilance: float = 0.72
-    same_direction_tolerant_end_vigilance: float = 0.95
     new_direction_end_vigilance: list[float] = dataclasses.field(
         default_factory=lambda: [0.85, 0.75])
     new_direction_path_vigilance: float = 0.65
     new_direction_loose_ends: int = 1
-    rolled_view_as_own: bool = True
     own_view_tolerant_end_vigilance: float = 0.8

@@ -163,12 +163,16 @@ def _tagged_mapping(tag: str, mapping: dict) -> "_Tagged":
     return value
 
 
+RETIRED_STSA_FIELDS = ("same_direction_tolerant_end_vigilance",
+                       "rolled_view_as_own")
+
+
 def upgrade_model_scenario(data: dict) -> dict:
     """A model file's scenario written before the scenario's blocks were
     typed (``stsp.features``, ``f5.model`` and ``perspectives[].kind`` as
     names, their settings beside them; view-tolerant features before
-    they could read body parts), in today's fields; a newer one as it
-    is."""
+    they could read body parts; STSa's tests by declared relation), in
+    today's fields; a newer one as it is."""
     stsp = data.get("stsp", {})
     if isinstance(stsp.get("features"), str):
         kind = stsp.pop("features")
@@ -190,6 +194,12 @@ def upgrade_model_scenario(data: dict) -> dict:
         f5["model"] = (_tagged_mapping("FixedHmm", {"n_states": n_states})
                        if kind == "fixed_hmm" else
                        _tagged_mapping("TgarHmm", settings))
+    stsa = data.get("stsa")
+    if isinstance(stsa, dict):
+        # Retired with routing from pixels: the tests no longer depend on
+        # a camera's declared relation to the channel it is read through.
+        for retired in RETIRED_STSA_FIELDS:
+            stsa.pop(retired, None)
     variety = data.get("viewpoint_variety")
     if isinstance(variety, dict):
         # Written before the body-part input: its features read images.

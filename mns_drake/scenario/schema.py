@@ -253,6 +253,12 @@ class Recall:
     denoise_change_half_width: int = 4
     # Who performs: the partner's looks.
     partner: Partner = dataclasses.field(default_factory=Partner)
+    # Which trained STSp reads a perspective camera: "pixels" (the channel
+    # whose body-part detector is surest of the camera's depth image at
+    # the recall's first frame; mns_drake/routing.py) or "declared" (the
+    # trained camera nearest by the scenario's azimuth and elevation: an
+    # oracle, for ablation).
+    routing: str = "pixels"
 
 
 def _default_association() -> Babbling:

@@ -230,8 +230,6 @@ def validate(s: Scenario) -> None:
             ("stsa", "own_view_loose_path_vigilance", "no path test"),
             ("stsa", "known_view_path_vigilance", "no path test"),
             ("stsa", "new_direction_path_vigilance", "no path test"),
-            ("stsa", "same_direction_tolerant_end_vigilance",
-             "the memory's vigilance"),
             ("stsa", "own_view_tolerant_end_vigilance", "no check")):
         value = getattr(getattr(s, block), name)
         require(finite(value) and 0 <= value < 1, f"{block}.{name}", value,
@@ -245,13 +243,12 @@ def validate(s: Scenario) -> None:
              and not isinstance(a.new_direction_loose_ends, bool),
              "stsa.new_direction_loose_ends", a.new_direction_loose_ends,
              "1 or 2 (end frames that may pass a looser test alone)")
-    require(isinstance(a.rolled_view_as_own, bool),
-             "stsa.rolled_view_as_own", a.rolled_view_as_own,
-             "true or false")
     r = s.recall
     require(len(r.salt_pepper) > 0 and all(
         finite(d) and 0 <= d < 1 for d in r.salt_pepper),
         "recall.salt_pepper", r.salt_pepper, "densities in [0, 1)")
+    require(r.routing in ("pixels", "declared"), "recall.routing",
+            r.routing, "pixels | declared")
     require(r.denoise_median in (3, 5, 7), "recall.denoise_median",
              r.denoise_median, "3, 5 or 7")
     require(isinstance(r.denoise_change_half_width, int)

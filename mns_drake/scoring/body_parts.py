@@ -1,5 +1,4 @@
-"""How well each channel's part detector finds the partner's body parts,
-and which channel the detectors would route each view to.
+"""How well each channel's part detector finds the partner's body parts.
 
 Measured offline, outside the model's path: after the recall phase the
 partner is posed (kinematically) at its logged joint angles on ``samples``
@@ -9,13 +8,8 @@ its depth image as STSp does, and its parts' centroids are compared with
 the label image's, in pixels, for each part both show
 (``learning/body_part_detector.py``).
 
-Routing (a diagnostic: the model still reads a view through the trained
-channel nearest by declared pose, ``seen_through.feature_views``): every
-channel's detector reads every view's depth images, and a view's
-``routed_by_detectors`` is the channel whose detector's vote share
-(``BodyPartDetector.confidence``) there is highest relative to that
-detector's share on its own camera's images of the same frames
-(docs/view_invariance.md, "What is left").
+The channel that reads a view is the one the recall routed it to
+(``mns_drake/routing.py``).
 """
 
 from __future__ import annotations
@@ -27,16 +21,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from mns_drake.body_parts import PARTS, part_centroids
 from mns_drake.robot.darwin_op import NUM_JOINTS, rest_pose
-from mns_drake.robot.scene import AddMirrorScene
-from mns_drake.seen_through import feature_views
-
-
-def detector_channels(learned) -> dict:
-    """Trained view -> its STSp channel, of the channels with a fitted part
-    detector."""
-    return {view: channel for view, channel in learned.stsp.items()
-            if getattr(channel, "part_detector", None) is not None
-            and channel.part_detector.trees_ is not None}
+from mns_drake.routing import detector_channels, partner_scene
 
 
 @dataclasses.dataclass
@@ -51,14 +36,7 @@ def _render_partner(scenario, views, q_partner, samples) -> _Renders:
     """The partner posed at ``q_partner``'s rows on ``samples`` frames,
     rendered by the perspective cameras ``views``."""
     builder = DiagramBuilder()
-    scene = AddMirrorScene(
-        builder, plant_config=scenario.plant, motion="kinematic", kp=1.0,
-        kd=0.0, mirror_distance_m=scenario.robot.mirror_distance_m,
-        demonstrator="partner", camera=scenario.camera,
-        perspectives=[p for p in scenario.perspectives if p.name in views],
-        urdf=scenario.robot.urdf or None, partner=scenario.recall.partner)
-    observer = builder.ExportInput(scene.desired_state["observer"])
-    partner = builder.ExportInput(scene.desired_state["partner"])
+    scene, observer, partner = partner_scene(builder, scenario, views)
     diagram = builder.Build()
     context = diagram.CreateDefaultContext()
     diagram.get_input_port(observer).FixValue(context, np.concatenate(
@@ -104,31 +82,24 @@ def _centroid_errors(channel, renders: _Renders, view) -> dict:
             if medians else float("nan")}
 
 
-def detector_accuracy(scenario, learned, q_partner, *, samples: int = 40
-                      ) -> dict:
-    """Per perspective camera read through a part detector: the frames
-    measured, the share in which the detector found the torso and the
-    head (``found_pct``; only frames whose label image shows both count),
-    the median centroid error of each part in pixels where both show it
-    and their mean; the channel it is read through (``seen_through``)
-    and the one the detectors' vote shares pick
-    (``routed_by_detectors``). {} when no view reads a detector."""
+def detector_accuracy(scenario, learned, q_partner, seen_through: dict, *,
+                      samples: int = 40) -> dict:
+    """Per perspective camera read through a part detector (the channel
+    ``seen_through`` names, view -> channel): the frames measured, the
+    share in which the detector found the torso and the head
+    (``found_pct``; only frames whose label image shows both count), the
+    median centroid error of each part in pixels where both show it and
+    their mean, and that channel (``seen_through``). {} when no view reads
+    a detector."""
     channels = detector_channels(learned)
-    seen = feature_views(scenario)
     views = [p.name for p in scenario.perspectives if p.kind == "camera"
-             and seen.get(p.name) in channels]
+             and seen_through.get(p.name) in channels]
     if not views or len(q_partner) == 0:
         return {}
-    # Every trained camera with a detector reads itself: it is a view.
     renders = _render_partner(scenario, views, q_partner, samples)
-    share = {(view, k): np.mean([channel.part_detector.confidence(d)
-                                 for d in renders.depth[view]])
-             for view in views for k, channel in channels.items()}
-    own = {k: share[k, k] for k in channels}
     rows = {}
     for view in views:
-        rows[view] = _centroid_errors(channels[seen[view]], renders, view)
-        rows[view]["seen_through"] = seen[view]
-        rows[view]["routed_by_detectors"] = max(
-            channels, key=lambda k: share[view, k] / max(own[k], 1e-9))
+        rows[view] = _centroid_errors(channels[seen_through[view]], renders,
+                                      view)
+        rows[view]["seen_through"] = seen_through[view]
     return {"per_view": rows}

@@ -57,6 +57,21 @@ def recall_table(records, truth, class_of, names, *, trained: bool):
                           confusion.items()}}, confusion, outcomes
 
 
+def route_rows(per_view: dict, routes: dict, scenario) -> None:
+    """Adds to each view's row the channel it was read through
+    (``seen_through``), how that was chosen (``routed_by``: pixels or
+    declared), each candidate channel's vote share, and the channel
+    nearest by declared pose (``nearest_by_geometry``: a diagnostic,
+    computed here, outside the model's path)."""
+    nearest = feature_views(scenario)
+    for v, row in per_view.items():
+        route = routes.get(v)
+        row["seen_through"] = v if route is None else route.channel
+        row["routed_by"] = "own" if route is None else route.by
+        row["vote_shares"] = {} if route is None else dict(route.vote_shares)
+        row["nearest_by_geometry"] = nearest.get(v, v)
+
+
 def recall_summary(per_view: dict) -> dict:
     """Table 2's totals of per-view rows (``recall_table``): the trained
     views' recall rate, the views never trained's right and wrong shares,
@@ -173,6 +188,8 @@ class RecallData:
     pf_labels_v0: list
     # F5: each primitive played (recalls seen, first frame, frames, class).
     played: list
+    # View -> routing.Route of each perspective.
+    routes: dict = dataclasses.field(default_factory=dict)
 
 
 def recall_data(mns: MnsDiagram, context, scenario) -> RecallData:
@@ -199,7 +216,8 @@ def recall_data(mns: MnsDiagram, context, scenario) -> RecallData:
         stsa_recalls=stsa_recalls, aip_classes=aip_classes,
         segments=segments, pf_memory=pf_state.memory,
         pf_labels_v0=mns.pf.labels_of(pf_state.memory, "v0"),
-        played=list(mns.f5.state(mine(mns.f5)).played))
+        played=list(mns.f5.state(mine(mns.f5)).played),
+        routes=dict(mns.routes))
 
 
 def score_recall(data: RecallData, scenario, learned, names) -> dict:
@@ -231,9 +249,7 @@ def score_recall(data: RecallData, scenario, learned, names) -> dict:
     # views have no row and stay out of every mean.
     not_recalled = [v for v in views if v not in per_view]
     per_view = {v: per_view[v] for v in views if v in per_view}
-    seen_through = feature_views(scenario)
-    for v, row in per_view.items():
-        row["seen_through"] = seen_through.get(v, v)
+    route_rows(per_view, data.routes, scenario)
 
     summary = recall_summary(per_view)
 

@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import argparse
 import cProfile
-import pstats
 import pathlib
+import pstats
 import sys
 import time
 

@@ -7,7 +7,8 @@ floor(t n / T); each state's Gaussian is the mean and spread (floored) of
 the frames it got. Subclassing ``LeftToRightHMM`` gives resonance (Eq 15),
 decoding and playback; the model only learns.
 
-    mns-drake run diagrams/quick.yaml --plugin examples/template_motor_model.py \\
+    mns-drake run diagrams/quick.yaml \\
+        --plugin examples/template_motor_model.py \\
         --set '{f5: {model: !Plugin {name: template_hmm,
                                      settings: "{n_states: 6}"}}}'
 """

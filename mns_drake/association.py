@@ -7,8 +7,9 @@ joint angles (F5), so their outputs can be computed in shards, a share of
 the cameras each, like babbling's (``shards.py``); the learning areas
 read every view at once (STSa numbers its units in the order they form
 across views, AIP links the newest of them each step), so they learn in
-one process, from what the shards recorded (``playback.Playback``): the diagram of
-the pathways alone (``build.BuildMnsDiagram`` with a ``phase_types.Replay``).
+one process, from what the shards recorded (``playback.Playback``): the
+diagram of the pathways alone (``build.BuildMnsDiagram`` with a
+``phase_types.Replay``).
 
 What the learning areas read at a step is what a logger records at the
 same step (a periodic publish is dispatched before the updates of its

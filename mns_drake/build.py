@@ -28,20 +28,35 @@ from mns_drake.areas.stsp import STSp
 from mns_drake.areas.visual_memory import recall_memory
 from mns_drake.body_parts import PARTS
 from mns_drake.phase_types import (
-    Learned, LoggedSignal, MnsDiagram, Replay, Shard, varied_channel,
-    varied_views)
+    Learned,
+    LoggedSignal,
+    MnsDiagram,
+    Replay,
+    Shard,
+    varied_channel,
+    varied_views,
+)
 from mns_drake.playback import Playback
 from mns_drake.robot.actions import Schedule
-from mns_drake.robot.darwin_op import (
-    ARM_INDICES, JOINT_NAMES, NUM_JOINTS, URDF_PATH, rest_pose)
 from mns_drake.robot.cameras import ForegroundShare, SaltPepperNoise
+from mns_drake.robot.darwin_op import (
+    ARM_INDICES,
+    JOINT_NAMES,
+    NUM_JOINTS,
+    URDF_PATH,
+    rest_pose,
+)
 from mns_drake.robot.scene import AddMirrorScene, MotorBabbling, Scene
 from mns_drake.robot.urdf import joint_limits
+from mns_drake.routing import view_routes
 from mns_drake.scenario import Scenario
 from mns_drake.seeds import stream
-from mns_drake.routing import view_routes
 from mns_drake.seen_through import (
-    pf_feature_stream, pf_segment_stream, pf_streams, stsa_streams)
+    pf_feature_stream,
+    pf_segment_stream,
+    pf_streams,
+    stsa_streams,
+)
 from mns_drake.visualization import add_meshcat_visualizer
 
 PHASES = ("babbling", "association", "recall")
@@ -178,8 +193,9 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         # Add the Meshcat visualizer (a shard's replay is the self
         # view's).
         if meshcat is not None and (shard is None or shard.self_view):
-            visualizer = add_meshcat_visualizer(builder, scenario, phase, learned,
-                                      meshcat, scene, stsp, pf, period)
+            visualizer = add_meshcat_visualizer(
+                builder, scenario, phase, learned, meshcat, scene, stsp, pf,
+                period)
 
     diagram = builder.Build()
     diagram.set_name(f"mns_{phase}")

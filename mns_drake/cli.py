@@ -21,7 +21,11 @@ import threading
 
 from mns_drake.blocks import BlockError, load_plugins
 from mns_drake.persistence import (
-    ModelFileError, OutputError, check_out_dir, load_model)
+    ModelFileError,
+    OutputError,
+    check_out_dir,
+    load_model,
+)
 from mns_drake.scenario import ScenarioError, load_scenario
 
 

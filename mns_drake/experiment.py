@@ -23,19 +23,24 @@ import cv2
 from pydrake.common.yaml import yaml_dump_typed
 from pydrake.geometry import Meshcat
 
+from mns_drake import shards
 from mns_drake.association import association_data
 from mns_drake.babbling import BabblingData, babbling_data, snapshot_times
 from mns_drake.build import BuildMnsDiagram
-from mns_drake.phase_types import Learned, MnsDiagram
 from mns_drake.figures import (
-    early_figure, noise_figure, png, significance_figure, trajectory_figure,
-    vigilance_figure)
-from mns_drake.persistence import (
-    check_out_dir, model_digest, write_atomically)
+    early_figure,
+    noise_figure,
+    png,
+    significance_figure,
+    trajectory_figure,
+    vigilance_figure,
+)
+from mns_drake.persistence import check_out_dir, model_digest, write_atomically
+from mns_drake.phase_types import Learned, MnsDiagram
 from mns_drake.preflight import preflight
 from mns_drake.report import write_report
 from mns_drake.robot.actions import joint_segments
-from mns_drake.robot.darwin_op import ARM_JOINTS, ARM_INDICES
+from mns_drake.robot.darwin_op import ARM_INDICES, ARM_JOINTS
 from mns_drake.saved_model import load_learned, recall_scenario, save_learned
 from mns_drake.scenario import Scenario, load_scenario
 from mns_drake.scoring.body_parts import detector_accuracy
@@ -43,10 +48,13 @@ from mns_drake.scoring.motor import f5_segments, score_f5, vigilance_point
 from mns_drake.scoring.recall import recall_data, score_recall
 from mns_drake.scoring.segmentation import score_segmentation
 from mns_drake.scoring.truth import truth_of
-from mns_drake import shards
 from mns_drake.signals import save_signals
 from mns_drake.simulation import (
-    contact_sheet, make_meshcat, phase_schedule, simulate)
+    contact_sheet,
+    make_meshcat,
+    phase_schedule,
+    simulate,
+)
 from mns_drake.visibility import measure_visibility
 
 

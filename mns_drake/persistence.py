@@ -29,13 +29,16 @@ import numpy as np
 
 from mns_drake.learning.body_part_detector import BodyPartDetector
 from mns_drake.learning.feature_stream import SlowFeatureSegmenter
-from mns_drake.learning.inc_ksfa import (
-    IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA)
-from mns_drake.learning.segmentation import EpisodicSegmenter
 from mns_drake.learning.fixed_hmm import FixedHMM
-from mns_drake.learning.tgar_am import TGARAM
 from mns_drake.learning.gaussians import GaussianNodes
+from mns_drake.learning.inc_ksfa import (
+    IncrementalKernelSFA,
+    IncrementalLinearSFA,
+    IncrementalPCA,
+)
 from mns_drake.learning.motor_classes import MotorClasses
+from mns_drake.learning.segmentation import EpisodicSegmenter
+from mns_drake.learning.tgar_am import TGARAM
 from mns_drake.learning.tgar_hmm import TGARHMM
 from mns_drake.learning.tgarm import TGARM
 

@@ -34,14 +34,18 @@ from mns_drake.areas.aip import AIP
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
 from mns_drake.areas.visual_memory import recall_memory
-from mns_drake.saved_model import check_fits, load_learned
 from mns_drake.learning.tgar_am import FAILED
 from mns_drake.persistence import ModelFileError, model_digest
+from mns_drake.saved_model import check_fits, load_learned
 from mns_drake.scenario import ScenarioError, load_scenario
 from mns_drake.scoring.recall import noise_rows, recall_table
 from mns_drake.scoring.truth import truth_of
 from mns_drake.seen_through import (
-    pf_feature_stream, pf_segment_stream, pf_streams, stsa_streams)
+    pf_feature_stream,
+    pf_segment_stream,
+    pf_streams,
+    stsa_streams,
+)
 from mns_drake.signals import load_signals
 from mns_drake.simulation import phase_schedule
 

@@ -13,7 +13,6 @@ from mns_drake.persistence import ModelFileError, load_model, save_model
 from mns_drake.phase_types import Learned
 from mns_drake.scenario import Scenario, ScenarioError
 
-
 # What PF's and STSa's memories learned with: a saved model fixes them.
 _LEARNED_WITH = ("vigilance", "initial_covariance", "covariance_floor",
                  "vigilance_features")
@@ -80,7 +79,8 @@ def recall_scenario(scenario: Scenario, learned: Learned) -> Scenario:
     return scenario
 
 
-def save_learned(out_dir, scenario, learned: Learned, class_names, f5_segments):
+def save_learned(out_dir, scenario, learned: Learned, class_names,
+                 f5_segments):
     save_model(out_dir / "model.npz", scenario_yaml=yaml_dump_typed(scenario),
                learned={"stsp": learned.stsp, "f5": learned.f5,
                         "f5_segments": f5_segments,

@@ -50,7 +50,6 @@ from mns_drake.build import BuildMnsDiagram, pathway_inputs
 from mns_drake.phase_types import Replay, Shard
 from mns_drake.scoring.recall import RecallData
 
-
 # What a share of the recall phase costs, in rendered perspectives (the
 # default run, seed 0, two shards: 7.9 s a perspective, 3.9 s a raw noisy
 # stream, 22 s a denoised one, whose switching median dominated until it
@@ -82,7 +81,7 @@ class Beside:
         self._client = client
         self._queued = []
 
-    def submit(self, function, *args) -> "_Later":
+    def submit(self, function, *args) -> _Later:
         """``function(*args)``, later: its ``result()``."""
         later = _Later(function, args)
         if self._client is not None:
@@ -293,7 +292,8 @@ def replay_association(results: list[dict], mns, scenario, learned
                        ) -> AssociationData:
     """The association phase's ``AssociationData`` from its shards'
     results (the first has the self view): PF, STSa and AIP learn in this
-    process from what the shards logged of STSp and F5 (``phase_types.Replay``).
+    process from what the shards logged of STSp and F5
+    (``phase_types.Replay``).
     ``mns`` is the whole association diagram (built, not simulated): its
     cameras, loggers and foreground share columns."""
     from mns_drake.simulation import simulate

@@ -21,6 +21,7 @@ from mns_drake.robot.darwin_op import mirror_matrix, rest_pose
 from mns_drake.scenario import Scenario
 from mns_drake.seeds import stream
 
+
 def phase_schedule(scenario: Scenario, phase: str) -> Schedule:
     """The schedule of a phase of ``scenario``, drawn from its seed (each
     phase from its own random stream)."""

@@ -169,8 +169,8 @@ def view_tuning(*, model_path, scenario: Scenario, out_dir,
     from pydrake.common.yaml import yaml_dump_typed
 
     from mns_drake import shards
-    from mns_drake.saved_model import check_fits, load_learned
     from mns_drake.figures import view_tuning_figure
+    from mns_drake.saved_model import check_fits, load_learned
     from mns_drake.sweeps.cluster import map_tasks
     from mns_drake.sweeps.runs import plugin_paths
 
@@ -190,7 +190,7 @@ def view_tuning(*, model_path, scenario: Scenario, out_dir,
     (out_dir / "figures").mkdir(parents=True, exist_ok=True)
     # A view at a trained camera's pose is that camera.
     own = {}
-    for sweep, value, p in views:
+    for _, _, p in views:
         match = next((q for q in trained if _same_pose(p, q)), None)
         if match is not None:
             own[p.name] = match.name

@@ -14,8 +14,14 @@ import colorsys
 
 import numpy as np
 from pydrake.geometry import (
-    Box, Mesh, Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba,
-    Sphere)
+    Box,
+    Mesh,
+    Meshcat,
+    MeshcatVisualizer,
+    MeshcatVisualizerParams,
+    Rgba,
+    Sphere,
+)
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem
 

@@ -7,8 +7,14 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 
 from mns_drake.robot.actions import (
-    LABELS, LOWER_OF, RAISE_LABELS, joint_segments, make_action,
-    make_schedule, min_jerk)
+    LABELS,
+    LOWER_OF,
+    RAISE_LABELS,
+    joint_segments,
+    make_action,
+    make_schedule,
+    min_jerk,
+)
 from mns_drake.robot.darwin_op import JOINT_NAMES, mirror_matrix
 from mns_drake.robot.scene import AddDarwinOp
 

@@ -9,7 +9,7 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
 from mns_drake.robot.appearance import dressed
-from mns_drake.robot.darwin_op import URDF_PATH, NUM_JOINTS, rest_pose
+from mns_drake.robot.darwin_op import NUM_JOINTS, URDF_PATH, rest_pose
 from mns_drake.robot.scene import AddMirrorScene
 from mns_drake.scenario import ScenarioError, load_scenario
 from mns_drake.scenario.schema import Partner

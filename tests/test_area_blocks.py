@@ -8,6 +8,7 @@ import textwrap
 import unittest
 
 import numpy as np
+from test_blocks import PluginFolder, cli
 
 from mns_drake import blocks
 from mns_drake.areas.aip import AIP
@@ -16,12 +17,11 @@ from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
 from mns_drake.areas.stsp import STSp
 from mns_drake.build import BuildMnsDiagram
-from mns_drake.phase_types import untrained
 from mns_drake.learning.tgar_am import TGARAM
+from mns_drake.phase_types import untrained
 from mns_drake.preflight import preflight
 from mns_drake.scenario import load_scenario
 from mns_drake.simulation import phase_schedule
-from test_blocks import PluginFolder, cli
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 TINY = str(ROOT / "tests" / "sweeps" / "tiny.yaml")

@@ -89,7 +89,7 @@ class TestPluginBlock(PluginFolder):
         mns = BuildMnsDiagram(scenario=scenario, phase="babbling",
                               schedule=phase_schedule(scenario, "babbling"))
         context = mns.diagram.CreateDefaultContext()
-        for view, area in mns.stsp.items():
+        for _view, area in mns.stsp.items():
             model = area.channel(area.GetMyContextFromRoot(context)).model
             self.assertEqual(type(model).__name__, "RandomProjectionSFA")
             self.assertEqual(model.n_projections, 16)

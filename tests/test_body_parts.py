@@ -6,8 +6,7 @@ import unittest
 import cv2
 import numpy as np
 
-from mns_drake.body_parts import PARTS, SIZE, body_part_vector, \
-    part_centroids
+from mns_drake.body_parts import PARTS, SIZE, body_part_vector, part_centroids
 
 H, W = 240, 320
 LABELS = [11, 12, 21, 22, 31, 32]        # PARTS' values in these images

@@ -5,10 +5,15 @@ import unittest
 
 from mns_drake.build import BuildMnsDiagram
 from mns_drake.phase_types import untrained
-from mns_drake.seen_through import feature_views, stsa_tests
 from mns_drake.scenario import (
-    ImageRotation, Perspective, Recall, Scenario, ScenarioError,
-    load_scenario)
+    ImageRotation,
+    Perspective,
+    Recall,
+    Scenario,
+    ScenarioError,
+    load_scenario,
+)
+from mns_drake.seen_through import feature_views, stsa_tests
 from mns_drake.simulation import phase_schedule
 
 TINY = pathlib.Path(__file__).parent / "sweeps" / "tiny.yaml"
@@ -200,7 +205,7 @@ class TestNoisyStreams(unittest.TestCase):
         streams = scenario.noise_streams()
         self.assertEqual(set(streams), {"v0_sp00_median3", "v0_sp20",
                                         "v0_sp20_median3"})
-        for name, (density, median) in streams.items():
+        for name, (_density, median) in streams.items():
             self.assertEqual(wires["pf", f"segment_{name}"],
                              (f"stsp_{name}", "last_segment"))
             self.assertEqual(wires["pf", f"slow_features_{name}"],

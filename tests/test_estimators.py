@@ -8,7 +8,10 @@ import numpy as np
 
 from mns_drake.learning.fixed_hmm import FixedHMM
 from mns_drake.learning.inc_ksfa import (
-    IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA)
+    IncrementalKernelSFA,
+    IncrementalLinearSFA,
+    IncrementalPCA,
+)
 from mns_drake.learning.motor_classes import MotorClasses
 from mns_drake.learning.tgar_am import TGARAM
 from mns_drake.learning.tgar_hmm import TGARHMM

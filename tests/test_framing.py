@@ -1,4 +1,5 @@
-"""Body-centred framing (mns_drake/framing.py), on drawn figures: no pydrake."""
+"""Body-centred framing (mns_drake/framing.py), on drawn figures: no
+pydrake."""
 
 import unittest
 

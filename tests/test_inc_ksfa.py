@@ -15,8 +15,11 @@ from hypothesis.extra.numpy import arrays
 
 from mns_drake.learning.batch_sfa import batch_kernel_sfa, batch_linear_sfa
 from mns_drake.learning.inc_ksfa import (
-    IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA,
-    update_centered_svd)
+    IncrementalKernelSFA,
+    IncrementalLinearSFA,
+    IncrementalPCA,
+    update_centered_svd,
+)
 
 
 def wiskott_signal(n=240):
@@ -122,7 +125,7 @@ class TestKernelSFA(unittest.TestCase):
         model = IncrementalKernelSFA(n_components=4, gamma=0.1,
                                      max_dictionary=30, ald_threshold=0.01)
         sizes = []
-        for i in range(40):
+        for _i in range(40):
             model.partial_fit(rng.normal(size=(50, 20)))
             sizes.append(model.state_nbytes())
         self.assertEqual(len(model.dictionary_), 30)

@@ -101,7 +101,7 @@ class TestReplayInABrowser(unittest.TestCase):
         self.assertEqual(self.image.shape, (HEIGHT, WIDTH, 3))
         found = robots(self.image)
         self.assertEqual(len(found), 2)
-        for x, y, w, h, area in found:
+        for _x, _y, _w, h, _area in found:
             self.assertGreaterEqual(h / HEIGHT, ROBOT_HEIGHT_SHARE,
                                     found)
         self.assertGreaterEqual(sum(s[4] for s in found) / (WIDTH * HEIGHT),

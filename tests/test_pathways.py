@@ -17,7 +17,8 @@ from mns_drake.areas.aip import AIP
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
 from mns_drake.areas.visual_memory import Stream
-from mns_drake.scenario import PF as PFConfig, STSa as STSaConfig
+from mns_drake.scenario import PF as PFConfig
+from mns_drake.scenario import STSa as STSaConfig
 
 FPS = 30.0
 N = 4
@@ -26,7 +27,8 @@ POSES = {"a": np.zeros(N), "b": np.array([2.0, 2, 0, 0]),
 # Motor class -> (from pose, to pose): a raise, its lower, and another.
 CLASSES = {0: ("a", "b"), 1: ("b", "a"), 2: ("a", "c")}
 VIEW_MAPS = {"v0": np.eye(N),
-             "v1": np.random.default_rng(5).normal(size=(N, N)) + 2 * np.eye(N)}
+             "v1": np.random.default_rng(5).normal(size=(N, N))
+             + 2 * np.eye(N)}
 
 
 def make_plan(order, durations, pause=12):

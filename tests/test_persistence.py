@@ -13,10 +13,14 @@ import unittest
 import numpy as np
 
 from mns_drake.areas.stsp import make_channel
-from mns_drake.learning.tgar_am import TGARAM
 from mns_drake.learning.motor_classes import MotorClasses
+from mns_drake.learning.tgar_am import TGARAM
 from mns_drake.persistence import (
-    MODEL_SCHEMA, ModelFileError, load_model, save_model)
+    MODEL_SCHEMA,
+    ModelFileError,
+    load_model,
+    save_model,
+)
 from mns_drake.scenario import STSp
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -143,7 +147,11 @@ class TestPersistence(unittest.TestCase):
         Loading fills each in (persistence.ADDED_FIELDS), and each works."""
         from mns_drake.learning.gaussians import GaussianNodes
         from mns_drake.scenario import (
-            FixedHmm, ImageRotation, IncKsfa, load_scenario)
+            FixedHmm,
+            ImageRotation,
+            IncKsfa,
+            load_scenario,
+        )
         path = ROOT / "tests" / "data" / "model_before_typed_blocks.npz"
         learned, scenario_yaml = load_model(path)
         channel = learned["stsp"]["v0"]
@@ -188,8 +196,8 @@ class TestPersistence(unittest.TestCase):
         with self.assertRaisesRegex(ModelFileError, "corrupt"):
             load_model(corrupt)
         old = self.dir / "old.npz"
-        meta = ('{"schema": %d, "scenario": "", "learned": {}, '
-                '"arrays": {}}' % (MODEL_SCHEMA + 1)).encode()
+        meta = (f'{{"schema": {MODEL_SCHEMA + 1}, "scenario": "", '
+                '"learned": {}, "arrays": {}}').encode()
         np.savez(old, metadata=np.frombuffer(meta, np.uint8))
         with self.assertRaisesRegex(ModelFileError, "schema version 2"):
             load_model(old)

@@ -132,8 +132,8 @@ class TestNoForgetting(unittest.TestCase):
     def test_recall_of_the_first_primitives_is_unchanged(self):
         import numpy as np
 
-        from mns_drake.learning.tgar_am import TGARAM
         from mns_drake.learning.motor_classes import MotorClasses
+        from mns_drake.learning.tgar_am import TGARAM
 
         rng = np.random.default_rng(0)
 

@@ -10,14 +10,22 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from mns_drake.build import BuildMnsDiagram
-from mns_drake.simulation import simulate
 from mns_drake.robot.actions import (
-    RAISE_LABELS, joint_segments, make_action, make_schedule)
-from mns_drake.robot.darwin_op import ARM_INDICES, NUM_JOINTS, mirror_matrix
+    RAISE_LABELS,
+    joint_segments,
+    make_action,
+    make_schedule,
+)
 from mns_drake.robot.cameras import (
-    ForegroundShare, ImageRotation, SaltPepperNoise, foreground_share)
+    ForegroundShare,
+    ImageRotation,
+    SaltPepperNoise,
+    foreground_share,
+)
+from mns_drake.robot.darwin_op import ARM_INDICES, NUM_JOINTS, mirror_matrix
 from mns_drake.robot.scene import CHEST_HEIGHT_M, AddMirrorScene
 from mns_drake.scenario import Perspective, Scenario, load_scenario
+from mns_drake.simulation import simulate
 
 ARTIFACTS = pathlib.Path(__file__).resolve().parent / "artifacts"
 HAND_TIP = np.array([0.130, 0.0, 0.0])
@@ -64,7 +72,8 @@ class TestCamerasSeeTheDemonstrator(unittest.TestCase):
         camera = sensor.default_color_render_camera().core()
         plant = self.scene.plant
         if view == "v0":
-            head = plant.GetBodyByName("head", self.scene.instances["observer"])
+            head = plant.GetBodyByName("head",
+                                       self.scene.instances["observer"])
             X_WC = plant.EvalBodyPoseInWorld(plant_context, head) @ \
                 sensor.default_X_PB()
         else:
@@ -250,12 +259,14 @@ class TestRenderEngines(unittest.TestCase):
         vtk = self.render("RenderEngineVtk", q)
         for view in gl:
             self.assertGreater(gl[view].mean(), 0.03, view)
-            overlap = (gl[view] & vtk[view]).sum() / (gl[view] | vtk[view]).sum()
+            overlap = ((gl[view] & vtk[view]).sum()
+                       / (gl[view] | vtk[view]).sum())
             self.assertGreater(overlap, 0.9, view)
 
     def test_no_display_and_no_xvfb_is_one_clear_error(self):
         import os
         from unittest import mock
+
         from mns_drake.robot import rendering
         with mock.patch.dict(os.environ, {"DISPLAY": ""}), \
                 mock.patch.object(rendering.shutil, "which", lambda _: None):

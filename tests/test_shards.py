@@ -140,7 +140,7 @@ class TestBabblingShards(unittest.TestCase):
                                               channel.tolerant_model.W_)
         self.assertTrue(len(one.f5.learned) > 0)
         self.assertEqual(many.f5.learned, one.f5.learned)
-        for (t1, a), (t2, b) in zip(one.snapshots, many.snapshots):
+        for (_t1, a), (_t2, b) in zip(one.snapshots, many.snapshots):
             self.assertEqual(list(a), list(b))
             for view in a:
                 np.testing.assert_array_equal(a[view], b[view])

@@ -11,15 +11,25 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.sensors import ImageLabel16I, ImageRgba8U
 
-from mns_drake.body_parts import body_part_vector
 from mns_drake.areas.stsp import (
-    STSp, make_channel, make_feature_model, preprocess, stsp_input,
-    switching_median, impulses)
+    STSp,
+    impulses,
+    make_channel,
+    make_feature_model,
+    preprocess,
+    stsp_input,
+    switching_median,
+)
+from mns_drake.body_parts import body_part_vector
 from mns_drake.learning.feature_stream import SlowFeatureSegmenter
 from mns_drake.learning.segmentation import (
-    EpisodicSegmenter, raw_frame_changes, segment_stream)
+    EpisodicSegmenter,
+    raw_frame_changes,
+    segment_stream,
+)
+from mns_drake.scenario import IncKsfa, LinearSfa, Pca
+from mns_drake.scenario import STSp as STSpConfig
 from mns_drake.scoring.metrics import segmentation_scores
-from mns_drake.scenario import IncKsfa, LinearSfa, Pca, STSp as STSpConfig
 
 W, H, FPS = 80, 60, 30.0
 MOVES = [(20, 40), (70, 95)]     # frames in which the square moves

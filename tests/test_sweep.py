@@ -143,6 +143,7 @@ class TestSweep(unittest.TestCase):
 class TestLocalCluster(unittest.TestCase):
     def test_every_process_of_the_cluster_listens_on_loopback_only(self):
         from test_reliability import listening_sockets_of
+
         from mns_drake.sweeps.cluster import dask_client
         with dask_client(workers=2) as client:
             pids = [os.getpid(), *worker_pids(client)]
@@ -215,9 +216,13 @@ class TestTune(unittest.TestCase):
         and the best trial's and the baseline's are read on held-out
         runs."""
         import yaml
+
         from mns_drake.replay import replay_recall
         from mns_drake.sweeps.tune import (
-            objective_value, overlay, pooled_report)
+            objective_value,
+            overlay,
+            pooled_report,
+        )
         out = runs.parent / "replay_tune"
         tuned = sorted(runs.glob("000[0-3]/seed_0"))
         held = sorted(runs.glob("000[45]/seed_0"))

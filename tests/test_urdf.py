@@ -5,13 +5,13 @@ import unittest
 
 import numpy as np
 from pydrake.geometry import Box, Capsule, Role
+from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.multibody.tree import RevoluteJoint
 from pydrake.systems.framework import DiagramBuilder
 
 from mns_drake.robot.darwin_op import JOINT_NAMES, URDF_PATH, rest_pose
 from mns_drake.robot.scene import TORSO_HEIGHT_M, AddDarwinOp
-from pydrake.math import RigidTransform
 
 
 def make_plant():
@@ -27,7 +27,8 @@ def make_plant():
 class TestUrdf(unittest.TestCase):
     def test_checked_in_urdf_is_what_the_generator_writes(self):
         spec = importlib.util.spec_from_file_location(
-            "make_darwin_op_urdf", URDF_PATH.with_name("make_darwin_op_urdf.py"))
+            "make_darwin_op_urdf",
+            URDF_PATH.with_name("make_darwin_op_urdf.py"))
         module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
         self.assertEqual(URDF_PATH.read_text(), module.make_urdf(),

@@ -14,8 +14,9 @@ the recall tests 'wider' 4 with view-tolerant features on frames, 6 on
 body parts (the default); framing alone: 'between' 0,
 'farther' 7, 'rolled' 8; neither: 0 on each view never trained, every
 failure explicit (in both, v2 7 of 8: the trained camera's stricter tests
-without view-tolerant classes behind them). Every primitive never babbled failed, but on 'wider'
-with the recall tests (2 of 4: its looser tests are the open set's cost).
+without view-tolerant classes behind them). Every primitive never babbled
+failed, but on 'wider' with the recall tests (2 of 4: its looser tests
+are the open set's cost).
 """
 
 import json

@@ -22,7 +22,12 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import PortDataType
 
 from mns_drake.areas.events import (
-    LearnedPair, MotorSegment, Recall, Segment, size)
+    LearnedPair,
+    MotorSegment,
+    Recall,
+    Segment,
+    size,
+)
 from mns_drake.blocks import KINDS, BlockError
 
 

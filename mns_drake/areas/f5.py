@@ -44,10 +44,16 @@ from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem
 
 from mns_drake.areas.events import (
-    MotorSegment, Recall, Segment, pack, read, size)
+    MotorSegment,
+    Recall,
+    Segment,
+    pack,
+    read,
+    size,
+)
+from mns_drake.blocks import check_motor_model
 from mns_drake.learning.gaussians import gaussian_log_likelihoods
 from mns_drake.learning.motor_classes import MotorClasses
-from mns_drake.blocks import check_motor_model
 from mns_drake.scenario.areas import FixedHmm, Plugin
 
 # A PD-tracked joint may overshoot its limit by a little under the plant's

@@ -15,8 +15,9 @@ class PF(VisualMemory):
     """PF (see the module docstring). ``streams`` default to the self view
     alone; a noisy copy of it is another stream on v0's features."""
 
-    def __init__(self, config, *, streams=(Stream("v0", "v0"),), **kwargs):
-        super().__init__(config, streams=streams, **kwargs)
+    def __init__(self, config, *, streams=None, **kwargs):
+        super().__init__(config, streams=streams or (Stream("v0", "v0"),),
+                         **kwargs)
 
     def _response(self, state, motor_class: int) -> int:
         return motor_class

@@ -2,10 +2,10 @@
 
 One STSp channel per camera view, each with its own model (STSp is
 view-dependent). At every camera frame it preprocesses the image (grey,
-optional switching median filter, area downsampling, scaling to [0, 1]), learns its
-slow features online (Inc-KSFA, Eqs 7-11, or an ablation's block) and
-segments the stream into primitives (Eqs 12-13). The learned model lives in
-the context (abstract state), never on ``self``.
+optional switching median filter, area downsampling, scaling to [0, 1]),
+learns its slow features online (Inc-KSFA, Eqs 7-11, or an ablation's
+block) and segments the stream into primitives (Eqs 12-13). The learned
+model lives in the context (abstract state), never on ``self``.
 
 Ports
 -----
@@ -43,15 +43,18 @@ from pydrake.systems.framework import LeafSystem
 from pydrake.systems.sensors import ImageDepth32F, ImageLabel16I, ImageRgba8U
 
 from mns_drake.areas.events import Segment, pack
-from mns_drake.body_parts import (
-    PARTS, SIZE as BODY_PART_VALUES, body_part_vector, centred_vector)
-from mns_drake.learning.body_part_detector import OUTSIDE, BodyPartDetector
+from mns_drake.blocks import check_feature_block, make_feature_block
+from mns_drake.body_parts import PARTS, body_part_vector, centred_vector
+from mns_drake.body_parts import SIZE as BODY_PART_VALUES
 from mns_drake.framing import apply_warp, frame_warp, measure_framing
+from mns_drake.learning.body_part_detector import OUTSIDE, BodyPartDetector
 from mns_drake.learning.feature_stream import SlowFeatureSegmenter
 from mns_drake.learning.inc_ksfa import (
-    IncrementalKernelSFA, IncrementalLinearSFA, IncrementalPCA)
+    IncrementalKernelSFA,
+    IncrementalLinearSFA,
+    IncrementalPCA,
+)
 from mns_drake.learning.segmentation import ZETA_CAP
-from mns_drake.blocks import check_feature_block, make_feature_block
 from mns_drake.scenario.areas import IncKsfa, LinearSfa, Pca, Plugin
 
 # Neighbours of its own value an impulse may have (see impulses), and the

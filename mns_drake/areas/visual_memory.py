@@ -54,7 +54,14 @@ from pydrake.common.value import Value
 from pydrake.systems.framework import LeafSystem
 
 from mns_drake.areas.events import (
-    LearnedPair, MotorSegment, Recall, Segment, pack, read, size)
+    LearnedPair,
+    MotorSegment,
+    Recall,
+    Segment,
+    pack,
+    read,
+    size,
+)
 from mns_drake.blocks import check_memory, make_block
 from mns_drake.intervals import frames, overlap
 from mns_drake.learning.tgar_am import FAILED, TGARAM

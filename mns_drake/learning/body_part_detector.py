@@ -10,17 +10,18 @@ part each pixel shows. The detector learns from those pairs; later phases
 read the partner's parts from the depth image alone (no label image, no
 colour: a demonstrator in other colours looks the same to it).
 
-The feature of pixel x for an offset pair (u, v) is Shotton's Eq 1,
-f(x) = d(x + u / d(x)) - d(x + v / d(x)), offsets in pixel metres, so that
-a body farther away (smaller in the image) gives the same features. Pixels
-outside the demonstrator (depth off the band about the image centre, where
-the cameras fixate its chest, or outside the image) read a depth a metre
-behind the demonstrator's centre (Shotton's large constant, made relative
-so that a body farther away reads as the same). Training pixels are augmented with a random in-plane turn and
-scale of the offsets: the feature of a pixel of an image turned by theta
-(a rolled camera) or of a body s times as large is the feature of the
-original under offsets turned by -theta or scaled by s, so the detector
-learns those at no rendering cost.
+The feature of pixel x for an offset pair (u, v) is Shotton's Eq 1, f(x)
+= d(x + u / d(x)) - d(x + v / d(x)), offsets in pixel metres, so that a
+body farther away (smaller in the image) gives the same features. Pixels
+outside the demonstrator (depth off the band about the image centre,
+where the cameras fixate its chest, or outside the image) read a depth a
+metre behind the demonstrator's centre (Shotton's large constant, made
+relative so that a body farther away reads as the same). Training pixels
+are augmented with a random in-plane turn and scale of the offsets: the
+feature of a pixel of an image turned by theta (a rolled camera) or of a
+body s times as large is the feature of the original under offsets turned
+by -theta or scaled by s, so the detector learns those at no rendering
+cost.
 
 The forest is fitted by scikit-learn and kept as plain arrays (each tree's
 children, split features, thresholds and leaf distributions), so a model
@@ -155,7 +156,7 @@ class BodyPartDetector:
             np.float32)
 
     def partial_fit(self, depth: np.ndarray, targets: np.ndarray
-                    ) -> "BodyPartDetector":
+                    ) -> BodyPartDetector:
         """Keeps ``pixels_per_frame`` training pixels of one frame: its
         ``depth`` (metres) and ``targets`` (per pixel a part index, n_parts
         another part of the demonstrator, OUTSIDE not the demonstrator),
@@ -189,7 +190,7 @@ class BodyPartDetector:
         self.n_samples_ += len(y)
         return self
 
-    def fit(self) -> "BodyPartDetector":
+    def fit(self) -> BodyPartDetector:
         """Fits the forest on the pixels kept (``partial_fit``); a
         detector without any keeps no forest."""
         from sklearn.ensemble import RandomForestClassifier

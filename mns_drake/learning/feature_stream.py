@@ -144,7 +144,7 @@ class SlowFeatureSegmenter:
 
     def frozen_copy(self, *, change_half_width: int | None = None,
                     noise_floor_factor: float | None = None
-                    ) -> "SlowFeatureSegmenter":
+                    ) -> SlowFeatureSegmenter:
         """A copy for a later phase: features frozen (nothing learned),
         a new stream whose frames count from 0, the mean change kept;
         segmented with ``change_half_width`` and ``noise_floor_factor``
@@ -167,7 +167,7 @@ class SlowFeatureSegmenter:
         other.tolerant_pending_ = []
         return other
 
-    def end_of_phase(self) -> "SlowFeatureSegmenter":
+    def end_of_phase(self) -> SlowFeatureSegmenter:
         """This channel with its tolerant model's last, partial block
         learned (a copy; this one is left as it is), or itself when
         nothing is pending."""

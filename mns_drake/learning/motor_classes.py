@@ -34,8 +34,8 @@ class MotorClasses(Estimator):
 
     Attributes
     ----------
-    classes_ : list of TGARHMM (or FixedHMM). segment_classes_ : the class of each
-    segment learned, in order.
+    classes_ : list of TGARHMM (or FixedHMM).
+    segment_classes_ : the class of each segment learned, in order.
     """
 
     def __init__(self, *, vigilance=0.85, initial_covariance=0.3,

@@ -19,8 +19,9 @@ quick scenarios (three phases, every view; docs/scenario.md, "STSp"):
   ``look_ahead + 1 - |k|``). Geometric, because zeta spans decades; a
   frame with no change at all (zeta = 0, a still robot) is floored at
   ``ZETA_FLOOR`` (a millionth of the mean change), so it pulls its
-  neighbours down without vetoing a movement that is only partly hidden. The decision on
-  frame t is made once frame t + look_ahead is in: that is the look-ahead.
+  neighbours down without vetoing a movement that is only partly hidden.
+  The decision on frame t is made once frame t + look_ahead is in: that
+  is the look-ahead.
 - a primitive starts at the first frame whose smoothed zeta exceeds
   ``tau``, is confirmed once it exceeds ``tau_end`` (a start that falls
   back below ``tau`` unconfirmed was noise), and ends at the last frame

@@ -11,22 +11,22 @@ Eqs 23-24):
   class (e.g. a visual class) to response class (e.g. a motor class),
   counted over the pairs seen together.
 
-Auto-associative recall (Algorithm 2). As printed, step 7 compares
-|V|^2 - 2 G_k(V) = |V - N_k|^2, a squared distance, with the vigilance
-rho of Eq 23, a number in (0, 1): different units, and the sentence
-before Eq 23 says the opposite of step 7. The sound reading used here
-(docs/paper_readings.md): a frame is recalled by a node when it passes that node's
-vigilance test, exp(-1/2 d_M^2) >= rho, i.e. d_M^2 <= -2 ln rho (the
-threshold of Eq 23 derived from vigilance; Mahalanobis under Y). A
-*sequence* is recalled by the sub-network under which its frames, aligned
-to the sub-network's temporal path (Viterbi, from a state where its
-sequences start to one where they end), resonate best
+Auto-associative recall (Algorithm 2). As printed, step 7 compares |V|^2
+- 2 G_k(V) = |V - N_k|^2, a squared distance, with the vigilance rho of
+Eq 23, a number in (0, 1): different units, and the sentence before Eq 23
+says the opposite of step 7. The sound reading used here
+(docs/paper_readings.md): a frame is recalled by a node when it passes
+that node's vigilance test, exp(-1/2 d_M^2) >= rho, i.e. d_M^2 <= -2 ln
+rho (the threshold of Eq 23 derived from vigilance; Mahalanobis under Y).
+A *sequence* is recalled by the sub-network under which its frames,
+aligned to the sub-network's temporal path (Viterbi, from a state where
+its sequences start to one where they end), resonate best
 (``TGARHMM.resonance``, the geometric mean of Eq 15 over the frames); its
 first and last frames must pass that vigilance test against their states,
 else the resonance is 0. Below ``recall_match`` (or with no memory) the
-outcome is an explicit failure, ``FAILED``. Aligning the whole sequence is
-what tells a raise from its lower: the same poses in the opposite order
-have no path.
+outcome is an explicit failure, ``FAILED``. Aligning the whole sequence
+is what tells a raise from its lower: the same poses in the opposite
+order have no path.
 
 Vigilance per feature (``vigilance_features``, not in the paper). The
 test d_M^2 <= -2 ln rho is on a squared distance that grows with the
@@ -83,7 +83,7 @@ class TGARAM(Estimator):
         self.memory_ = {}
         self.associations_ = {}
 
-    def sharing_copy(self, label) -> "TGARAM":
+    def sharing_copy(self, label) -> TGARAM:
         """A copy to learn ``label`` in while this memory stays as it was:
         ``label``'s sub-network and the association layer are copied, every
         other sub-network is shared (learning a label never touches

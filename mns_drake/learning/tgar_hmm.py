@@ -61,7 +61,7 @@ class TGARHMM(LeftToRightHMM):
         """New nodes become states, new edges transitions (left to right)."""
         n_old, n = len(self.startprob_), self.n_states_
         phases = np.arange(T) / max(T - 1, 1)
-        for j in range(n_old, n):
+        for _ in range(n_old, n):
             self._phase_sum = np.r_[self._phase_sum, 0.0]
             self._phase_count = np.r_[self._phase_count, 0]
         np.add.at(self._phase_sum, winners, phases)

@@ -16,7 +16,12 @@ import numpy as np
 
 from mns_drake.intervals import most_overlapping
 from mns_drake.robot.darwin_op import (
-    ARM_INDICES, ARM_POSES_R, HEAD_TILT_DEFAULT, rest_pose, set_arm)
+    ARM_INDICES,
+    ARM_POSES_R,
+    HEAD_TILT_DEFAULT,
+    rest_pose,
+    set_arm,
+)
 
 # label -> (description, arms, pose). "front" without a number in the
 # paper's labels is through the front to overhead (180 deg).

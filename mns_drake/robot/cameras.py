@@ -314,9 +314,11 @@ def add_cameras(builder, plant, scene_graph, camera, perspectives, *,
         moving_depths[p.name] = sensor.depth_image_32F_output_port()
     for p in perspectives:
         if p.kind == "image_rotation":
-            rotation = builder.AddNamedSystem(f"camera_{p.name}", ImageRotation(
-                width=camera.width, height=camera.height, roll_deg=p.roll_deg,
-                background_rgba=camera.background.rgba))
+            rotation = builder.AddNamedSystem(
+                f"camera_{p.name}", ImageRotation(
+                    width=camera.width, height=camera.height,
+                    roll_deg=p.roll_deg,
+                    background_rgba=camera.background.rgba))
             builder.Connect(cameras["v0"], rotation.get_input_port())
             cameras[p.name] = rotation.get_output_port()
     return {name: cameras[name]

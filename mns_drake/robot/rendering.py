@@ -18,13 +18,17 @@ from __future__ import annotations
 
 import ctypes
 import os
-import signal
 import shutil
+import signal
 import subprocess
 
 from pydrake.geometry import (
-    MakeRenderEngineGl, MakeRenderEngineVtk, Rgba, RenderEngineGlParams,
-    RenderEngineVtkParams)
+    MakeRenderEngineGl,
+    MakeRenderEngineVtk,
+    RenderEngineGlParams,
+    RenderEngineVtkParams,
+    Rgba,
+)
 
 RENDERERS = ("RenderEngineGl", "RenderEngineVtk")
 _PR_SET_PDEATHSIG = 1

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import dataclasses
 import pathlib
-
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -24,7 +23,10 @@ from pydrake.geometry import SceneGraph
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (
-    AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig)
+    AddMultibodyPlant,
+    MultibodyPlant,
+    MultibodyPlantConfig,
+)
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import MatrixGain, Multiplexer, PassThrough
@@ -34,10 +36,17 @@ from pydrake.systems.sensors import CameraConfig
 from mns_drake.robot.actions import Schedule
 from mns_drake.robot.appearance import dressed
 from mns_drake.robot.cameras import (
-    PERSPECTIVE_RENDERER, SELF_RENDERER, add_cameras)
-from mns_drake.robot.rendering import make_render_engine
+    PERSPECTIVE_RENDERER,
+    SELF_RENDERER,
+    add_cameras,
+)
 from mns_drake.robot.darwin_op import (
-    JOINT_NAMES, NUM_JOINTS, URDF_PATH, mirror_matrix)
+    JOINT_NAMES,
+    NUM_JOINTS,
+    URDF_PATH,
+    mirror_matrix,
+)
+from mns_drake.robot.rendering import make_render_engine
 
 TORSO_HEIGHT_M = 0.3417
 # The point perspective cameras look at: the demonstrator's chest.
@@ -101,7 +110,7 @@ class JointMap:
     P_u: np.ndarray
 
     @staticmethod
-    def Make(plant: MultibodyPlant, instance) -> "JointMap":
+    def Make(plant: MultibodyPlant, instance) -> JointMap:
         P_q = np.zeros((NUM_JOINTS, NUM_JOINTS))
         P_u = np.zeros((NUM_JOINTS, NUM_JOINTS))
         start = _position_start(plant, instance)

@@ -11,18 +11,35 @@ what was given and what is allowed; the command line turns it into one
 line and exit status 2.
 """
 
-from mns_drake.scenario.errors import ScenarioError
 from mns_drake.scenario.areas import (
-    F5, PF, STSa, STSp, FixedHmm, IncKsfa, LinearSfa, Pca, Plugin, TgarAm,
-    TgarHmm)
-from mns_drake.scenario.schema import (
-    Babbling, GroundTruth, ImageRotation, Perspective, Recall, Robot,
-    Scenario, ViewpointVariety)
+    F5,
+    PF,
+    FixedHmm,
+    IncKsfa,
+    LinearSfa,
+    Pca,
+    Plugin,
+    STSa,
+    STSp,
+    TgarAm,
+    TgarHmm,
+)
+from mns_drake.scenario.errors import ScenarioError
 from mns_drake.scenario.loading import load_scenario
+from mns_drake.scenario.schema import (
+    Babbling,
+    GroundTruth,
+    ImageRotation,
+    Perspective,
+    Recall,
+    Robot,
+    Scenario,
+    ViewpointVariety,
+)
 from mns_drake.scenario.validation import validate
 
 __all__ = ["F5", "PF", "STSa", "STSp", "Babbling", "FixedHmm",
            "GroundTruth", "ImageRotation", "IncKsfa", "LinearSfa", "Pca",
            "Perspective", "Plugin", "Recall", "Robot", "Scenario",
-           "ScenarioError", "TgarAm", "TgarHmm", "ViewpointVariety", "load_scenario",
-           "validate"]
+           "ScenarioError", "TgarAm", "TgarHmm", "ViewpointVariety",
+           "load_scenario", "validate"]

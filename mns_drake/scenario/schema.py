@@ -21,7 +21,7 @@ from pydrake.visualization import VisualizationConfig
 
 from mns_drake.robot.actions import LABELS
 from mns_drake.robot.darwin_op import HEAD_TILT_DEFAULT
-from mns_drake.scenario.areas import F5, PF, STSa, STSp, Plugin
+from mns_drake.scenario.areas import F5, PF, Plugin, STSa, STSp
 from mns_drake.scenario.errors import finite, require
 
 
@@ -109,8 +109,8 @@ class ViewpointVariety:
     from the moving camera's frames, which are what STSa memorizes and
     recalls, and segments the fixed camera's frames with features learned
     from them as without it (learning/segmentation.py). All ranges 0: no
-    moving cameras. With "association" in ``phases`` as well, each view's moving
-    camera is also what STSa's view-tolerant classes memorize, over the
+    moving cameras. With "association" in ``phases`` as well, each view's
+    moving camera is also what STSa's view-tolerant classes memorize, over the
     segments of the fixed camera (the view's own classes memorize the
     fixed camera's frames, as without it)."""
     # Phases with moving cameras: "babbling", and optionally "association".

@@ -12,12 +12,12 @@ from collections import Counter
 
 import numpy as np
 
-from mns_drake.phase_types import MnsDiagram
-from mns_drake.seen_through import clean_cut, feature_views
 from mns_drake.intervals import frames, most_overlapping
+from mns_drake.phase_types import MnsDiagram
 from mns_drake.robot.darwin_op import ARM_INDICES
 from mns_drake.scoring.metrics import aligned_rms, segmentation_scores
 from mns_drake.scoring.truth import mean, true_primitives
+from mns_drake.seen_through import clean_cut, feature_views
 
 
 def recall_table(records, truth, class_of, names, *, trained: bool):
@@ -236,8 +236,8 @@ def score_recall(data: RecallData, scenario, learned, names) -> dict:
             answers = {id(r): c for r, c in zip(records,
                                                 data.aip_classes[view])}
             aip_per_view[view], conf, _ = recall_table(
-                records, truth, lambda r: answers[id(r)], names,
-                trained=view in trained)
+                records, truth, lambda r, answers=answers: answers[id(r)],
+                names, trained=view in trained)
             if view != "v0":
                 per_view[view] = aip_per_view[view]
                 if view in trained:

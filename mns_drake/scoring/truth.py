@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from mns_drake.phase_types import MnsDiagram
 from mns_drake.intervals import frames, most_overlapping
+from mns_drake.phase_types import MnsDiagram
 from mns_drake.robot.actions import Segment, joint_segments
 from mns_drake.robot.darwin_op import mirror_matrix
 

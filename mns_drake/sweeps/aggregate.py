@@ -46,7 +46,7 @@ def aggregate(runs, results: dict) -> dict:
         if not entry["ok"]:
             entry["error"] = result.get("error", "")
         v["runs"].append(entry)
-    for name, v in variants.items():
+    for _name, v in variants.items():
         columns = {}
         formats = {}
         for entry in v["runs"]:

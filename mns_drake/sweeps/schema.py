@@ -14,7 +14,10 @@ import typing
 from mns_drake.scenario import Scenario, ScenarioError
 from mns_drake.scenario.errors import finite
 from mns_drake.scenario.loading import (
-    schema_fields, load_typed, read_text_file)
+    load_typed,
+    read_text_file,
+    schema_fields,
+)
 
 
 @dataclasses.dataclass

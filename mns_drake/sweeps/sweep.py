@@ -18,7 +18,11 @@ from mns_drake.persistence import check_out_dir
 from mns_drake.sweeps.aggregate import aggregate, write_sweep
 from mns_drake.sweeps.cluster import dask_client, map_tasks
 from mns_drake.sweeps.runs import (
-    execute, plan_sweep, plugin_paths, remove_partial)
+    execute,
+    plan_sweep,
+    plugin_paths,
+    remove_partial,
+)
 
 
 def run_sweep(sweep, out_dir, *, workers: int | None = None,

@@ -38,11 +38,15 @@ import warnings
 import yaml
 
 from mns_drake.persistence import check_out_dir, write_atomically
+from mns_drake.scenario import ScenarioError
 from mns_drake.scoring.recall import pooled_rows, recall_summary
 from mns_drake.sweeps.cluster import dask_client, map_tasks, worker_pids
 from mns_drake.sweeps.runs import (
-    execute, plan_run, plugin_paths, remove_partial)
-from mns_drake.scenario import ScenarioError
+    execute,
+    plan_run,
+    plugin_paths,
+    remove_partial,
+)
 from mns_drake.sweeps.schema import replay_runs
 
 

@@ -54,10 +54,10 @@ import typing
 
 import numpy as np
 
+from mns_drake.scenario.areas import AREAS
+
 ENTRY_POINT_GROUP = "mns_drake.blocks"
 
-# The areas a whole block may replace, as the scenario names them.
-AREAS = ("stsp", "f5", "pf", "stsa", "aip")
 
 # Kind -> how errors name a block of that kind.
 KINDS = {"features": "feature block", "motor_model": "motor model",
@@ -415,3 +415,9 @@ def check_memory(name: str, memory, n_features: int) -> None:
     if not isinstance(learned, dict) or set(learned) != {"v0:0", "v0:1"}:
         raise BlockError(f"{where}: memory_ must map each label learned to "
                          f"its sub-network, not {learned!r}")
+
+
+def plugin_paths(plugins) -> list[str]:
+    """``--plugin`` modules as a worker finds them: .py files absolute."""
+    return [str(pathlib.Path(m).resolve()) if m.endswith(".py") else m
+            for m in plugins or ()]

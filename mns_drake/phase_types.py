@@ -147,7 +147,7 @@ class MnsDiagram:
         (``SlowFeatureSegmenter.end_of_phase``) on one BLAS thread as in
         the simulation: a shard's model and the whole diagram's are then
         equal to the last bit."""
-        from mns_drake.simulation import single_threaded_blas
+        from mns_drake.blas import single_threaded_blas
         with single_threaded_blas():
             return {v: self.stsp[v].channel(
                         self.stsp[v].GetMyContextFromRoot(root_context))

@@ -116,7 +116,7 @@ class _Later:
 
 
 def _on_one_blas_thread(function, *args):
-    from mns_drake.simulation import single_threaded_blas
+    from mns_drake.blas import single_threaded_blas
     with single_threaded_blas():
         return function(*args)
 
@@ -344,8 +344,8 @@ def run_shards(client, phase: str, *, scenario_yaml: str, shards,
     ``RuntimeError`` with a shard's error if one fails."""
     import tqdm
 
+    from mns_drake.blocks import plugin_paths
     from mns_drake.sweeps.cluster import map_tasks
-    from mns_drake.sweeps.runs import plugin_paths
 
     plugins = plugin_paths(plugins)
     model_path = None if model_path is None else str(model_path)

@@ -15,6 +15,7 @@ from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 from threadpoolctl import threadpool_limits
 
+from mns_drake.blas import ONE_BLAS_THREAD
 from mns_drake.phase_types import MnsDiagram
 from mns_drake.robot.actions import Schedule, make_schedule
 from mns_drake.robot.darwin_op import mirror_matrix, rest_pose
@@ -68,20 +69,7 @@ def pose_robots(scene, root_context, schedule: Schedule, phase: str) -> None:
                        if other == "twin" else rest_pose(schedule.head_tilt))
 
 
-_ONE_BLAS_THREAD = {"limits": 1, "user_api": "blas"}
-
-
-def single_threaded_blas():
-    """A context in which BLAS runs on one thread, as a simulation should:
-    the areas' linear algebra is on matrices of at most a few hundred rows,
-    too small to split, and a second BLAS thread only contends with the
-    renderer's. Over 10 s of the default babbling with another process
-    on the second core, the eigen-decompositions of Inc-KSFA took 5.9 s
-    on two threads and 0.14 s on one."""
-    return threadpool_limits(**_ONE_BLAS_THREAD)
-
-
-@threadpool_limits.wrap(**_ONE_BLAS_THREAD)
+@threadpool_limits.wrap(**ONE_BLAS_THREAD)
 def simulate(mns: MnsDiagram, *, snapshot_times=(), record: bool = True,
              realtime_rate: float = 0.0, progress: bool = False):
     """Simulates ``mns`` over its schedule (BLAS on one thread: see

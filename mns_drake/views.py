@@ -169,10 +169,10 @@ def view_tuning(*, model_path, scenario: Scenario, out_dir,
     from pydrake.common.yaml import yaml_dump_typed
 
     from mns_drake import shards
+    from mns_drake.blocks import plugin_paths
     from mns_drake.figures import view_tuning_figure
     from mns_drake.saved_model import check_fits, load_learned
     from mns_drake.sweeps.cluster import map_tasks
-    from mns_drake.sweeps.runs import plugin_paths
 
     t0 = time.perf_counter()
     learned, names, _ = load_learned(model_path)

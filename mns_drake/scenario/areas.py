@@ -13,6 +13,8 @@ import typing
 
 from mns_drake.scenario.errors import finite, require
 
+# The areas a whole block may replace, as the scenario names them.
+AREAS = ("stsp", "f5", "pf", "stsa", "aip")
 
 @dataclasses.dataclass
 class IncKsfa:

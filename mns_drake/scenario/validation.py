@@ -5,12 +5,11 @@ types were checked by ``loading``)."""
 import fnmatch
 import xml.etree.ElementTree as ET
 
-from mns_drake.blocks import AREAS
 from mns_drake.robot.actions import LABELS
 from mns_drake.robot.darwin_op import URDF_PATH
 from mns_drake.robot.rendering import RENDERERS
 from mns_drake.robot.urdf import check_urdf
-from mns_drake.scenario.areas import Plugin
+from mns_drake.scenario.areas import AREAS, Plugin
 from mns_drake.scenario.errors import ScenarioError, finite, require
 from mns_drake.scenario.schema import (
     BODY_PARTS_FROM,

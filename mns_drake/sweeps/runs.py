@@ -85,12 +85,6 @@ def remove_partial(out_dir) -> None:
         shutil.rmtree(partial, ignore_errors=True)
 
 
-def plugin_paths(plugins) -> list[str]:
-    """``--plugin`` modules as a worker finds them: .py files absolute."""
-    return [str(pathlib.Path(m).resolve()) if m.endswith(".py") else m
-            for m in plugins or ()]
-
-
 def execute(folder: str, scenario_yaml: str, digest: str,
             plugins=()) -> dict:
     """Runs one whole run into ``folder`` (on a worker, after importing

@@ -37,6 +37,7 @@ import warnings
 
 import yaml
 
+from mns_drake.blocks import plugin_paths
 from mns_drake.persistence import check_out_dir, write_atomically
 from mns_drake.scenario import ScenarioError
 from mns_drake.scoring.recall import pooled_rows, recall_summary
@@ -44,7 +45,6 @@ from mns_drake.sweeps.cluster import dask_client, map_tasks, worker_pids
 from mns_drake.sweeps.runs import (
     execute,
     plan_run,
-    plugin_paths,
     remove_partial,
 )
 from mns_drake.sweeps.schema import replay_runs

@@ -377,6 +377,8 @@ def _views(args, scenario) -> int:
         return _scheduler_failed(args, e)
     print(json.dumps({"out": args.out,
                       "half_max_width_deg": result["half_max_width_deg"],
+                      "mean_half_max_width_deg":
+                          result["mean_half_max_width_deg"],
                       "wall_s": round(result["wall_s"], 1)}))
     return 0
 

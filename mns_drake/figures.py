@@ -162,7 +162,7 @@ def view_tuning_figure(path, result):
                     ax.text(t["azimuth_deg"], 103, t["view"], ha="center",
                             fontsize=7)
             ax.set_xlim(0, 360)
-            width = result["half_max_width_deg"].get("mean")
+            width = result["mean_half_max_width_deg"]
             ax.set_title("around the demonstrator" + (
                 f" (half-max width {width:.0f} deg)" if width is not None
                 else ""))

@@ -272,9 +272,10 @@ def view_tuning(*, model_path, scenario: Scenario, out_dir,
                      "distance_m": q.distance_m, "roll_deg": q.roll_deg}
                     for q in trained],
         "sweeps": rows,
-        "half_max_width_deg": {
-            **widths, "mean": float(np.mean(list(widths.values())))
-            if widths else None},
+        # Apart from the cameras' widths: a camera may be named "mean".
+        "half_max_width_deg": widths,
+        "mean_half_max_width_deg": float(np.mean(list(widths.values())))
+        if widths else None,
         "wall_s": time.perf_counter() - t0}
     write_atomically(out_dir / "view_tuning.json",
                      json.dumps(result, indent=1).encode())
@@ -321,7 +322,10 @@ def tuning_markdown(result: dict) -> str:
              f"of the ring (elevation {result['ring_elevation_deg']:g}): "
              + ", ".join(f"{k} {v:.1f} deg" for k, v in
                          result["half_max_width_deg"].items()
-                         if v is not None), ""]
+                         if v is not None)
+             + (f"; mean {result['mean_half_max_width_deg']:.1f} deg"
+                if result["mean_half_max_width_deg"] is not None else ""),
+             ""]
     for sweep in SWEEPS:
         rows = result["sweeps"][sweep]
         if not rows:

@@ -1,10 +1,11 @@
-"""The default scenario end to end (slow: about 9 minutes on 2 cores).
+"""The default scenario end to end (slow: about 5-9 minutes on 2 cores).
 
-Run with ``.venv/bin/python -m pytest -m slow``. It guards what the default
-scenario measured when it was written (see the README's "Measured"): F5's
-done-when bars, the self view's segmentation bars, floors under the other
-views' figures, and Table 2 where it was met (v3, which hides RLAF90, and
-v5 are floored at what they reach).
+Run with ``.venv/bin/python -m pytest -m slow``; ``.ci/run`` runs it after
+the README's test command. It guards what the default scenario measured
+(docs/results.md): F5's bars, the self view's segmentation bars and floors
+under the other views', Table 2 (>= 99 % on every trained view), each
+view never trained routed by pixels to the channel that recalls it and
+floored at what seed 0 reached, the noise curve and imitation.
 """
 
 import json
@@ -102,8 +103,14 @@ class TestDefaultScenario(unittest.TestCase):
         # parts from depth (docs/results.md): between trained cameras
         # (22.5 deg from the nearest), higher (15 deg), farther (1.25x),
         # rolled (10 deg).
-        for view, least in (("v7", 17), ("v8", 19), ("v9", 16),
-                            ("v10", 24), ("v11", 22)):
+        # Each is routed by its part detectors' vote shares to the channel
+        # that recalled it whole when every channel was tried by hand
+        # (docs/view_invariance.md, "Routing from pixels").
+        for view, least, channel in (
+                ("v7", 17, "v1"), ("v8", 19, "v6"), ("v9", 16, "v1"),
+                ("v10", 24, "v4"), ("v11", 24, "v6")):
+            self.assertEqual(per_view[view]["routed_by"], "pixels", view)
+            self.assertEqual(per_view[view]["seen_through"], channel, view)
             self.assertFalse(per_view[view]["trained"])
             self.assertEqual(per_view[view]["trials"], 24)
             self.assertGreaterEqual(per_view[view]["correct"], least, view)

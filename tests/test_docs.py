@@ -35,6 +35,12 @@ class TestCitedDocuments(unittest.TestCase):
         for source in SOURCES:
             self.assertNotIn("issue note", source.read_text(), source)
 
+    def test_the_readme_is_a_guide_of_at_most_300_lines(self):
+        # The measurements live in docs/results.md.
+        readme = (ROOT / "README.md").read_text()
+        self.assertLessEqual(len(readme.splitlines()), 300)
+        self.assertIn("docs/results.md", readme)
+
     def test_the_docs_index_lists_every_page(self):
         index = (ROOT / "docs" / "README.md").read_text()
         for page in ROOT.glob("docs/*.md"):

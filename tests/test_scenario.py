@@ -113,6 +113,8 @@ class TestScenario(unittest.TestCase):
             "recall: {salt_pepper: [1.5]}": "recall.salt_pepper",
             "recall: {salt_pepper: []}": "recall.salt_pepper",
             "recall: {denoise_median: 4}": "recall.denoise_median",
+            "recall: {salt_pepper: [0.0, 0.1, 0.104]}": "recall.salt_pepper",
+            "recall: {salt_pepper: [0.2, 0.2]}": "recall.salt_pepper",
             "pf: {vigilance: 1.0}": "pf.vigilance",
             "pf: {covariance_floor: 100.0}": "pf.covariance_floor",
             "pf: {path_vigilance: 1.0}": "pf.path_vigilance",

@@ -216,4 +216,12 @@ class TestProperties(unittest.TestCase):
                                        atol=1e-9)
         label, score = am.recall_auto(V)
         self.assertTrue(np.isfinite(score))
-        self.assertIn(label, ("a", "b", FAILED))
+        self.assertGreaterEqual(score, 0.0)
+        self.assertLessEqual(score, 1.0 + 1e-9)
+        # An answer is a sub-network that reached the recall match, and
+        # the best: no other resonates more.
+        self.assertEqual(label is FAILED, score < am.recall_match)
+        if label is not FAILED:
+            for other in am.memory_:
+                _, alone = am.recall_auto(V, labels=[other])
+                self.assertLessEqual(alone, score + 1e-9, other)

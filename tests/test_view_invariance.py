@@ -175,7 +175,9 @@ class TestViewInvariance(unittest.TestCase):
         # 90 degrees from both trained cameras: outside every sector.
         self.assertLess(by_azimuth[270.0]["recall_pct"], 50.0)
         widths = tuning["half_max_width_deg"]
-        self.assertEqual(set(widths), {"v1", "v2", "mean"})
+        self.assertEqual(set(widths), {"v1", "v2"})
+        self.assertAlmostEqual(tuning["mean_half_max_width_deg"],
+                               (widths["v1"] + widths["v2"]) / 2)
         self.assertGreater(widths["v1"], 0)
         self.assertLess(widths["v1"], 360)
         distance = {round(r["value"], 2): r

@@ -249,6 +249,11 @@ def validate(s: Scenario) -> None:
     require(len(r.salt_pepper) > 0 and all(
         finite(d) and 0 <= d < 1 for d in r.salt_pepper),
         "recall.salt_pepper", r.salt_pepper, "densities in [0, 1)")
+    # Each density names its stream by its percent: two in one percent
+    # would be one stream.
+    percents = [round(100 * d) for d in r.salt_pepper]
+    require(len(set(percents)) == len(percents), "recall.salt_pepper",
+            r.salt_pepper, "densities at least a percent apart, each once")
     require(r.routing in ("pixels", "declared"), "recall.routing",
             r.routing, "pixels | declared")
     require(r.denoise_median in (3, 5, 7), "recall.denoise_median",

@@ -35,7 +35,12 @@ from mns_drake.figures import (
     trajectory_figure,
     vigilance_figure,
 )
-from mns_drake.persistence import check_out_dir, model_digest, write_atomically
+from mns_drake.persistence import (
+    check_out_dir,
+    model_digest,
+    write_atomically,
+    written_whole,
+)
 from mns_drake.phase_types import Learned, MnsDiagram
 from mns_drake.preflight import preflight
 from mns_drake.report import write_report
@@ -345,12 +350,14 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
     its workers import. Returns the report.
     """
     preflight(scenario)
-    out_dir = check_out_dir(out_dir)
-    for folder in ("frames", "figures"):
-        (out_dir / folder).mkdir(exist_ok=True)
+    out_dir = check_out_dir(out_dir, make=False)
     t_start = time.perf_counter()
-    with shards.engine(workers=workers, scheduler=scheduler) as client:
-        return _run(scenario, out_dir, meshcat=meshcat or make_meshcat(),
+    # A run killed midway leaves the last finished one in out_dir whole.
+    with written_whole(out_dir) as partial, shards.engine(
+            workers=workers, scheduler=scheduler) as client:
+        for folder in ("frames", "figures"):
+            (partial / folder).mkdir()
+        return _run(scenario, partial, meshcat=meshcat or make_meshcat(),
                     realtime_rate=realtime_rate, progress=progress,
                     client=client, plugins=plugins, t_start=t_start)
 

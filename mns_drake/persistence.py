@@ -15,6 +15,7 @@ file raises ``ModelFileError`` naming the file and the problem.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import dataclasses
 import hashlib
@@ -22,7 +23,9 @@ import io
 import json
 import os
 import pathlib
+import shutil
 import tempfile
+import uuid
 import zipfile
 
 import numpy as np
@@ -287,3 +290,23 @@ def load_model(path) -> tuple[dict, str]:
         raise ModelFileError(f"model file '{path}' is truncated or corrupt "
                              f"({type(e).__name__}: {e})") from None
     return learned, metadata["scenario"]
+
+
+@contextlib.contextmanager
+def written_whole(folder):
+    """A fresh hidden sibling of ``folder`` to write into, moved into
+    ``folder``'s place when the block ends (what was there is replaced
+    then, not before); removed if the block raises. A process killed
+    midway leaves ``folder`` as it was and the sibling
+    (``.NAME.partial-*``) beside it."""
+    folder = pathlib.Path(folder)
+    partial = folder.with_name(f".{folder.name}.partial-{uuid.uuid4().hex}")
+    partial.mkdir(parents=True)
+    try:
+        yield partial
+    except BaseException:
+        shutil.rmtree(partial, ignore_errors=True)
+        raise
+    if folder.exists():
+        shutil.rmtree(folder)
+    partial.rename(folder)

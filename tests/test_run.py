@@ -4,6 +4,7 @@ import base64
 import contextlib
 import dataclasses
 import json
+import os
 import pathlib
 import re
 import shutil
@@ -393,6 +394,43 @@ class TestQuickRun(unittest.TestCase):
         for key in ("recall", "noise", "imitation", "body_part_detector"):
             self.assertEqual(posed(json.loads(json.dumps(again[key]))),
                              posed(run[key]), key)
+
+    def test_a_killed_run_leaves_the_last_finished_one_whole(self):
+        """A run killed midway into a folder that holds a finished run
+        leaves that run as it was (its files unchanged, nothing of the new
+        one mixed in), the new one's partial folder beside it."""
+        import hashlib
+        import signal
+        import time
+        folder = ROOT / "tests" / "artifacts" / "quick_run_killed"
+        shutil.rmtree(folder, ignore_errors=True)
+        for stale in folder.parent.glob(f".{folder.name}.partial-*"):
+            shutil.rmtree(stale)
+        shutil.copytree(OUT, folder)
+
+        def digests():
+            return {p.relative_to(folder).as_posix(): hashlib.sha256(
+                p.read_bytes()).hexdigest()
+                for p in folder.rglob("*") if p.is_file()}
+        before = digests()
+        run = subprocess.Popen(
+            [sys.executable, "-m", "mns_drake.cli", "run",
+             "diagrams/quick.yaml", "--set", "{random_seed: 3}", "--out",
+             str(folder), "--workers", "1", "--quiet"], cwd=ROOT,
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            start_new_session=True)
+        # Killed once it has written into its partial folder.
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and not any(
+                p.is_file() for p in folder.parent.glob(
+                    f".{folder.name}.partial-*/*")):
+            time.sleep(0.5)
+        os.killpg(run.pid, signal.SIGKILL)
+        run.wait()
+        partial = list(folder.parent.glob(f".{folder.name}.partial-*"))
+        self.assertEqual(len(partial), 1)
+        self.assertEqual(digests(), before)
+        shutil.rmtree(partial[0])
 
     def test_recall_command_reproduces_the_run(self):
         """``mns-drake recall`` on the saved model, in one process, gives

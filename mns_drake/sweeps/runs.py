@@ -18,7 +18,6 @@ import hashlib
 import pathlib
 import shutil
 import traceback
-import uuid
 
 from pydrake.common.yaml import yaml_dump_typed
 
@@ -94,19 +93,16 @@ def execute(folder: str, scenario_yaml: str, digest: str,
     from mns_drake.blocks import load_plugins
 
     folder = pathlib.Path(folder)
-    partial = folder.with_name(f".{folder.name}.partial-{uuid.uuid4().hex}")
     try:
         load_plugins(plugins)
         scenario = load_scenario(extra=[("the run's scenario",
                                          scenario_yaml)])
-        report = experiment.run(scenario=scenario, out_dir=partial)
-        (partial / DIGEST_FILE).write_text(digest + "\n")
-        if folder.exists():
-            shutil.rmtree(folder)
-        partial.rename(folder)
+        # The folder is replaced whole when the run is; the digest, last,
+        # marks it complete for the sweep (without it, it runs again).
+        report = experiment.run(scenario=scenario, out_dir=folder)
+        (folder / DIGEST_FILE).write_text(digest + "\n")
         return {"ok": True, "wall_s": report["timing"]["wall_s"]}
     except Exception as e:     # noqa: BLE001 - reported, not raised
-        shutil.rmtree(partial, ignore_errors=True)
         line = str(e).splitlines()[0] if str(e) else type(e).__name__
         return {"ok": False, "error": f"{type(e).__name__}: {line}",
                 "traceback": traceback.format_exc()}

@@ -72,6 +72,21 @@ def _check_memory(m, name: str) -> None:
 
 def validate(s: Scenario) -> None:
     """Checks every field against its allowed range."""
+    _check_robot(s)
+    _check_cameras(s)
+    _check_variety(s)
+    for name in ("babbling", "association", "recall.schedule"):
+        _check_schedule(s, name)
+    _check_ground_truth(s)
+    _check_stsp(s)
+    _check_f5(s)
+    _check_stsa(s)
+    _check_recall(s)
+    _check_blocks_and_outputs(s)
+
+
+def _check_robot(s: Scenario) -> None:
+    """The seed, the plant, the robots and the partner's looks."""
     require(isinstance(s.random_seed, int) and 0 <= s.random_seed < 2**32,
              "random_seed", s.random_seed, "an integer in [0, 2^32)")
     require(finite(s.plant.time_step) and 0 < s.plant.time_step <= 0.01,
@@ -96,6 +111,10 @@ def validate(s: Scenario) -> None:
         except ValueError as e:
             raise ScenarioError(f"scenario field 'robot.urdf': {e}") from None
     _check_partner(s.recall.partner, r.urdf)
+
+
+def _check_cameras(s: Scenario) -> None:
+    """The camera and the perspectives."""
     c = s.camera
     require(isinstance(c.width, int) and 16 <= c.width <= 1280,
              "camera.width", c.width, "16..1280 pixels")
@@ -114,6 +133,10 @@ def validate(s: Scenario) -> None:
                  "a unique identifier other than 'v0' (the head camera)")
         names.add(p.name)
         p.check(f)
+
+
+def _check_variety(s: Scenario) -> None:
+    """Viewpoint variety."""
     v = s.viewpoint_variety
     for i, phase in enumerate(v.phases):
         require(phase in ("babbling", "association"),
@@ -143,8 +166,10 @@ def validate(s: Scenario) -> None:
              " | ".join(BODY_PARTS_FROM))
     require(finite(v.body_parts_gamma) and v.body_parts_gamma > 0,
              "viewpoint_variety.body_parts_gamma", v.body_parts_gamma, "> 0")
-    for name in ("babbling", "association", "recall.schedule"):
-        _check_schedule(s, name)
+
+
+def _check_ground_truth(s: Scenario) -> None:
+    """The joint-based ground truth."""
     g = s.ground_truth
     require(finite(g.speed_threshold_rad_s)
              and 0 < g.speed_threshold_rad_s <= 0.1,
@@ -152,6 +177,11 @@ def validate(s: Scenario) -> None:
              "(0, 0.1] rad/s")
     require(isinstance(g.min_frames, int) and 1 <= g.min_frames <= 30,
              "ground_truth.min_frames", g.min_frames, "1..30")
+
+
+def _check_stsp(s: Scenario) -> None:
+    """STSp's settings (its frames at most the camera's)."""
+    c = s.camera
     a = s.stsp
     a.features.check("stsp.features")
     require(isinstance(a.image_width, int) and 4 <= a.image_width
@@ -202,6 +232,10 @@ def validate(s: Scenario) -> None:
     require(isinstance(a.change_half_width, int)
             and 0 <= a.change_half_width <= 10, "stsp.change_half_width",
             a.change_half_width, "0..10")
+
+
+def _check_f5(s: Scenario) -> None:
+    """F5's settings."""
     f = s.f5
     f.model.check("f5.model")
     _check_tgarm(f, "f5", " rad^2")
@@ -211,6 +245,10 @@ def validate(s: Scenario) -> None:
         finite(v) and 0 < v < 1 for v in f.sweep_vigilance),
         "f5.sweep_vigilance", f.sweep_vigilance,
         "two or more values in (0, 1)")
+
+
+def _check_stsa(s: Scenario) -> None:
+    """PF's and STSa's memories and STSa's recall tests."""
     _check_memory(s.pf, "pf")
     _check_memory(s.stsa, "stsa")
     require(isinstance(s.stsa.enabled, bool), "stsa.enabled",
@@ -245,6 +283,10 @@ def validate(s: Scenario) -> None:
              and not isinstance(a.new_direction_loose_ends, bool),
              "stsa.new_direction_loose_ends", a.new_direction_loose_ends,
              "1 or 2 (end frames that may pass a looser test alone)")
+
+
+def _check_recall(s: Scenario) -> None:
+    """The recall phase's settings."""
     r = s.recall
     require(len(r.salt_pepper) > 0 and all(
         finite(d) and 0 <= d < 1 for d in r.salt_pepper),
@@ -262,6 +304,10 @@ def validate(s: Scenario) -> None:
             and 0 <= r.denoise_change_half_width <= 10,
             "recall.denoise_change_half_width", r.denoise_change_half_width,
             "0..10")
+
+
+def _check_blocks_and_outputs(s: Scenario) -> None:
+    """The area blocks, the logged signals and the visualization."""
     for area, block in s.area_blocks.items():
         require(area in AREAS, "area_blocks", area,
                 "keys among " + ", ".join(AREAS))
@@ -277,7 +323,6 @@ def validate(s: Scenario) -> None:
              and 1e-3 <= s.visualization.publish_period <= 1.0,
              "visualization.publish_period", s.visualization.publish_period,
              "[0.001, 1] s")
-
 
 def _check_partner(p, robot_urdf: str) -> None:
     """recall.partner: its URDF a DARwIn-OP, its colours rgba values of

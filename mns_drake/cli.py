@@ -36,12 +36,8 @@ def _plugin_option(command) -> None:
              "blocks (mns_drake.blocks); repeatable")
 
 
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="mns-drake",
-        description="A computational mirror neuron system on a simulated "
-                    "DARwIn-OP (Dawood & Loo, PLOS ONE 2016) in Drake.")
-    commands = parser.add_subparsers(dest="command", required=True)
+def _add_run_and_recall(commands) -> None:
+    """``run`` and ``recall``: a whole run, or its recall on a saved model."""
     run = commands.add_parser(
         "run", help="learn (babbling, association), recall, and write the "
                     "report")
@@ -71,6 +67,10 @@ def _parser() -> argparse.ArgumentParser:
                              help="no progress bar")
         _shard_options(command)
         _plugin_option(command)
+
+
+def _add_views(commands) -> None:
+    """``views``: the view-tuning curve of a saved model."""
     views = commands.add_parser(
         "views", help="the view-tuning curve of a saved model: recall from "
                       "cameras all round the demonstrator, and sweeps of "
@@ -99,6 +99,10 @@ def _parser() -> argparse.ArgumentParser:
                        help="no progress lines")
     _shard_options(views)
     _plugin_option(views)
+
+
+def _add_replay(commands) -> None:
+    """``replay``: a run's recall decided again."""
     replay = commands.add_parser(
         "replay", help="PF's and STSa's recall of a run decided again on "
                        "its logged streams, under other recall tests "
@@ -120,6 +124,10 @@ def _parser() -> argparse.ArgumentParser:
     replay.add_argument("--out", metavar="FILE.json",
                         help="also write the per-view rows, the noisy "
                              "copies' recall and every recall there")
+
+
+def _add_the_rest(commands) -> None:
+    """``compare``, ``sweep``, ``tune``, ``diagrams`` and ``plot``."""
     compare = commands.add_parser(
         "compare", help="the headline numbers of runs (or of sweeps: each "
                         "variant's means over seeds) side by side")
@@ -164,8 +172,18 @@ def _parser() -> argparse.ArgumentParser:
                       help="default: each signal's first phase")
     plot.add_argument("--out", metavar="FILE.png",
                       help="default: RUN_DIR/figures/plot_PHASE.png")
-    return parser
 
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="mns-drake",
+        description="A computational mirror neuron system on a simulated "
+                    "DARwIn-OP (Dawood & Loo, PLOS ONE 2016) in Drake.")
+    commands = parser.add_subparsers(dest="command", required=True)
+    for add in (_add_run_and_recall, _add_views, _add_replay,
+                _add_the_rest):
+        add(commands)
+    return parser
 
 _QUIET_TRACKER = "ignore::UserWarning:multiprocessing.resource_tracker"
 

@@ -223,7 +223,7 @@ def recall_data(mns: MnsDiagram, context, scenario) -> RecallData:
 def score_recall(data: RecallData, scenario, learned, names) -> dict:
     """Table 2, the noise curve (Fig 15), early recognition and imitation
     from a recall phase's ``RecallData``."""
-    truth, q_partner = data.truth, data.q_partner
+    truth = data.truth
     pf_recalls = data.pf_recalls
     pf_class = lambda r: r.response  # noqa: E731
     trained = set(scenario.view_names(trained_only=True)) & set(learned.stsp)
@@ -253,54 +253,9 @@ def score_recall(data: RecallData, scenario, learned, names) -> dict:
 
     summary = recall_summary(per_view)
 
-    # Fig 15: the self view's noisy copies, each cut by its own STSp (the
-    # headline) and by the clean self view's segments (a diagnostic).
-    true_frames = [(g.start, g.end) for g in truth]
-
-    def segmentation(stream):
-        found = data.segments[stream]
-        s = segmentation_scores(true_frames, found)
-        return {"boundary_f1": s["boundary_f1"], "precision": s["precision"],
-                "recall": s["recall"], "segments": len(found)}
-
-    def rate(stream):
-        return recall_table(pf_recalls[stream], truth, pf_class,
-                             names, trained=True)[0]["recall_rate_pct"]
-
-    noise = [{"salt_pepper": 0.0, "denoise": False, "stream": "v0",
-              "recall_rate_pct": per_view["v0"]["recall_rate_pct"],
-              "clean_segments_recall_pct": per_view["v0"]["recall_rate_pct"],
-              "segmentation": segmentation("v0")}] + [
-        dict(row, segmentation=segmentation(row["stream"]))
-        for row in noise_rows(scenario, rate)]
-
-    # Early recognition on the self view (PF).
-    labels = data.pf_labels_v0
-    class_of_label = data.pf_memory.recall_hetero
-    fractions = np.linspace(0.1, 1.0, 10)
-    early = [early_recognition(data.pf_memory, labels, r.V, g.label,
-                               class_of_label, names, fractions)
-             for g, r, recalled in outcomes_v0 if recalled == g.label]
-
-    # Imitation: each primitive the observer played after a self-view
-    # recall against the partner's demonstration (arm joints, DTW).
-    q_observer = data.q_observer
-    by_record = {id(r): g for g, r, _ in outcomes_v0 if r is not None}
-    records = pf_recalls["v0"]
-    imitation = []
-    played = data.played
-    for k, (count, start, n_frames, c) in enumerate(played):
-        g = by_record.get(id(records[count - 1]))
-        if g is None:
-            continue
-        stop = min(start + n_frames, len(q_observer),
-                   played[k + 1][1] if k + 1 < len(played) else np.inf)
-        executed = q_observer[start:int(stop), ARM_INDICES]
-        demo = q_partner[g.start:g.end + 1, ARM_INDICES]
-        if len(executed) >= 2:
-            imitation.append({"label": g.label,
-                              "played": names.get(c),
-                              "rms_rad": aligned_rms(executed, demo)})
+    noise = _noise(data, scenario, per_view["v0"], names)
+    early = _early_recognition(data, outcomes_v0, names)
+    imitation = _imitation(data, outcomes_v0, names)
     return {
         "recall": {"per_view": per_view,
                    "overall_pct": summary["overall_pct"],
@@ -320,3 +275,62 @@ def score_recall(data: RecallData, scenario, learned, names) -> dict:
         "early_recognition": {"fractions": early},
         "true_primitives": len(truth),
     }
+
+
+def _noise(data: RecallData, scenario, v0_row: dict, names) -> list:
+    """Fig 15: the self view and its noisy copies, each cut by its own
+    STSp (the headline) and by the clean self view's segments (a
+    diagnostic), with each stream's segmentation."""
+    true_frames = [(g.start, g.end) for g in data.truth]
+
+    def segmentation(stream):
+        found = data.segments[stream]
+        s = segmentation_scores(true_frames, found)
+        return {"boundary_f1": s["boundary_f1"], "precision": s["precision"],
+                "recall": s["recall"], "segments": len(found)}
+
+    def rate(stream):
+        return recall_table(data.pf_recalls[stream], data.truth,
+                            lambda r: r.response, names,
+                            trained=True)[0]["recall_rate_pct"]
+
+    return [{"salt_pepper": 0.0, "denoise": False, "stream": "v0",
+             "recall_rate_pct": v0_row["recall_rate_pct"],
+             "clean_segments_recall_pct": v0_row["recall_rate_pct"],
+             "segmentation": segmentation("v0")}] + [
+        dict(row, segmentation=segmentation(row["stream"]))
+        for row in noise_rows(scenario, rate)]
+
+
+def _early_recognition(data: RecallData, outcomes_v0, names) -> list:
+    """The share of each primitive the self view (PF) recalled right
+    that was seen before its class was right for good."""
+    labels = data.pf_labels_v0
+    class_of_label = data.pf_memory.recall_hetero
+    fractions = np.linspace(0.1, 1.0, 10)
+    return [early_recognition(data.pf_memory, labels, r.V, g.label,
+                              class_of_label, names, fractions)
+            for g, r, recalled in outcomes_v0 if recalled == g.label]
+
+
+def _imitation(data: RecallData, outcomes_v0, names) -> list:
+    """Each primitive the observer played after a self-view recall against
+    the partner's demonstration (arm joints, DTW)."""
+    q_observer = data.q_observer
+    by_record = {id(r): g for g, r, _ in outcomes_v0 if r is not None}
+    records = data.pf_recalls["v0"]
+    imitation = []
+    played = data.played
+    for k, (count, start, n_frames, c) in enumerate(played):
+        g = by_record.get(id(records[count - 1]))
+        if g is None:
+            continue
+        stop = min(start + n_frames, len(q_observer),
+                   played[k + 1][1] if k + 1 < len(played) else np.inf)
+        executed = q_observer[start:int(stop), ARM_INDICES]
+        demo = data.q_partner[g.start:g.end + 1, ARM_INDICES]
+        if len(executed) >= 2:
+            imitation.append({"label": g.label,
+                              "played": names.get(c),
+                              "rms_rad": aligned_rms(executed, demo)})
+    return imitation

@@ -220,42 +220,56 @@ def replay_recall(run_dir, scenarios=(), *, overrides: str | None = None,
         scenario, lambda stream: pf_row(stream)["recall_rate_pct"])
 
     if scenario.stsa.enabled:
-        # Each view as the run routed it: its features were read so.
-        views = [v for v in scenario.view_names() if v != "v0"]
-        seen_through = {v: (run_rows.get(v) or {}).get("seen_through", v)
-                        for v in views}
-        tolerant = {v for v in views if learned.stsp[seen_through[v]]
-                    .tolerant_model is not None}
-        streams = stsa_streams(scenario, views, tolerant, seen_through)
-        stsa = STSa(config=scenario.stsa, streams=streams, n_features=n,
-                    period=period, learning=False,
-                    memory=recall_memory(learned.stsa, scenario.stsa),
-                    responses=learned.stsa_units)
-        recalls = stsa.recall_logged(*_logged_streams(
-            signals, run_dir, streams, fps,
-            port_of=lambda s: "tolerant_slow_features" if s.fallback_only
-            else "slow_features",
-            features_of=lambda s: s.name.removesuffix("_tolerant"),
-            segments_of=lambda s: None if s.fallback_only else s.name))
-        aip = AIP(streams=views, period=period, learning=False,
-                  memory=learned.aip)
-        aip_context = aip.CreateDefaultContext()
-
-        def answer(record):
-            return aip.motor_class(aip_context, record.response,
-                                   record.score)
-
-        trained = set(scenario.view_names(trained_only=True))
-        for v in views:
-            per_view[v], _, _ = recall_table(recalls[v], truth, answer,
-                                              names, trained=v in trained)
-            records[v] = _records(recalls[v], answer, names)
+        stsa_rows, stsa_records = _replay_stsa(
+            scenario, learned, signals, run_dir, fps, run_rows, truth, names)
+        per_view.update(stsa_rows)
+        records.update(stsa_records)
     for v, row in per_view.items():
         # The route is the run's (the features were read through it).
         row.update({key: value for key, value in (run_rows.get(v) or {})
                     .items() if key in ROUTE_FIELDS})
     return {"per_view": per_view, "noise": noise, "recalls": records,
             "run": {v: run_rows.get(v) for v in per_view}}
+
+
+def _replay_stsa(scenario, learned, signals, run_dir, fps, run_rows, truth,
+                 names) -> tuple:
+    """(view -> recall row, view -> records) of STSa and AIP on every
+    perspective's logged streams, each read through the run's route."""
+    n = scenario.stsp.n_components
+    period = 1.0 / scenario.camera.fps
+    per_view, records = {}, {}
+    # Each view as the run routed it: its features were read so.
+    views = [v for v in scenario.view_names() if v != "v0"]
+    seen_through = {v: (run_rows.get(v) or {}).get("seen_through", v)
+                    for v in views}
+    tolerant = {v for v in views if learned.stsp[seen_through[v]]
+                .tolerant_model is not None}
+    streams = stsa_streams(scenario, views, tolerant, seen_through)
+    stsa = STSa(config=scenario.stsa, streams=streams, n_features=n,
+                period=period, learning=False,
+                memory=recall_memory(learned.stsa, scenario.stsa),
+                responses=learned.stsa_units)
+    recalls = stsa.recall_logged(*_logged_streams(
+        signals, run_dir, streams, fps,
+        port_of=lambda s: "tolerant_slow_features" if s.fallback_only
+        else "slow_features",
+        features_of=lambda s: s.name.removesuffix("_tolerant"),
+        segments_of=lambda s: None if s.fallback_only else s.name))
+    aip = AIP(streams=views, period=period, learning=False,
+              memory=learned.aip)
+    aip_context = aip.CreateDefaultContext()
+
+    def answer(record):
+        return aip.motor_class(aip_context, record.response,
+                               record.score)
+
+    trained = set(scenario.view_names(trained_only=True))
+    for v in views:
+        per_view[v], _, _ = recall_table(recalls[v], truth, answer,
+                                          names, trained=v in trained)
+        records[v] = _records(recalls[v], answer, names)
+    return per_view, records
 
 
 def replay_table(result: dict) -> str:

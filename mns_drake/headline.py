@@ -57,9 +57,13 @@ def headline_numbers(report: dict) -> dict:
                         row["segmentation"]["boundary_f1"], ".2f")
                     rows[f"recall % at {at}, clean segments"] = (
                         row["clean_segments_recall_pct"], ".1f")
-        rows["imitation joint RMS (rad)"] = (
-            report["imitation"]["joint_rmse_rad"], ".4f")
-        rows["early recognition (share seen)"] = (
-            report["early_recognition_fraction"], ".2f")
+        # None: nothing imitated or recognised, no row (not its best).
+        for name, value, fmt in (
+                ("imitation joint RMS (rad)",
+                 report["imitation"]["joint_rmse_rad"], ".4f"),
+                ("early recognition (share seen)",
+                 report["early_recognition_fraction"], ".2f")):
+            if value is not None:
+                rows[name] = (value, fmt)
     rows["wall time (s)"] = (report["timing"]["wall_s"], ".0f")
     return rows

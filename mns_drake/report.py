@@ -96,12 +96,7 @@ def _f5_lines(f5: dict) -> list:
               f"{100 * f5['class_purity']:.1f} %; {f5['nodes']} nodes; "
               f"compression ratio {f5['compression_ratio']:.2f}; "
               f"generalisation error {f5['generalization_error']:.4f} "
-              f"rad; regeneration RMS (after DTW) median "
-              f"{f5['regeneration_rms_rad']['median']:.4f}, mean "
-              f"{f5['regeneration_rms_rad']['mean']:.4f}, max "
-              f"{f5['regeneration_rms_rad']['max']:.4f} rad; "
-              f"{100 * f5['regeneration_rms_rad']['share_below_0_05']:.1f}"
-              " % of segments below 0.05 rad.", "",
+              f"rad; {_regeneration(f5['regeneration_rms_rad'])}", "",
               "| vigilance | nodes | classes | CR | error (rad) |",
               "|---|---|---|---|---|"]
     for row in f5["vigilance_sweep"]:
@@ -190,16 +185,33 @@ def _noise_lines(report: dict) -> list:
                      f"{row['recall_rate_pct']:.1f} | "
                      f"{row['segmentation']['boundary_f1']:.2f} | "
                      f"{row['clean_segments_recall_pct']:.1f} |")
-    imitation = report["imitation"]
-    lines += ["", f"Early recognition: on average "
-              f"{100 * report['early_recognition_fraction']:.0f} % of a "
-              "primitive is seen before its class is right and stays "
-              "right.", "",
-              f"Imitation: {len(imitation['primitives'])} primitives "
-              "played; joint RMS after DTW mean "
-              f"{imitation['joint_rmse_rad']:.4f} rad, max "
-              f"{imitation['max_rmse_rad']:.4f} rad."]
-    return lines
+    return lines + ["", _early_recognition(
+        report["early_recognition_fraction"]), "",
+        _imitation(report["imitation"])]
+
+
+def _regeneration(rms: dict) -> str:
+    if rms["mean"] is None:
+        return "no segment regenerated."
+    return (f"regeneration RMS (after DTW) median {rms['median']:.4f}, "
+            f"mean {rms['mean']:.4f}, max {rms['max']:.4f} rad; "
+            f"{100 * rms['share_below_0_05']:.1f} % of segments below "
+            "0.05 rad.")
+
+
+def _early_recognition(fraction: float | None) -> str:
+    if fraction is None:
+        return "Early recognition: no primitive recognised."
+    return (f"Early recognition: on average {100 * fraction:.0f} % of a "
+            "primitive is seen before its class is right and stays right.")
+
+
+def _imitation(imitation: dict) -> str:
+    if imitation["joint_rmse_rad"] is None:
+        return "Imitation: no primitive played."
+    return (f"Imitation: {len(imitation['primitives'])} primitives played; "
+            f"joint RMS after DTW mean {imitation['joint_rmse_rad']:.4f} "
+            f"rad, max {imitation['max_rmse_rad']:.4f} rad.")
 
 
 def _detector_lines(detector: dict | None) -> list:

@@ -150,7 +150,7 @@ def make_varied_channel(config, variety, seed=0) -> SlowFeatureSegmenter:
         tolerant_components=variety.components(config),
         tolerant_gamma=variety.body_parts_gamma if on_parts else None,
         tolerant_input=variety.tolerant_input)
-    if on_parts and variety.body_parts_from == "detector":
+    if variety.learns_detector():
         channel.part_detector = BodyPartDetector(
             n_parts=len(PARTS), random_state=seed)
     return channel

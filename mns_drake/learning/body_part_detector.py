@@ -45,6 +45,12 @@ OUTSIDE = -1
 BEHIND_M = 1.0
 
 
+# A channel's detector learns every FRAME_STRIDE-th frame by default, the
+# frames its moving camera draws from the detector's sector
+# (robot/cameras.py, MovingViewpoints).
+FRAME_STRIDE = 15
+
+
 def demonstrator_band(depth: np.ndarray, band_m: float) -> tuple:
     """(mask, d0): the pixels within ``band_m`` of d0, the depth at the
     image centre (the median of its central 11 x 11 pixels): the cameras
@@ -101,7 +107,7 @@ class BodyPartDetector:
                  offset_radius: float = 60.0, n_trees: int = 4,
                  max_depth: int = 16, min_samples_leaf: int = 5,
                  pixels_per_frame: int = 200, max_samples: int = 60000,
-                 frame_stride: int = 15, min_part_pixels: int = 2,
+                 frame_stride: int = FRAME_STRIDE, min_part_pixels: int = 2,
                  stride: int = 4, band_m: float = 0.3,
                  max_roll_deg: float = 15.0,
                  scale_range: tuple = (0.85, 1.18), random_state: int = 0):

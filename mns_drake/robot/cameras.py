@@ -23,6 +23,8 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.sensors import CameraConfig, ImageRgba8U, RgbdSensor
 
+from mns_drake.learning.body_part_detector import FRAME_STRIDE
+
 # Renderers: the head camera sees everything; perspective cameras see only
 # the demonstrator (they stand for "the action seen from elsewhere", and
 # would otherwise see the observer behind it).
@@ -135,13 +137,17 @@ class MovingViewpoints(LeafSystem):
     come from ``seed``, the frame number and the perspective's ``draws``
     index (default: its place in ``perspectives``), so a run is
     repeatable and a shard with some of the cameras moves them alike.
+    Every ``detector_stride``-th frame, the one a part detector learns
+    from (``SlowFeatureSegmenter.parts_due``), azimuth and elevation are
+    drawn from ``variety``'s wider ``detector_*`` half-widths when set.
 
     A geometry source of ``scene_graph``: a frame per camera, which the
     camera's ``RgbdSensor`` is mounted on; output ``geometry_pose``.
     """
 
     def __init__(self, scene_graph: SceneGraph, perspectives, *, target,
-                 variety, period: float, seed, draws=None):
+                 variety, period: float, seed, draws=None,
+                 detector_stride: int = 0):
         super().__init__()
         self._source = scene_graph.RegisterSource("moving_viewpoints")
         self.frames = {p.name: scene_graph.RegisterFrame(
@@ -154,6 +160,7 @@ class MovingViewpoints(LeafSystem):
         self._variety = variety
         self._period = period
         self._seed = list(np.atleast_1d(seed))
+        self._detector_stride = detector_stride
         self.DeclareAbstractOutputPort(
             "geometry_pose", lambda: Value(FramePoseVector()), self._calc)
 
@@ -167,12 +174,22 @@ class MovingViewpoints(LeafSystem):
             [*self._seed, self._draws[k], frame]).uniform(-1.0, 1.0, 4)
         lo, hi = v.distance_scale
         scale = lo + (hi - lo) * (u[2] + 1) / 2
+        azimuth, elevation = self.half_widths(frame)
         return perspective_pose(
             target=self._target,
-            azimuth_deg=p.azimuth_deg + v.azimuth_deg * u[0],
-            elevation_deg=p.elevation_deg + v.elevation_deg * u[1],
+            azimuth_deg=p.azimuth_deg + azimuth * u[0],
+            elevation_deg=p.elevation_deg + elevation * u[1],
             distance_m=p.distance_m * scale,
             roll_deg=p.roll_deg + v.roll_deg * u[3])
+
+    def half_widths(self, frame: int) -> tuple[float, float]:
+        """The azimuth and elevation half-widths (deg) frame ``frame`` is
+        drawn within."""
+        v = self._variety
+        if self._detector_stride and frame % self._detector_stride == 0:
+            return (v.detector_azimuth_deg or v.azimuth_deg,
+                    v.detector_elevation_deg or v.elevation_deg)
+        return v.azimuth_deg, v.elevation_deg
 
     def _calc(self, context, output):
         # The frame a render at this time belongs to (cameras render on
@@ -282,7 +299,9 @@ def add_cameras(builder, plant, scene_graph, camera, perspectives, *,
                                             MovingViewpoints(
             scene_graph, movers, target=target, variety=variety,
             period=1.0 / camera.fps, seed=seed,
-            draws=[list(moving).index(p.name) for p in movers]))
+            draws=[list(moving).index(p.name) for p in movers],
+            detector_stride=FRAME_STRIDE if variety.learns_detector()
+            else 0))
         builder.Connect(viewpoints.get_output_port(),
                         scene_graph.get_source_pose_port(
                             viewpoints.source_id()))

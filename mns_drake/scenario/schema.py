@@ -123,6 +123,13 @@ class ViewpointVariety:
     # [min, max] factor of the perspective's distance.
     distance_scale: list[float] = dataclasses.field(
         default_factory=lambda: [1.0, 1.0])
+    # The frames a part detector learns from (every
+    # BodyPartDetector.frame_stride-th) are drawn from these wider
+    # half-widths of azimuth and elevation instead (deg; 0: the ranges
+    # above), so that each channel's detector covers the views between
+    # its camera and the next (docs/view_invariance.md, section 6).
+    detector_azimuth_deg: float = 0.0
+    detector_elevation_deg: float = 0.0
     # The kernel dictionary budget of the view-tolerant features: a
     # sector's frames need more atoms than one pose's (docs/
     # view_invariance.md).
@@ -149,6 +156,11 @@ class ViewpointVariety:
     # The Gaussian kernel's gamma of view-tolerant Inc-KSFA on body parts
     # (their vector is in torso-head lengths, not grey levels).
     body_parts_gamma: float = 1.0
+
+    def learns_detector(self) -> bool:
+        """Whether each varied channel learns a part detector."""
+        return self.tolerant_input == "body_parts" and \
+            self.body_parts_from == "detector"
 
     def components(self, stsp) -> int:
         """The number of view-tolerant features, given the ``stsp``

@@ -143,7 +143,8 @@ def _check_variety(s: Scenario) -> None:
                  f"viewpoint_variety.phases[{i}]", phase,
                  "'babbling' or 'association'")
     for name, hi in (("azimuth_deg", 90), ("elevation_deg", 45),
-                     ("roll_deg", 45)):
+                     ("roll_deg", 45), ("detector_azimuth_deg", 90),
+                     ("detector_elevation_deg", 45)):
         value = getattr(v, name)
         require(finite(value) and 0 <= value <= hi,
                  f"viewpoint_variety.{name}", value, f"[0, {hi}] deg")

@@ -11,7 +11,7 @@ from mns_drake.areas.f5 import F5State, make_repertoire
 from mns_drake.phase_types import MnsDiagram
 from mns_drake.robot.darwin_op import ARM_INDICES
 from mns_drake.scoring.metrics import aligned_rms
-from mns_drake.scoring.truth import mean, true_label
+from mns_drake.scoring.truth import mean_or_none, true_label
 
 
 def f5_segments(state: F5State, q_sensed) -> list:
@@ -67,10 +67,10 @@ def score_f5(state: F5State, truth, q_sensed, scenario, sweep=None) -> dict:
         "compression_ratio": repertoire.compression_ratio(),
         "generalization_error": repertoire.generalization_error(),
         "regeneration_rms_rad": {
-            "mean": mean(rms),
-            "median": float(np.median(rms)) if rms else 0.0,
-            "max": float(max(rms)) if rms else 0.0,
-            "share_below_0_05": mean([r < 0.05 for r in rms])},
+            "mean": mean_or_none(rms),
+            "median": float(np.median(rms)) if rms else None,
+            "max": float(max(rms)) if rms else None,
+            "share_below_0_05": mean_or_none([r < 0.05 for r in rms])},
         "vigilance_sweep": sweep,
     }
 

@@ -16,7 +16,7 @@ from mns_drake.intervals import frames, most_overlapping
 from mns_drake.phase_types import MnsDiagram
 from mns_drake.robot.darwin_op import ARM_INDICES
 from mns_drake.scoring.metrics import aligned_rms, segmentation_scores
-from mns_drake.scoring.truth import mean, true_primitives
+from mns_drake.scoring.truth import mean_or_none, true_primitives
 from mns_drake.seen_through import clean_cut, feature_views
 
 
@@ -265,16 +265,20 @@ def score_recall(data: RecallData, scenario, learned, names) -> dict:
                    "confusion": confusion,
                    "pathways": {"pf": {"v0": per_view["v0"]},
                                 "aip": aip_per_view}},
-        "imitation": {
-            "joint_rmse_rad": mean([m["rms_rad"] for m in imitation]),
-            "max_rmse_rad": max([m["rms_rad"] for m in imitation],
-                                default=0.0),
-            "primitives": imitation},
+        "imitation": imitation_summary(imitation),
         "noise": noise,
-        "early_recognition_fraction": mean(early),
+        "early_recognition_fraction": mean_or_none(early),
         "early_recognition": {"fractions": early},
         "true_primitives": len(truth),
     }
+
+
+def imitation_summary(primitives: list) -> dict:
+    """The imitation's mean and largest joint RMS over the primitives
+    played (``rms_rad`` each); None when nothing was played."""
+    rms = [m["rms_rad"] for m in primitives]
+    return {"joint_rmse_rad": mean_or_none(rms),
+            "max_rmse_rad": max(rms, default=None), "primitives": primitives}
 
 
 def _noise(data: RecallData, scenario, v0_row: dict, names) -> list:

@@ -11,8 +11,16 @@ from mns_drake.robot.darwin_op import mirror_matrix
 
 
 def mean(values) -> float:
-    """The mean, 0 for no values (a table's empty cell)."""
+    """The mean, 0 for no values (a table's empty cell: an accuracy of
+    nothing found)."""
     return float(np.mean(values)) if len(values) else 0.0
+
+
+def mean_or_none(values) -> float | None:
+    """The mean, None for no values: an error or a fraction of what never
+    happened (nothing imitated, nothing recognised) is not measured, and
+    0 would read as the best value."""
+    return float(np.mean(values)) if len(values) else None
 
 
 def true_primitives(mns: MnsDiagram, context, scenario, actor: str):

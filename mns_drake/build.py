@@ -1,12 +1,13 @@
 """Scenario -> Diagram: the one place the blocks of mns-drake are wired.
 
 ``BuildMnsDiagram`` adds, in this order: the mirror scene (plant, robots,
-cameras), the motor command sources, STSp and F5 (``_add_senses``; in an
-association replay, what they output played back), the pathways (PF,
-STSa, AIP), the signal loggers and, when given a Meshcat, its
-visualizer. What the outside may use is exported with dotted
-names (``observer.q_sensed``, ``camera.v0.rgba_image``); callers never reach
-into subsystems for signals.
+cameras), the motor command sources, the brain (a sub-diagram, ``_Brain``:
+STSp and F5, ``_add_senses``, or in an association replay what they
+output played back; the pathways PF, STSa and AIP), the signal loggers
+and, when given a Meshcat, its visualizer. What the outside may use is
+exported with dotted names (``observer.q_sensed``,
+``camera.v0.rgba_image``); callers never reach into subsystems for
+signals.
 """
 
 from __future__ import annotations
@@ -109,6 +110,43 @@ class _Senses:
     seen_through: dict = dataclasses.field(default_factory=dict)
 
 
+class _Brain:
+    """The brain's own builder, nested in the whole diagram's as one
+    ``brain`` sub-diagram (the areas and their pathways, no scene or
+    logging block): a port of the scene enters it through an exported
+    input named for what flows (``feed``), and what the rest reads leaves
+    it exported under its signal name, SYSTEM.PORT (``export``)."""
+
+    def __init__(self):
+        self.builder = DiagramBuilder()
+        self._sources = {}          # exported input name -> outer port
+        self._exported = {}         # exported output name -> inner port
+
+    def feed(self, outer_port, inner_port, name: str) -> None:
+        """``inner_port`` of an area reads ``outer_port`` of the scene,
+        through the brain's input ``name``."""
+        if name in self._sources:
+            if self._sources[name] is not outer_port:
+                raise ValueError(f"the brain's input {name!r} is fed twice")
+            self.builder.ConnectInput(name, inner_port)
+            return
+        self.builder.ExportInput(inner_port, name)
+        self._sources[name] = outer_port
+
+    def export(self, inner_port, name: str) -> None:
+        """``inner_port`` leaves the brain as its output ``name``."""
+        if name not in self._exported:
+            self.builder.ExportOutput(inner_port, name)
+            self._exported[name] = inner_port
+
+    def add_to(self, builder: DiagramBuilder):
+        """Builds the brain, adds it to ``builder`` and feeds its inputs."""
+        brain = builder.AddNamedSystem("brain", self.builder.Build())
+        for name, port in self._sources.items():
+            builder.Connect(port, brain.GetInputPort(name))
+        return brain
+
+
 def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                     phase: str = "babbling", learned: Learned | None = None,
                     meshcat: Meshcat | None = None,
@@ -140,7 +178,7 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         raise ValueError("a recall shard has the self view (F5 imitates)")
     if replay is not None and (phase != "association" or shard is not None):
         raise ValueError("only the association phase is replayed, whole")
-    builder = DiagramBuilder()
+    builder, brain = DiagramBuilder(), _Brain()
 
     def area_block(area, shipped, **kwargs):
         # The paper's area, or the block the scenario names in its place.
@@ -149,39 +187,40 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
 
     period = 1.0 / scenario.camera.fps
     if replay is None:
-        senses = _add_senses(builder, scenario, schedule, phase, learned,
-                             shard, area_block)
+        senses = _add_senses(builder, brain, scenario, schedule, phase,
+                             learned, shard, area_block)
     else:
-        senses = _add_playback(builder, replay, period)
+        senses = _add_playback(brain.builder, replay, period)
     stsp, f5, scene = senses.stsp, senses.f5, senses.scene
 
     # Add the pathways: PF on the self view, STSa on every view and AIP.
     pf = stsa = aip = None
     if phase == "recall" or (phase == "association" and shard is None):
-        pf, stsa, aip = _add_pathways(builder, scenario, phase, learned,
-                                      shard, senses, area_block)
+        pf, stsa, aip = _add_pathways(brain.builder, scenario, phase,
+                                      learned, shard, senses, area_block)
     if phase == "recall":
-        builder.Connect(pf.GetOutputPort("recall_v0"),
-                        f5.GetInputPort("recalled_class"))
-        builder.Connect(f5.GetOutputPort("desired_state"),
+        brain.builder.Connect(pf.GetOutputPort("recall_v0"),
+                              f5.GetInputPort("recalled_class"))
+        brain.export(f5.GetOutputPort("desired_state"), "f5.desired_state")
+    show = meshcat is not None and scene is not None and (
+        shard is None or shard.self_view)
+    logged = _logged_area_ports(scenario, phase, shard, replay, stsp, f5,
+                                pf, stsa, aip)
+    for name, port in logged.items():
+        brain.export(port, name)
+    if show:
+        brain.export(stsp["v0"].GetOutputPort("segment_state"),
+                     "stsp_v0.segment_state")
+        if pf is not None:
+            brain.export(pf.GetOutputPort("recall_v0"), "pf.recall_v0")
+    brain_system = brain.add_to(builder)
+    if phase == "recall":
+        builder.Connect(brain_system.GetOutputPort("f5.desired_state"),
                         scene.desired_state["observer"])
 
-    # Add the loggers, sampled at the camera rate: the scene's signals and
-    # the areas' outputs the scenario asks for (the figures need STSp's
-    # significance ratios); an association shard's also what the
-    # pathways would read.
-    signals = dict(senses.signals)
-    areas = [pf, stsa, aip] if replay is not None else [
-        *stsp.values(), f5, pf, stsa, aip]
-    for name, port in area_ports([a for a in areas if a is not None]
-                                 ).items():
-        if any(fnmatch.fnmatchcase(name, pattern)
-               for pattern in scenario.log_signals) or port.get_name() in (
-                   "significance_ratio", "smoothed_significance_ratio"):
-            signals[name] = port
-    if phase == "association" and shard is not None:
-        signals.update(pathway_inputs(stsp, f5))
-    loggers = _add_loggers(builder, signals, period)
+    # Add the loggers, sampled at the camera rate.
+    loggers = _add_loggers(builder, {**senses.signals, **{
+        name: brain_system.GetOutputPort(name) for name in logged}}, period)
 
     visualizer = None
     if scene is not None:
@@ -190,18 +229,36 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
             builder.ExportOutput(port, f"{name}.q_sensed")
         for view, port in scene.cameras.items():
             builder.ExportOutput(port, f"camera.{view}.rgba_image")
-        # Add the Meshcat visualizer (a shard's replay is the self
-        # view's).
-        if meshcat is not None and (shard is None or shard.self_view):
-            visualizer = add_meshcat_visualizer(
-                builder, scenario, phase, learned, meshcat, scene, stsp, pf,
-                period)
+    if show:
+        # Meshcat's visualizer (a shard's replay is the self view's).
+        visualizer = add_meshcat_visualizer(
+            builder, scenario, phase, learned, meshcat, scene,
+            brain_system.GetOutputPort("stsp_v0.segment_state"),
+            brain_system.GetOutputPort("pf.recall_v0")
+            if pf is not None else None, period)
 
     diagram = builder.Build()
     diagram.set_name(f"mns_{phase}")
     return MnsDiagram(diagram, scene, schedule, phase, loggers, visualizer,
                       stsp, f5, pf, stsa, aip, share_columns=senses.shared,
-                      routes=senses.routes)
+                      routes=senses.routes, brain=brain_system)
+
+
+def _logged_area_ports(scenario, phase, shard, replay, stsp, f5, pf, stsa,
+                       aip) -> dict:
+    """SYSTEM.PORT -> port of the areas' outputs the loggers sample: those
+    the scenario asks for, STSp's significance ratios (the figures need
+    them) and, in an association shard, what the pathways would read."""
+    areas = [pf, stsa, aip] if replay is not None else [
+        *stsp.values(), f5, pf, stsa, aip]
+    ports = {name: port for name, port in area_ports(
+        [a for a in areas if a is not None]).items()
+        if any(fnmatch.fnmatchcase(name, pattern)
+               for pattern in scenario.log_signals) or port.get_name() in (
+                   "significance_ratio", "smoothed_significance_ratio")}
+    if phase == "association" and shard is not None:
+        ports.update(pathway_inputs(stsp, f5))
+    return ports
 
 
 def pathway_inputs(stsp: dict, f5) -> dict:
@@ -234,8 +291,8 @@ def _add_playback(builder, replay: Replay, period: float) -> _Senses:
                    seen_through={v: v for v in replay.views})
 
 
-def _add_senses(builder, scenario, schedule, phase, learned, shard,
-                area_block) -> _Senses:
+def _add_senses(builder, brain: _Brain, scenario, schedule, phase, learned,
+                shard, area_block) -> _Senses:
     # Add the mirror scene: both robots and every camera. Views never
     # trained are only rendered in the recall phase.
     demonstrator = "partner" if phase == "recall" else "twin"
@@ -310,7 +367,7 @@ def _add_senses(builder, scenario, schedule, phase, learned, shard,
                 f"perspective {name}: STSp {channel_of}'s view-tolerant "
                 "features read body parts, and this view has no camera "
                 "of its own (an image rotation)")
-        area = builder.AddNamedSystem(f"stsp_{name}", area_block(
+        area = brain.builder.AddNamedSystem(f"stsp_{name}", area_block(
             "stsp", STSp, config=config, width=width, height=height,
             period=period, view=name, channel=channel,
             learning_image=moving is not None,
@@ -319,12 +376,17 @@ def _add_senses(builder, scenario, schedule, phase, learned, shard,
             body_labels=body_labels if moving is not None and detector
             else None,
             detect_parts=detects))
-        builder.Connect(image_port, area.GetInputPort("rgba_image"))
+        brain.feed(image_port, area.GetInputPort("rgba_image"),
+                   f"{name}.rgba_image")
         if moving is not None:
             # Viewpoint variety: the features learn from the moving camera.
-            builder.Connect(moving, area.GetInputPort("learning_image"))
+            brain.feed(moving, area.GetInputPort("learning_image"),
+                       f"{name}_moving.rgba_image")
         for port_name, port in ports.items():
-            builder.Connect(port, area.GetInputPort(port_name))
+            seen_by = f"{name}_moving" if port_name.startswith(
+                "learning_") else name
+            brain.feed(port, area.GetInputPort(port_name),
+                       f"{seen_by}.{port_name.removeprefix('learning_')}")
         return area
 
     # The foreground share first: it has every camera render ahead of the
@@ -388,18 +450,18 @@ def _add_senses(builder, scenario, schedule, phase, learned, shard,
 
     # Add F5: it learns (babbling) or classifies (association) the
     # primitives the self view's STSp finds, and plays what PF recalls.
-    f5 = builder.AddNamedSystem("f5", area_block(
+    f5 = brain.builder.AddNamedSystem("f5", area_block(
         "f5", F5, config=scenario.f5,
         joints=joint_layout(robot.urdf or URDF_PATH),
         period=period, learning=phase == "babbling",
         repertoire=None if learned is None else learned.f5,
         hold=rest_pose(robot.head_tilt_rad))) if self_view else None
     if f5 is not None:
-        builder.Connect(scene.q_sensed["observer"],
-                        f5.GetInputPort("q_sensed"))
+        brain.feed(scene.q_sensed["observer"], f5.GetInputPort("q_sensed"),
+                   "observer.q_sensed")
     if f5 is not None and phase != "recall":
-        builder.Connect(stsp["v0"].GetOutputPort("last_segment"),
-                        f5.GetInputPort("segment"))
+        brain.builder.Connect(stsp["v0"].GetOutputPort("last_segment"),
+                              f5.GetInputPort("segment"))
 
     signals = {
         "observer.q_sensed": scene.q_sensed["observer"],

@@ -131,6 +131,8 @@ class MnsDiagram:
     share_columns: tuple = ()
     # Recall: view -> routing.Route of each perspective.
     routes: dict = dataclasses.field(default_factory=dict)
+    # The brain sub-diagram: the areas and their pathways.
+    brain: Diagram | None = None
 
     def learned(self, root_context) -> Learned:
         """What the diagram's areas hold in ``root_context``."""

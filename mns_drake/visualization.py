@@ -168,9 +168,10 @@ def _stage_perspectives(meshcat, folder, perspectives, corners):
 
 
 def add_meshcat_visualizer(builder, scenario, phase, learned, meshcat, scene,
-                           stsp, pf, period):
+                           segment_state, recall, period):
     """Meshcat's visualizer of ``scene``, the cameras staged and the areas'
-    markers over the demonstrator."""
+    markers over the demonstrator: the self view's STSp ``segment_state``
+    and PF's ``recall`` of it (None: no PF) ports."""
     robot = scenario.robot
     params = MeshcatVisualizerParams(
         publish_period=scenario.visualization.publish_period,
@@ -197,9 +198,7 @@ def add_meshcat_visualizer(builder, scenario, phase, learned, meshcat, scene,
         meshcat, position=[2 * robot.mirror_distance_m, 0, 0.62],
         n_classes=len(learned.f5.classes_) if learned else 0,
         period=period))
-    builder.Connect(stsp["v0"].GetOutputPort("segment_state"),
-                    markers.GetInputPort("segment_state"))
-    if pf is not None:
-        builder.Connect(pf.GetOutputPort("recall_v0"),
-                        markers.GetInputPort("recall"))
+    builder.Connect(segment_state, markers.GetInputPort("segment_state"))
+    if recall is not None:
+        builder.Connect(recall, markers.GetInputPort("recall"))
     return visualizer

@@ -219,7 +219,8 @@ class TestWholeArea(PluginFolder):
         mns = untrained_diagram(scenario, "recall")
         self.assertEqual(type(mns.aip).__name__, "ConfidentAIP")
         self.assertEqual(mns.aip.min_confidence, 0.5)
-        self.assertIs(mns.diagram.GetSubsystemByName("aip"), mns.aip)
+        self.assertIs(mns.diagram.GetSubsystemByName("brain")
+                      .GetSubsystemByName("aip"), mns.aip)
         # Above any resonance, every recall of AIP fails, in its signals
         # and in the report.
         reports = {}

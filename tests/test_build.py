@@ -4,6 +4,7 @@ import pathlib
 import unittest
 
 from mns_drake.build import BuildMnsDiagram
+from mns_drake.diagrams import wires as diagram_wires
 from mns_drake.phase_types import untrained
 from mns_drake.scenario import (
     ImageRotation,
@@ -116,7 +117,7 @@ class TestViewTolerantFeatures(unittest.TestCase):
         association = BuildMnsDiagram(
             scenario=scenario, phase="association", learned=learned,
             schedule=phase_schedule(scenario, "association"))
-        stsa = association.diagram.GetSubsystemByName("stsa")
+        stsa = association.brain.GetSubsystemByName("stsa")
         self.assertEqual(stsa.GetInputPort("slow_features_v1").size(), 16)
         self.assertEqual(
             stsa.GetInputPort("slow_features_v1_tolerant").size(), 6)
@@ -136,10 +137,7 @@ class TestViewTolerantFeatures(unittest.TestCase):
             scenario=scenario, phase="association",
             learned=untrained(scenario),
             schedule=phase_schedule(scenario, "association"))
-        wires = {(sink.get_name(), sink.get_input_port(i).get_name()):
-                 (source.get_name(), source.get_output_port(j).get_name())
-                 for (sink, i), (source, j) in
-                 mns.diagram.connection_map().items()}
+        wires = diagram_wires(mns.diagram)
         self.assertEqual(wires["stsa", "slow_features_v1"],
                          ("stsp_v1", "slow_features"))
         self.assertEqual(wires["stsa", "slow_features_v1_tolerant"],
@@ -154,10 +152,7 @@ class TestBodyPartsFromDepth(unittest.TestCase):
         mns = BuildMnsDiagram(scenario=scenario, phase=phase,
                               learned=untrained(scenario),
                               schedule=phase_schedule(scenario, phase))
-        return {(sink.get_name(), sink.get_input_port(i).get_name()):
-                (source.get_name(), source.get_output_port(j).get_name())
-                for (sink, i), (source, j) in
-                mns.diagram.connection_map().items()}
+        return diagram_wires(mns.diagram)
 
     def test_no_label_image_is_read_after_babbling(self):
         scenario = load_scenario()
@@ -198,10 +193,7 @@ class TestNoisyStreams(unittest.TestCase):
                               learned=learned,
                               schedule=phase_schedule(scenario, "recall"))
         # (PF input) -> (system, output) it reads.
-        wires = {(sink.get_name(), sink.get_input_port(i).get_name()):
-                 (source.get_name(), source.get_output_port(j).get_name())
-                 for (sink, i), (source, j) in
-                 mns.diagram.connection_map().items()}
+        wires = diagram_wires(mns.diagram)
         streams = scenario.noise_streams()
         self.assertEqual(set(streams), {"v0_sp00_median3", "v0_sp20",
                                         "v0_sp20_median3"})
@@ -223,6 +215,36 @@ class TestNoisyStreams(unittest.TestCase):
             self.assertEqual(channel.change_half_width, 2 if median else 0)
             self.assertEqual(channel.segmenter_.noise_floor_factor,
                              scenario.stsp.noise_floor_factor)
+
+
+class TestBrain(unittest.TestCase):
+    def test_the_brain_holds_the_areas_and_their_pathways_alone(self):
+        scenario = load_scenario()
+        mns = BuildMnsDiagram(scenario=scenario, phase="recall",
+                              learned=untrained(scenario),
+                              schedule=phase_schedule(scenario, "recall"))
+        kinds = {type(s).__name__ for s in mns.brain.GetSystems()}
+        self.assertEqual(kinds, {"STSp", "F5", "PF", "STSa", "AIP"})
+        self.assertIn("brain", [s.get_name()
+                                for s in mns.diagram.GetSystems()])
+        # The paper's pathways, wired inside it: STSp -> PF -> F5 and
+        # STSp -> STSa -> AIP; the scene enters through named inputs.
+        inside = diagram_wires(mns.brain)
+        self.assertEqual(inside["pf", "slow_features_v0"],
+                         ("stsp_v0", "slow_features"))
+        self.assertEqual(inside["f5", "recalled_class"], ("pf", "recall_v0"))
+        self.assertEqual(inside["stsa", "slow_features_v1"],
+                         ("stsp_v1", "slow_features"))
+        self.assertEqual(inside["aip", "unit_v7"], ("stsa", "recall_v7"))
+        inputs = {mns.brain.get_input_port(i).get_name()
+                  for i in range(mns.brain.num_input_ports())}
+        self.assertLessEqual({"v0.rgba_image", "v7.depth_image",
+                              "observer.q_sensed"}, inputs)
+        whole = diagram_wires(mns.diagram)
+        self.assertEqual(whole["stsp_v7", "depth_image"],
+                         ("camera_v7", "depth_image_32f"))
+        self.assertEqual(whole["observer_command", "u"],
+                         ("f5", "desired_state"))
 
 
 if __name__ == "__main__":

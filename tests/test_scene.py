@@ -197,12 +197,15 @@ class TestPdTracking(unittest.TestCase):
 
     def test_the_cameras_render_ahead_of_the_areas(self):
         # A diagram runs its systems' updates in the order they were
-        # added: the foreground share, which reads every camera, first.
+        # added: the foreground share, which reads every camera, first,
+        # then the brain with the areas.
         names = [system.get_name() for system in
                  self.mns.diagram.GetSystems()]
-        share = names.index("foreground_share")
-        for name in ("stsp_v0", "stsp_v1", "f5"):
-            self.assertLess(share, names.index(name), name)
+        self.assertLess(names.index("foreground_share"),
+                        names.index("brain"))
+        areas = {system.get_name() for system in
+                 self.mns.brain.GetSystems()}
+        self.assertLessEqual({"stsp_v0", "stsp_v1", "f5"}, areas)
 
     def test_twin_moves_the_mirrored_joints(self):
         np.testing.assert_allclose(self.q_twin, self.q @ mirror_matrix().T,

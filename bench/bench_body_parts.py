@@ -22,12 +22,12 @@ import time
 import numpy as np
 
 from mns_drake.areas.stsp import part_targets
-from mns_drake.body_parts import (
+from mns_drake.learning.body_part_detector import BodyPartDetector
+from mns_drake.perception.body_parts import (
     body_part_vector,
     centred_vector,
     detected_centroids,
 )
-from mns_drake.learning.body_part_detector import BodyPartDetector
 from mns_drake.robot.sector_renders import render_sector
 
 

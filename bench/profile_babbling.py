@@ -18,8 +18,8 @@ import pstats
 import sys
 import time
 
-from mns_drake import simulation
-from mns_drake.build import BuildMnsDiagram
+from mns_drake.diagram.build import BuildMnsDiagram
+from mns_drake.pipeline import simulation
 from mns_drake.scenario import load_scenario
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))

@@ -61,11 +61,11 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
 from bench_inc_ksfa import frames  # noqa: E402
 
-from mns_drake import experiment, saved_model, simulation  # noqa: E402
 from mns_drake.areas.stsp import make_channel  # noqa: E402
-from mns_drake.build import BuildMnsDiagram  # noqa: E402
+from mns_drake.diagram.build import BuildMnsDiagram  # noqa: E402
 from mns_drake.learning.batch_sfa import batch_kernel_sfa  # noqa: E402
 from mns_drake.learning.tgar_hmm import TGARHMM  # noqa: E402
+from mns_drake.pipeline import experiment, saved_model, simulation  # noqa: E402
 from mns_drake.robot.scene import AddMirrorScene, MotorBabbling  # noqa: E402
 from mns_drake.scenario import STSp, load_scenario  # noqa: E402
 
@@ -223,8 +223,8 @@ def recall_walls(scenario, model_path, workers: int) -> dict:
     ``workers`` shards, and one shard of no views (the fixed cost)."""
     from pydrake.common.yaml import yaml_dump_typed
 
-    from mns_drake import shards
-    from mns_drake.phase_types import Shard
+    from mns_drake.diagram.phase_types import Shard
+    from mns_drake.distributed import shards
     walls = {}
     for name, n in (("one process", 1), ("sharded", workers)):
         with tempfile.TemporaryDirectory() as out:
@@ -241,7 +241,7 @@ def recall_walls(scenario, model_path, workers: int) -> dict:
 def babbling_walls(scenario, workers: int) -> dict:
     """Wall s of the babbling phase: one process, then sharded over
     ``workers`` (the cluster started before the clock)."""
-    from mns_drake import shards
+    from mns_drake.distributed import shards
     walls = {}
     for name, n in (("one process", 1), ("sharded", workers)):
         with shards.engine(workers=n) as client:
@@ -255,8 +255,8 @@ def association_walls(scenario, model_path, workers: int) -> dict:
     """Wall s of the association phase on the STSp and F5 of
     ``model_path``: one process, then sharded over ``workers`` (the
     cluster started before the clock; the pathways' replay included)."""
-    from mns_drake import shards
-    from mns_drake.phase_types import Learned
+    from mns_drake.diagram.phase_types import Learned
+    from mns_drake.distributed import shards
     saved, _, _ = saved_model.load_learned(model_path)
     learned = Learned(stsp=saved.stsp, f5=saved.f5)
     walls = {}
@@ -274,7 +274,7 @@ def views_walls(model_path, workers: int, step_deg: float) -> dict:
     scenario): one process, then over ``workers``; raises if the two
     curves differ."""
     from mns_drake.persistence import load_model
-    from mns_drake.views import view_tuning
+    from mns_drake.pipeline.view_tuning import view_tuning
     _, yaml_text = load_model(model_path)
     scenario = load_scenario(base=("the model's scenario", yaml_text))
     walls, curves = {}, []
@@ -319,7 +319,7 @@ def _benchmarks(argv, scratch: contextlib.ExitStack):
                         help="the views row's ring step (deg)")
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args(argv)
-    files = [ROOT / "diagrams" / "quick.yaml"] if args.scenario == "quick" \
+    files = [ROOT / "scenarios" / "quick.yaml"] if args.scenario == "quick" \
         else []
     scenario = load_scenario(files)
     print(f"| benchmark ({args.scenario} scenario) | measured | target | "

@@ -8,14 +8,14 @@ never trained, at the price of some right ones. It is the shipped block
 with one method changed, so it keeps the contract
 (``mns_drake/areas/contracts.py``) by construction.
 
-    mns-drake run diagrams/quick.yaml --plugin examples/confident_aip.py \\
+    mns-drake run scenarios/quick.yaml --plugin examples/confident_aip.py \\
         --set '{area_blocks: {aip: {name: confident_aip,
                                     settings: "{min_confidence: 0.05}"}}}'
 """
 
 import dataclasses
 
-from mns_drake import blocks
+from mns_drake import plugins
 from mns_drake.areas.aip import AIP
 
 
@@ -35,7 +35,7 @@ class ConfidentAIP(AIP):
         return super().motor_class(context, unit, confidence)
 
 
-@blocks.register_area("aip", "confident_aip", ConfidentAIP,
+@plugins.register_area("aip", "confident_aip", ConfidentAIP,
                       settings=ConfidentSettings)
 def make_confident_aip(settings, **kwargs):
     return ConfidentAIP(min_confidence=settings.min_confidence, **kwargs)

@@ -1,7 +1,7 @@
 """An STSp feature block from outside mns-drake: random projections of
 the frame, then linear slow feature analysis on them.
 
-    mns-drake run diagrams/quick.yaml --plugin examples/random_sfa_block.py \\
+    mns-drake run scenarios/quick.yaml --plugin examples/random_sfa_block.py \\
         --set '{stsp: {features: !Plugin {name: random_sfa,
                                           settings: "{n_projections: 64}"}}}'
 """
@@ -10,7 +10,7 @@ import dataclasses
 
 import numpy as np
 
-from mns_drake import blocks
+from mns_drake import plugins
 from mns_drake.learning.inc_ksfa import IncrementalLinearSFA
 
 
@@ -40,7 +40,7 @@ class RandomProjectionSFA(IncrementalLinearSFA):
         return np.tanh(X @ self.projection_)
 
 
-@blocks.register_features("random_sfa", RandomProjectionSFA,
+@plugins.register_features("random_sfa", RandomProjectionSFA,
                           settings=RandomSfaSettings)
 def make_random_sfa(settings, *, n_components, whiten_tol):
     return RandomProjectionSFA(n_projections=settings.n_projections,

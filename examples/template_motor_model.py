@@ -7,7 +7,7 @@ floor(t n / T); each state's Gaussian is the mean and spread (floored) of
 the frames it got. Subclassing ``LeftToRightHMM`` gives resonance (Eq 15),
 decoding and playback; the model only learns.
 
-    mns-drake run diagrams/quick.yaml \\
+    mns-drake run scenarios/quick.yaml \\
         --plugin examples/template_motor_model.py \\
         --set '{f5: {model: !Plugin {name: template_hmm,
                                      settings: "{n_states: 6}"}}}'
@@ -17,7 +17,7 @@ import dataclasses
 
 import numpy as np
 
-from mns_drake import blocks
+from mns_drake import plugins
 from mns_drake.learning.gaussians import GaussianNodes
 from mns_drake.learning.hmm import LeftToRightHMM
 
@@ -77,7 +77,7 @@ class TemplateHMM(LeftToRightHMM):
         return self
 
 
-@blocks.register_motor_model("template_hmm", TemplateHMM,
+@plugins.register_motor_model("template_hmm", TemplateHMM,
                              settings=TemplateSettings)
 def make_template_hmm(settings, *, vigilance, initial_covariance,
                       covariance_floor):

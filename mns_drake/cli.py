@@ -19,13 +19,13 @@ import signal
 import sys
 import threading
 
-from mns_drake.blocks import BlockError, load_plugins
 from mns_drake.persistence import (
     ModelFileError,
     OutputError,
     check_out_dir,
     load_model,
 )
+from mns_drake.plugins.registry import BlockError, load_plugins
 from mns_drake.scenario import ScenarioError, load_scenario
 
 
@@ -33,7 +33,7 @@ def _plugin_option(command) -> None:
     command.add_argument(
         "--plugin", action="append", default=[], metavar="MODULE",
         help="a module (a .py file or a module name) that registers "
-             "blocks (mns_drake.blocks); repeatable")
+             "blocks (mns_drake.plugins.registry); repeatable")
 
 
 def _add_run_and_recall(commands) -> None:
@@ -157,8 +157,8 @@ def _add_the_rest(commands) -> None:
     tune.add_argument("--trials", type=int, metavar="N",
                       help="trials in all (default: the tune file's)")
     diagrams = commands.add_parser(
-        "diagrams", help="write the block diagram of every scenario in "
-                         "diagrams/ beside it")
+        "diagrams", help="write the block diagrams of every scenario in "
+                         "scenarios/ into diagrams/")
     diagrams.add_argument("--check", action="store_true",
                           help="only list those out of date (exit 1 if "
                                "any)")
@@ -276,13 +276,13 @@ def _leave(message):
 
 def _main(args) -> int:
     if args.command == "diagrams":
-        from mns_drake.diagrams import render_diagrams
+        from mns_drake.diagram.drawings import render_diagrams
         changed = render_diagrams(check=args.check)
         for path in changed:
             print(f"{'out of date' if args.check else 'wrote'}: {path}")
         return 1 if args.check and changed else 0
     if args.command == "plot":
-        from mns_drake.signals import plot_signals
+        from mns_drake.outputs.signals import plot_signals
         try:
             print(plot_signals(args.run, args.signals, phase=args.phase,
                                out=args.out))
@@ -292,7 +292,7 @@ def _main(args) -> int:
             return 2
         return 0
     if args.command == "compare":
-        from mns_drake.compare import compare_runs
+        from mns_drake.outputs.compare import compare_runs
         try:
             print(compare_runs(args.runs), end="")
         except (FileNotFoundError, ValueError) as e:
@@ -314,7 +314,7 @@ def _main(args) -> int:
         scenario = load_scenario(args.scenarios, overrides=args.overrides,
                                  base=base)
         # Imported late: loading the scenario is enough to reject bad input.
-        from mns_drake import experiment, saved_model, simulation
+        from mns_drake.pipeline import experiment, saved_model, simulation
         if args.command in ("recall", "views"):
             learned, _, _ = saved_model.load_learned(args.model)
             saved_model.check_fits(scenario, learned)
@@ -372,7 +372,7 @@ def _shard_options(command) -> None:
 
 
 def _views(args, scenario) -> int:
-    from mns_drake.views import view_tuning
+    from mns_drake.pipeline.view_tuning import view_tuning
     if not 0 < args.step <= 90 or not 360 / args.step == round(
             360 / args.step):
         print(f"mns-drake: error: --step {args.step:g} must divide 360 "
@@ -404,7 +404,7 @@ def _views(args, scenario) -> int:
 
 def _replay(args) -> int:
     from mns_drake.persistence import check_out_file, write_atomically
-    from mns_drake.replay import replay_recall, replay_table
+    from mns_drake.pipeline.replay import replay_recall, replay_table
     try:
         if args.out:
             check_out_file(args.out)

@@ -58,8 +58,8 @@ class _UnknownClass(Exception):
 
 def _known_classes() -> dict:
     """The classes a model file may hold: mns-drake's estimators and those
-    of the plugin blocks registered (``mns_drake.blocks``)."""
-    from mns_drake.blocks import model_classes
+    of the plugin blocks registered (``mns_drake.plugins.registry``)."""
+    from mns_drake.plugins.registry import model_classes
     return {**model_classes(), **_CLASSES}
 
 

@@ -25,14 +25,14 @@ NOTEBOOKS = {
             "pass (PF and STSa memorise what each view sees with F5's motor "
             "class), then recall: a partner performs the primitives and the "
             "observer recognises and imitates them. This runs "
-            "`diagrams/quick.yaml` cut down to two raise-lower pairs, as "
+            "`scenarios/quick.yaml` cut down to two raise-lower pairs, as "
             "`mns-drake run` would."),
         new_code_cell(
             "import json, pathlib, tempfile\n"
             "from IPython.display import Image, Markdown, display\n"
-            "from mns_drake import experiment\n"
+            "from mns_drake.pipeline import experiment\n"
             "from mns_drake.scenario import load_scenario\n\n"
-            "scenario = load_scenario(['diagrams/quick.yaml'], overrides="
+            "scenario = load_scenario(['scenarios/quick.yaml'], overrides="
             f"{SMALL})\n"
             "out = pathlib.Path(tempfile.mkdtemp()) / 'run'\n"
             "report = experiment.run(scenario=scenario, out_dir=out)\n"
@@ -74,10 +74,10 @@ NOTEBOOKS = {
         new_code_cell(
             "import matplotlib.pyplot as plt\n"
             "import numpy as np\n"
-            "from mns_drake.build import BuildMnsDiagram\n"
-            "from mns_drake.simulation import phase_schedule, simulate\n"
+            "from mns_drake.diagram.build import BuildMnsDiagram\n"
+            "from mns_drake.pipeline.simulation import phase_schedule, simulate\n"
             "from mns_drake.scenario import load_scenario\n\n"
-            "scenario = load_scenario(['diagrams/quick.yaml'], overrides="
+            "scenario = load_scenario(['scenarios/quick.yaml'], overrides="
             "\"{babbling: {actions: [RAR90], repetitions: 2}, "
             "perspectives: []}\")\n"
             "mns = BuildMnsDiagram(scenario=scenario, schedule=phase_schedule("
@@ -119,23 +119,23 @@ NOTEBOOKS = {
         new_code_cell(
             "import pathlib, tempfile\n"
             "from IPython.display import Markdown\n"
-            "from mns_drake import experiment\n"
-            "from mns_drake.compare import compare_runs\n"
+            "from mns_drake.pipeline import experiment\n"
+            "from mns_drake.outputs.compare import compare_runs\n"
             "from mns_drake.scenario import load_scenario\n\n"
             "folder = pathlib.Path(tempfile.mkdtemp())\n"
             "ablation = folder / 'my_ablation.yaml'\n"
             "ablation.write_text('stsp:\\n  features: !Pca {}\\n')\n"
             f"small = {SMALL}\n"
             "runs = {}\n"
-            "for name, files in (('full', ['diagrams/quick.yaml']),\n"
-            "                    ('pca', ['diagrams/quick.yaml', ablation])):\n"
+            "for name, files in (('full', ['scenarios/quick.yaml']),\n"
+            "                    ('pca', ['scenarios/quick.yaml', ablation])):\n"
             "    scenario = load_scenario(files, overrides=small)\n"
             "    runs[name] = folder / name\n"
             "    experiment.run(scenario=scenario, out_dir=runs[name])\n"
             "Markdown(compare_runs(runs.values()))"),
         new_markdown_cell(
-            "The same from a shell: `mns-drake run diagrams/quick.yaml "
-            "diagrams/ablation_pca.yaml --out pca`, then `mns-drake compare "
+            "The same from a shell: `mns-drake run scenarios/quick.yaml "
+            "scenarios/ablation_pca.yaml --out pca`, then `mns-drake compare "
             "full pca`."),
     ],
     "04_your_own_block.ipynb": [
@@ -145,12 +145,12 @@ NOTEBOOKS = {
             "projections of the frame, squashed by tanh, then the "
             "package's incremental linear SFA on them. Registered under a "
             "name, a scenario chooses it with `!Plugin`; the contract "
-            "(`mns_drake/blocks.py`, `FeatureModel`) is checked before "
+            "(`mns_drake/plugins/registry.py`, `FeatureModel`) is checked before "
             "anything runs."),
         new_code_cell(
             "import dataclasses\n"
             "import numpy as np\n"
-            "from mns_drake import blocks\n"
+            "from mns_drake import plugins\n"
             "from mns_drake.learning.inc_ksfa import IncrementalLinearSFA\n\n"
             "@dataclasses.dataclass\n"
             "class Settings:\n"
@@ -167,7 +167,7 @@ NOTEBOOKS = {
             "            self.projection_ = rng.normal(\n"
             "                0, X.shape[1] ** -0.5, (X.shape[1], self.n_projections))\n"
             "        return np.tanh(X @ self.projection_)\n\n"
-            "@blocks.register_features('random_tanh', RandomTanhSFA,\n"
+            "@plugins.register_features('random_tanh', RandomTanhSFA,\n"
             "                          settings=Settings)\n"
             "def make(settings, *, n_components, whiten_tol):\n"
             "    return RandomTanhSFA(n_projections=settings.n_projections,\n"
@@ -179,7 +179,7 @@ NOTEBOOKS = {
             "T in state floor(t n / T)), each state the mean and spread of "
             "its frames. Subclassing `LeftToRightHMM` gives resonance "
             "(Eq 15), decoding and playback; the contract is "
-            "`blocks.MotorModel`."),
+            "`plugins.MotorModel`."),
         new_code_cell(
             "from mns_drake.learning.gaussians import GaussianNodes\n"
             "from mns_drake.learning.hmm import LeftToRightHMM\n\n"
@@ -216,14 +216,14 @@ NOTEBOOKS = {
             "        self.start_counts_ = self.n_sequences_ * self.startprob_\n"
             "        self.end_counts_ = self.n_sequences_ * self.endprob_\n"
             "        return self\n\n"
-            "@blocks.register_motor_model('even_chain', EvenChain)\n"
+            "@plugins.register_motor_model('even_chain', EvenChain)\n"
             "def make_chain(settings, **tgarm):\n"
             "    return EvenChain(**tgarm)"),
         new_code_cell(
             "import pathlib, tempfile\n"
             "from IPython.display import Markdown\n"
-            "from mns_drake import experiment\n"
-            "from mns_drake.compare import compare_runs\n"
+            "from mns_drake.pipeline import experiment\n"
+            "from mns_drake.outputs.compare import compare_runs\n"
             "from mns_drake.scenario import load_scenario\n\n"
             "folder = pathlib.Path(tempfile.mkdtemp())\n"
             "blocks_tried = {\n"
@@ -234,7 +234,7 @@ NOTEBOOKS = {
             f"small = {SMALL}\n"
             "runs = {}\n"
             "for name, overlay in blocks_tried.items():\n"
-            "    scenario = load_scenario(['diagrams/quick.yaml'],\n"
+            "    scenario = load_scenario(['scenarios/quick.yaml'],\n"
             "                             overrides=small,\n"
             "                             extra=[('this cell', overlay)])\n"
             "    runs[name] = folder / name\n"
@@ -242,7 +242,7 @@ NOTEBOOKS = {
             "Markdown(compare_runs(runs.values()))"),
         new_markdown_cell(
             "From a shell, the same block in a file of your own: "
-            "`mns-drake run diagrams/quick.yaml --plugin my_block.py --set "
+            "`mns-drake run scenarios/quick.yaml --plugin my_block.py --set "
             "'{stsp: {features: !Plugin {name: random_tanh}}}'` "
             "(`examples/` has such files: a feature block, a motor model "
             "and a whole AIP). A block that breaks its contract is refused "

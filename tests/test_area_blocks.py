@@ -10,18 +10,18 @@ import unittest
 import numpy as np
 from test_blocks import PluginFolder, cli
 
-from mns_drake import blocks
+from mns_drake import plugins
 from mns_drake.areas.aip import AIP
 from mns_drake.areas.f5 import F5
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
 from mns_drake.areas.stsp import STSp
-from mns_drake.build import BuildMnsDiagram
+from mns_drake.diagram.build import BuildMnsDiagram
+from mns_drake.diagram.phase_types import untrained
 from mns_drake.learning.tgar_am import TGARAM
-from mns_drake.phase_types import untrained
-from mns_drake.preflight import preflight
+from mns_drake.pipeline.preflight import preflight
+from mns_drake.pipeline.simulation import phase_schedule
 from mns_drake.scenario import load_scenario
-from mns_drake.simulation import phase_schedule
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 TINY = str(ROOT / "tests" / "sweeps" / "tiny.yaml")
@@ -41,7 +41,7 @@ class TestShippedAreasMeetTheirContracts(unittest.TestCase):
         # The shipped classes registered as blocks go through the same
         # check a researcher's block does, in each phase's diagram.
         for area, cls in SHIPPED.items():
-            blocks.register_area(area, f"shipped_{area}", cls)(
+            plugins.register_area(area, f"shipped_{area}", cls)(
                 lambda settings, cls=cls, **kwargs: cls(**kwargs))
         chosen = ", ".join(f"{a}: {{name: shipped_{a}}}" for a in SHIPPED)
         scenario = load_scenario([TINY], overrides=f"{{area_blocks: "
@@ -63,7 +63,7 @@ class TestShippedAreasMeetTheirContracts(unittest.TestCase):
                 ({"period": 0.05}, "made 2 state updates")):
             with self.subTest(needle):
                 fields = {**ok.__dict__, **change}
-                with self.assertRaisesRegex(blocks.BlockError, needle):
+                with self.assertRaisesRegex(plugins.BlockError, needle):
                     check_area("shipped", aip, AreaContract(**fields))
 
 
@@ -90,9 +90,9 @@ class TestMotorModel(PluginFolder):
         self.assertEqual(again.returncode, 0, again.stderr)
 
     def test_contract_breaks_are_refused(self):
-        base = MOTOR.read_text().split("@blocks.register_motor_model")[0]
+        base = MOTOR.read_text().split("@plugins.register_motor_model")[0]
         register = textwrap.dedent('''
-            @blocks.register_motor_model("broken", {cls})
+            @plugins.register_motor_model("broken", {cls})
             def make(settings, **kwargs):
                 return {cls}(**kwargs)
             ''')
@@ -131,7 +131,7 @@ class TestMotorModel(PluginFolder):
 
 MEMORY = textwrap.dedent('''
     import numpy as np
-    from mns_drake import blocks
+    from mns_drake import plugins
     from mns_drake.learning.tgar_am import TGARAM
 
     class Remembering(TGARAM):
@@ -148,14 +148,14 @@ class TestMemory(PluginFolder):
 
     def register(self, cls, name="remembering"):
         return textwrap.dedent(f'''
-            @blocks.register_memory("{name}", {cls})
+            @plugins.register_memory("{name}", {cls})
             def make(settings, **kwargs):
                 return {cls}(**kwargs)
             ''')
 
     def test_a_plugin_memory_is_what_pf_and_stsa_hold(self):
         plugin = self.module(MEMORY + self.register("Remembering"))
-        blocks.load_plugins([plugin])
+        plugins.load_plugins([plugin])
         scenario = load_scenario([TINY], overrides=self.CHOOSE % (
             "remembering", "remembering"))
         mns = untrained_diagram(scenario, "association")
@@ -213,7 +213,7 @@ class TestWholeArea(PluginFolder):
     CHOOSE = '{area_blocks: {aip: {name: %s, settings: "%s"}}}'
 
     def test_a_plugin_area_is_in_the_diagram_and_the_report(self):
-        blocks.load_plugins([str(AIP_BLOCK)])
+        plugins.load_plugins([str(AIP_BLOCK)])
         scenario = load_scenario([TINY], overrides=self.CHOOSE % (
             "confident_aip", "{min_confidence: 0.5}"))
         mns = untrained_diagram(scenario, "recall")
@@ -228,7 +228,7 @@ class TestWholeArea(PluginFolder):
         # trained camera's stricter recall tests fail its v1 (1 of 2
         # recalled at the memory's vigilance, 0 with them), so they are
         # laid off here to leave AIP something to refuse.
-        before = str(ROOT / "diagrams" / "ablation_recall_tests.yaml")
+        before = str(ROOT / "scenarios" / "ablation_recall_tests.yaml")
         for floor in (0.0, 1.0):
             out = self.dir / f"out{floor}"
             result = cli("run", TINY, before, "--plugin", str(AIP_BLOCK),
@@ -249,9 +249,9 @@ class TestWholeArea(PluginFolder):
         self.assertEqual(v1[1.0]["failed"], v1[1.0]["trials"])
 
     def test_contract_breaks_are_refused(self):
-        head = AIP_BLOCK.read_text().split("@blocks.register_area")[0]
+        head = AIP_BLOCK.read_text().split("@plugins.register_area")[0]
         register = textwrap.dedent('''
-            @blocks.register_area("aip", "broken", {cls})
+            @plugins.register_area("aip", "broken", {cls})
             def make(settings, **kwargs):
                 return {cls}(**kwargs)
             ''')

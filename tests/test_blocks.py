@@ -79,10 +79,10 @@ class TestPluginBlock(PluginFolder):
     def test_the_block_is_in_the_diagram(self):
         sys.path.insert(0, str(self.dir))
         self.addCleanup(sys.path.remove, str(self.dir))
-        from mns_drake.blocks import load_plugins
-        from mns_drake.build import BuildMnsDiagram
+        from mns_drake.diagram.build import BuildMnsDiagram
+        from mns_drake.pipeline.simulation import phase_schedule
+        from mns_drake.plugins.registry import load_plugins
         from mns_drake.scenario import load_scenario
-        from mns_drake.simulation import phase_schedule
         load_plugins([self.module(EXAMPLE)])
         scenario = load_scenario([TINY], overrides=CHOOSE % (
             "random_sfa", "{n_projections: 16}"))
@@ -95,14 +95,14 @@ class TestPluginBlock(PluginFolder):
             self.assertEqual(model.n_projections, 16)
 
     def test_contract_breaks_are_refused_before_anything_runs(self):
-        base = EXAMPLE.split("@blocks.register_features")[0]
+        base = EXAMPLE.split("@plugins.register_features")[0]
         cases = {
             "no expand": (base + textwrap.dedent('''
                 class NoExpand:
                     n_components = 4
                     def partial_fit(self, X): return self
                     def is_novel(self, x): return False
-                @blocks.register_features("broken", NoExpand)
+                @plugins.register_features("broken", NoExpand)
                 def make(settings, *, n_components, whiten_tol):
                     return NoExpand()
                 '''), "broken", "", ("feature block 'broken'",
@@ -111,12 +111,12 @@ class TestPluginBlock(PluginFolder):
                 class Skewed(RandomProjectionSFA):
                     def expand(self, X):
                         return super().expand(X)[:, :3]
-                @blocks.register_features("broken", Skewed)
+                @plugins.register_features("broken", Skewed)
                 def make(settings, *, n_components, whiten_tol):
                     return Skewed(n_components=n_components)
                 '''), "broken", "", ("feature block 'broken'", "W_")),
             "wrong class": (base + textwrap.dedent('''
-                @blocks.register_features("broken", RandomProjectionSFA)
+                @plugins.register_features("broken", RandomProjectionSFA)
                 def make(settings, *, n_components, whiten_tol):
                     return IncrementalLinearSFA()
                 '''), "broken", "", ("made a IncrementalLinearSFA",)),

@@ -7,14 +7,14 @@ import unittest
 import numpy as np
 
 from mns_drake.areas.stsp import part_targets
-from mns_drake.body_parts import (
+from mns_drake.learning.body_part_detector import BodyPartDetector
+from mns_drake.perception.body_parts import (
     PARTS,
     body_part_vector,
     centred_vector,
     detected_centroids,
     part_centroids,
 )
-from mns_drake.learning.body_part_detector import BodyPartDetector
 from mns_drake.persistence import load_model, save_model
 from mns_drake.robot.sector_renders import render_sector
 from mns_drake.scenario import load_scenario

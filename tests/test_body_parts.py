@@ -1,4 +1,4 @@
-"""The body-part input of view-tolerant features (mns_drake/body_parts.py),
+"""The body-part input of view-tolerant features (perception/body_parts.py),
 on drawn label images: no pydrake."""
 
 import unittest
@@ -6,7 +6,12 @@ import unittest
 import cv2
 import numpy as np
 
-from mns_drake.body_parts import PARTS, SIZE, body_part_vector, part_centroids
+from mns_drake.perception.body_parts import (
+    PARTS,
+    SIZE,
+    body_part_vector,
+    part_centroids,
+)
 
 H, W = 240, 320
 LABELS = [11, 12, 21, 22, 31, 32]        # PARTS' values in these images

@@ -3,9 +3,11 @@
 import pathlib
 import unittest
 
-from mns_drake.build import BuildMnsDiagram
-from mns_drake.diagrams import wires as diagram_wires
-from mns_drake.phase_types import untrained
+from mns_drake.diagram.build import BuildMnsDiagram
+from mns_drake.diagram.drawings import wires as diagram_wires
+from mns_drake.diagram.phase_types import untrained
+from mns_drake.perception.seen_through import feature_views, stsa_tests
+from mns_drake.pipeline.simulation import phase_schedule
 from mns_drake.scenario import (
     ImageRotation,
     Perspective,
@@ -14,8 +16,6 @@ from mns_drake.scenario import (
     ScenarioError,
     load_scenario,
 )
-from mns_drake.seen_through import feature_views, stsa_tests
-from mns_drake.simulation import phase_schedule
 
 TINY = pathlib.Path(__file__).parent / "sweeps" / "tiny.yaml"
 
@@ -58,7 +58,7 @@ class TestFeatureViews(unittest.TestCase):
         tests = as_tuples(stsa_tests(both, routes))
         self.assertEqual(tests["v7"], ((0.85, 0.75), 0.65, None))
         before = load_scenario([pathlib.Path(__file__).parents[1] /
-                                "diagrams" / "ablation_recall_tests.yaml"])
+                                "scenarios" / "ablation_recall_tests.yaml"])
         tests = as_tuples(stsa_tests(before, routes))
         self.assertEqual(tests["v7"], ((0.85,), None, None))
         self.assertEqual(tests["v1"], ((0.85,), None, None))
@@ -175,7 +175,7 @@ class TestBodyPartsFromDepth(unittest.TestCase):
 
     def test_the_oracle_reads_label_images(self):
         scenario = load_scenario(
-            [pathlib.Path(__file__).parents[1] / "diagrams" /
+            [pathlib.Path(__file__).parents[1] / "scenarios" /
              "ablation_label_parts.yaml"])
         recall = self.wires(scenario, "recall")
         self.assertEqual(recall["stsp_v7", "label_image"],

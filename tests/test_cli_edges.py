@@ -181,7 +181,7 @@ class TestInterruptedRun(unittest.TestCase):
         (out / "model.npz").write_bytes(before)
         process = subprocess.Popen(
             [sys.executable, "-m", "mns_drake.cli", "run",
-             "diagrams/quick.yaml", "--out", str(out)],
+             "scenarios/quick.yaml", "--out", str(out)],
             cwd=ROOT, stderr=subprocess.PIPE, text=True)
         # Wait until it simulates (its figures folder is made just before).
         deadline = time.monotonic() + 60

@@ -2,15 +2,20 @@
 
 import unittest
 
-from mns_drake.build import PHASES
-from mns_drake.diagrams import FOLDER, canonical_dot, render_diagrams
+from mns_drake.diagram.build import PHASES
+from mns_drake.diagram.drawings import (
+    PICTURES,
+    SCENARIOS,
+    canonical_dot,
+    render_diagrams,
+)
 
 
 class TestCheckedInDiagrams(unittest.TestCase):
     def test_every_scenario_has_its_current_diagrams(self):
-        for path in FOLDER.glob("*.yaml"):
+        for path in SCENARIOS.glob("*.yaml"):
             for phase in PHASES:
-                self.assertTrue((FOLDER / f"{path.stem}.{phase}.dot")
+                self.assertTrue((PICTURES / f"{path.stem}.{phase}.dot")
                                 .is_file(), (path.name, phase))
         stale = render_diagrams(check=True)
         self.assertEqual(stale, [], "run `mns-drake diagrams`")

@@ -7,7 +7,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from mns_drake.areas.f5 import F5
-from mns_drake.build import joint_layout
+from mns_drake.diagram.build import joint_layout
+from mns_drake.outputs.scoring.metrics import aligned_rms
 from mns_drake.robot.actions import make_action, min_jerk
 from mns_drake.robot.darwin_op import (
     ARM_INDICES,
@@ -16,7 +17,6 @@ from mns_drake.robot.darwin_op import (
     URDF_PATH,
 )
 from mns_drake.scenario import F5 as F5Config
-from mns_drake.scoring.metrics import aligned_rms
 
 FPS = 30.0
 JOINTS = joint_layout(URDF_PATH)

@@ -1,4 +1,4 @@
-"""Body-centred framing (mns_drake/framing.py), on drawn figures: no
+"""Body-centred framing (mns_drake/perception/framing.py), on drawn figures: no
 pydrake."""
 
 import unittest
@@ -6,7 +6,7 @@ import unittest
 import cv2
 import numpy as np
 
-from mns_drake import framing
+from mns_drake.perception import framing
 
 H, W = 240, 320
 BACKGROUND = 150

@@ -87,7 +87,8 @@ class TestImports(unittest.TestCase):
     def test_the_graph_sees_deferred_and_relative_imports(self):
         graph = import_graph()
         # shards imports the Dask cluster inside a function.
-        self.assertIn("mns_drake.sweeps.cluster", graph["mns_drake.shards"])
+        self.assertIn("mns_drake.distributed.cluster",
+                      graph["mns_drake.distributed.shards"])
         self.assertIn("mns_drake.scenario.loading",
                       graph["mns_drake.scenario"])
 

@@ -14,9 +14,13 @@ import unittest
 import cv2
 import numpy as np
 
-from mns_drake.build import BuildMnsDiagram
+from mns_drake.diagram.build import BuildMnsDiagram
+from mns_drake.pipeline.simulation import (
+    make_meshcat,
+    phase_schedule,
+    simulate,
+)
 from mns_drake.scenario import load_scenario
-from mns_drake.simulation import make_meshcat, phase_schedule, simulate
 
 WIDTH, HEIGHT = 1280, 720
 # Each robot is at least this share of the picture's height, the two
@@ -125,7 +129,7 @@ class TestStaging(unittest.TestCase):
         from pydrake.geometry import Meshcat
         from pydrake.math import RigidTransform
 
-        from mns_drake.visualization import stage_scene
+        from mns_drake.diagram.visualization import stage_scene
 
         meshcat = Meshcat()
         with tempfile.TemporaryDirectory() as private:

@@ -98,7 +98,7 @@ class TestPersistence(unittest.TestCase):
         """A channel's framing reference and view-tolerant features are
         saved and loaded; a file from before they existed (its metadata
         lacks them) loads without them and steps on."""
-        from mns_drake.framing import FramingReference
+        from mns_drake.perception.framing import FramingReference
         rng = np.random.default_rng(0)
         channel = make_channel(STSp(warm_up_frames=20),
                                tolerant_dictionary=30)

@@ -9,7 +9,7 @@ import sys
 import time
 import unittest
 
-from mns_drake.simulation import make_meshcat
+from mns_drake.pipeline.simulation import make_meshcat
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 OUT = ROOT / "tests" / "artifacts"
@@ -29,7 +29,7 @@ class TestDeterminism(unittest.TestCase):
             out = OUT / run
             shutil.rmtree(out, ignore_errors=True)
             subprocess.run([sys.executable, "-m", "mns_drake.cli", "run",
-                            "diagrams/quick.yaml", "--set",
+                            "scenarios/quick.yaml", "--set",
                             "{babbling: {actions: [RAR90], repetitions: 1},"
                             " recall: {salt_pepper: [0.0, 0.2]}}",
                             "--out", str(out)], cwd=ROOT, check=True,

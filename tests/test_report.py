@@ -3,10 +3,10 @@ measured, never the best value (a mean of no errors is no error)."""
 
 import unittest
 
-from mns_drake.headline import headline_numbers
-from mns_drake.report import _imitation, _noise_lines, _regeneration
-from mns_drake.scoring.recall import imitation_summary
-from mns_drake.scoring.truth import mean, mean_or_none
+from mns_drake.outputs.headline import headline_numbers
+from mns_drake.outputs.report import _imitation, _noise_lines, _regeneration
+from mns_drake.outputs.scoring.recall import imitation_summary
+from mns_drake.outputs.scoring.truth import mean, mean_or_none
 
 
 def _report(imitation: dict, early) -> dict:

@@ -1,4 +1,4 @@
-"""`mns-drake run diagrams/quick.yaml --out X`, end to end."""
+"""`mns-drake run scenarios/quick.yaml --out X`, end to end."""
 
 import base64
 import contextlib
@@ -49,16 +49,18 @@ def animation_tracks(html: str, track: str = ".position") -> dict:
 def rendered_at(scenario):
     """Every scene built meanwhile renders its perspectives where
     ``scenario`` puts them, whatever the scenario it is built from says."""
-    import mns_drake.build
-    import mns_drake.routing
-    real = mns_drake.build.AddMirrorScene
+    import mns_drake.diagram.build
+    import mns_drake.perception.routing
+    real = mns_drake.diagram.build.AddMirrorScene
     poses = {p.name: p for p in scenario.perspectives}
 
     def add(builder, *, perspectives, **kwargs):
         return real(builder, perspectives=[poses.get(p.name, p)
                                            for p in perspectives], **kwargs)
-    with mock.patch.object(mns_drake.build, "AddMirrorScene", add), \
-            mock.patch.object(mns_drake.routing, "AddMirrorScene", add):
+    with mock.patch.object(mns_drake.diagram.build, "AddMirrorScene",
+                           add), \
+            mock.patch.object(mns_drake.perception.routing,
+                              "AddMirrorScene", add):
         yield
 
 
@@ -68,9 +70,9 @@ class TestQuickRun(unittest.TestCase):
         shutil.rmtree(OUT, ignore_errors=True)
         cls.result = subprocess.run(
             [sys.executable, "-m", "mns_drake.cli", "run",
-             "diagrams/quick.yaml", "--out", str(OUT), "--workers", "2"],
+             "scenarios/quick.yaml", "--out", str(OUT), "--workers", "2"],
             cwd=ROOT, capture_output=True, text=True, timeout=600)
-        cls.scenario = load_scenario([ROOT / "diagrams/quick.yaml"])
+        cls.scenario = load_scenario([ROOT / "scenarios/quick.yaml"])
 
     def test_exits_0(self):
         self.assertEqual(self.result.returncode, 0, self.result.stderr)
@@ -193,7 +195,7 @@ class TestQuickRun(unittest.TestCase):
         one of 6 from the other trained views and no wrong answer (v2, 180
         degrees, fails BAL180: its own classes fail it and, on body parts,
         so does its view-tolerant fallback, which on frames recalled it;
-        measured, 6 of 6 with diagrams/ablation_tolerant_images.yaml); the
+        measured, 6 of 6 with scenarios/ablation_tolerant_images.yaml); the
         view never trained gets an answer or an explicit failure for every
         primitive; a raise is never recalled as its lower nor the
         reverse."""
@@ -275,7 +277,7 @@ class TestQuickRun(unittest.TestCase):
         self.assertEqual(len(shown), 6)
 
     def test_signals_and_plot(self):
-        from mns_drake.signals import load_signals
+        from mns_drake.outputs.signals import load_signals
         signals, truth, fps = load_signals(OUT / "signals.npz")
         self.assertEqual(set(signals), {"babbling", "association",
                                         "recall"})
@@ -324,9 +326,9 @@ class TestQuickRun(unittest.TestCase):
         images alone: cameras 15 degrees from each trained one, declared
         at each other's pose, go to the right channel by pixels and to the
         wrong one with the lever off (``recall.routing: declared``)."""
-        from mns_drake.routing import detector_channels, view_routes
-        from mns_drake.saved_model import load_learned
-        from mns_drake.simulation import phase_schedule
+        from mns_drake.perception.routing import detector_channels, view_routes
+        from mns_drake.pipeline.saved_model import load_learned
+        from mns_drake.pipeline.simulation import phase_schedule
         rows = json.loads((OUT / "report.json").read_text())[
             "recall"]["per_view"]
         for view in ("v1", "v2", "v3"):
@@ -365,7 +367,7 @@ class TestQuickRun(unittest.TestCase):
         everything but the renderer (the scenario says v3 is elsewhere; the
         cameras render where it is) gives the run's report: routing, the
         recall tests and everything after read no declared pose."""
-        from mns_drake.experiment import recall_only
+        from mns_drake.pipeline.experiment import recall_only
         out = ROOT / "tests" / "artifacts" / "quick_recall_posed_elsewhere"
         shutil.rmtree(out, ignore_errors=True)
         _, yaml_text = load_model(OUT / "model.npz")
@@ -415,7 +417,7 @@ class TestQuickRun(unittest.TestCase):
         before = digests()
         run = subprocess.Popen(
             [sys.executable, "-m", "mns_drake.cli", "run",
-             "diagrams/quick.yaml", "--set", "{random_seed: 3}", "--out",
+             "scenarios/quick.yaml", "--set", "{random_seed: 3}", "--out",
              str(folder), "--workers", "1", "--quiet"], cwd=ROOT,
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
             start_new_session=True)
@@ -465,7 +467,7 @@ class TestQuickRun(unittest.TestCase):
         # The recall folder holds no model; its report names the run's,
         # by path and digest, and the replay finds it there.
         self.assertEqual(again["model_sha256"], run["model_sha256"])
-        from mns_drake.replay import replay_recall
+        from mns_drake.pipeline.replay import replay_recall
         replayed = replay_recall(RECALL_OUT)["per_view"]
         self.assertEqual(set(replayed), {"v0", "v1", "v2", "v3"})
         for view, row in replayed.items():
@@ -484,7 +486,7 @@ class TestQuickRun(unittest.TestCase):
         reads the frames the recall read); stricter tests recall less (own
         camera's on the trained views, PF's path on the self view); a
         field other than pf's and stsa's is refused."""
-        from mns_drake.replay import replay_recall
+        from mns_drake.pipeline.replay import replay_recall
         result = replay_recall(OUT)
         report = json.loads((OUT / "report.json").read_text())
         self.assertEqual(set(result["per_view"]), {"v0", "v1", "v2", "v3"})

@@ -48,10 +48,10 @@ def unspelled(given, value=None, path="") -> list[str]:
 class TestScenario(unittest.TestCase):
     def test_default_yaml_spells_out_the_built_in_default(self):
         self.assertEqual(yaml_dump_typed(load_scenario(
-            [ROOT / "diagrams/default.yaml"])), yaml_dump_typed(Scenario()))
+            [ROOT / "scenarios/default.yaml"])), yaml_dump_typed(Scenario()))
 
     def test_default_yaml_spells_out_every_field(self):
-        text = (ROOT / "diagrams/default.yaml").read_text()
+        text = (ROOT / "scenarios/default.yaml").read_text()
         self.assertEqual(unspelled(yaml.load(text, Loader=_TaggedLoader)),
                          [])
         # A section left out is found (loading alone would not: it starts
@@ -62,8 +62,8 @@ class TestScenario(unittest.TestCase):
                          ["plant", "stsp.features.gamma"])
 
     def test_later_files_override_earlier_ones(self):
-        s = load_scenario([ROOT / "diagrams/default.yaml",
-                           ROOT / "diagrams/quick.yaml"],
+        s = load_scenario([ROOT / "scenarios/default.yaml",
+                           ROOT / "scenarios/quick.yaml"],
                           overrides="{random_seed: 9}")
         self.assertEqual(s.random_seed, 9)
         self.assertEqual(s.babbling.repetitions, 2)

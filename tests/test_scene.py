@@ -9,7 +9,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from mns_drake.build import BuildMnsDiagram
+from mns_drake.diagram.build import BuildMnsDiagram
+from mns_drake.pipeline.simulation import simulate
 from mns_drake.robot.actions import (
     RAISE_LABELS,
     joint_segments,
@@ -25,7 +26,6 @@ from mns_drake.robot.cameras import (
 from mns_drake.robot.darwin_op import ARM_INDICES, NUM_JOINTS, mirror_matrix
 from mns_drake.robot.scene import CHEST_HEIGHT_M, AddMirrorScene
 from mns_drake.scenario import Perspective, Scenario, load_scenario
-from mns_drake.simulation import simulate
 
 ARTIFACTS = pathlib.Path(__file__).resolve().parent / "artifacts"
 HAND_TIP = np.array([0.130, 0.0, 0.0])
@@ -38,7 +38,7 @@ class TestCamerasSeeTheDemonstrator(unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
-        cls.scenario = load_scenario(["diagrams/default.yaml"])
+        cls.scenario = load_scenario(["scenarios/default.yaml"])
         builder = DiagramBuilder()
         cls.scene = AddMirrorScene(
             builder, plant_config=cls.scenario.plant, motion="kinematic",
@@ -285,7 +285,7 @@ class TestForegroundShare(unittest.TestCase):
         """The share is in the state from t = 0 (a logger's first sample
         comes before the first periodic update) and is that of the image
         the camera renders."""
-        scenario = load_scenario(["diagrams/quick.yaml"])
+        scenario = load_scenario(["scenarios/quick.yaml"])
         c = scenario.camera
         builder = DiagramBuilder()
         scene = AddMirrorScene(

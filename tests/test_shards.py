@@ -12,14 +12,15 @@ import unittest
 import dask
 import numpy as np
 
-from mns_drake import experiment, shards
-from mns_drake.build import BuildMnsDiagram
-from mns_drake.phase_types import Learned, Replay, Shard, untrained
-from mns_drake.playback import Playback
+from mns_drake.diagram.build import BuildMnsDiagram
+from mns_drake.diagram.phase_types import Learned, Replay, Shard, untrained
+from mns_drake.diagram.playback import Playback
+from mns_drake.distributed import shards
+from mns_drake.distributed.cluster import dask_client
+from mns_drake.distributed.shards import COST, babbling_shards, recall_shards
+from mns_drake.pipeline import experiment
+from mns_drake.pipeline.simulation import phase_schedule
 from mns_drake.scenario import Scenario, load_scenario
-from mns_drake.shards import COST, babbling_shards, recall_shards
-from mns_drake.simulation import phase_schedule
-from mns_drake.sweeps.cluster import dask_client
 
 TINY = pathlib.Path(__file__).parent / "sweeps" / "tiny.yaml"
 
@@ -257,7 +258,7 @@ class TestBeside(unittest.TestCase):
         self.assertLess(max(nexts), max(besides))
 
     def test_the_same_on_the_cluster_as_here(self):
-        from mns_drake.scoring.motor import vigilance_point
+        from mns_drake.outputs.scoring.motor import vigilance_point
         config = Scenario().f5
         segments = _sweep_segments()
         here = shards.Beside(None).submit(vigilance_point, config, 0.8,

@@ -20,16 +20,16 @@ from mns_drake.areas.stsp import (
     stsp_input,
     switching_median,
 )
-from mns_drake.body_parts import body_part_vector
 from mns_drake.learning.feature_stream import SlowFeatureSegmenter
 from mns_drake.learning.segmentation import (
     EpisodicSegmenter,
     raw_frame_changes,
     segment_stream,
 )
+from mns_drake.outputs.scoring.metrics import segmentation_scores
+from mns_drake.perception.body_parts import body_part_vector
 from mns_drake.scenario import IncKsfa, LinearSfa, Pca
 from mns_drake.scenario import STSp as STSpConfig
-from mns_drake.scoring.metrics import segmentation_scores
 
 W, H, FPS = 80, 60, 30.0
 MOVES = [(20, 40), (70, 95)]     # frames in which the square moves

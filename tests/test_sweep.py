@@ -18,9 +18,9 @@ import unittest
 import numpy as np
 from scipy import stats
 
-from mns_drake.compare import compare_runs
+from mns_drake.distributed.cluster import worker_pids
+from mns_drake.outputs.compare import compare_runs
 from mns_drake.scenario import ScenarioError, load_scenario
-from mns_drake.sweeps.cluster import worker_pids
 from mns_drake.sweeps.schema import load_sweep, load_tune
 from mns_drake.sweeps.sweep import run_sweep
 from mns_drake.sweeps.tune import run_tune
@@ -31,8 +31,8 @@ scenarios: [tests/sweeps/tiny.yaml]
 set: "{recall: {salt_pepper: [0.0]}}"
 variants:
   - {name: full}
-  - {name: pca, overlays: [diagrams/ablation_pca.yaml]}
-  - {name: bad, overlays: [diagrams/no_such_ablation.yaml]}
+  - {name: pca, overlays: [scenarios/ablation_pca.yaml]}
+  - {name: bad, overlays: [scenarios/no_such_ablation.yaml]}
 seeds: [0, 1]
 """
 
@@ -144,7 +144,7 @@ class TestLocalCluster(unittest.TestCase):
     def test_every_process_of_the_cluster_listens_on_loopback_only(self):
         from test_reliability import listening_sockets_of
 
-        from mns_drake.sweeps.cluster import dask_client
+        from mns_drake.distributed.cluster import dask_client
         with dask_client(workers=2) as client:
             pids = [os.getpid(), *worker_pids(client)]
             sockets = set().union(*(listening_sockets_of(p) for p in pids))
@@ -217,7 +217,7 @@ class TestTune(unittest.TestCase):
         runs."""
         import yaml
 
-        from mns_drake.replay import replay_recall
+        from mns_drake.pipeline.replay import replay_recall
         from mns_drake.sweeps.tune import (
             objective_value,
             overlay,
@@ -281,7 +281,8 @@ class TestSweepInput(unittest.TestCase):
     def test_the_checked_in_sweep_and_tune_files_load_and_plan(self):
         from mns_drake.sweeps.runs import plan_sweep
         with contextlib.chdir(ROOT):
-            for path in sorted(pathlib.Path("diagrams/sweeps").glob("*.yaml")):
+            for path in sorted(
+                    pathlib.Path("scenarios/sweeps").glob("*.yaml")):
                 if path.name.startswith("tune"):
                     load_tune(path)
                     continue
@@ -328,7 +329,7 @@ class TestSweepInput(unittest.TestCase):
             "low: 0.001, high: 0.01}]": "'parameters[0].field'",
             f"replay: ['{run}']\nheld_out: ['{run}']\n" + stsa:
                 "'held_out'",
-            f"replay: ['{run}']\nscenarios: [diagrams/quick.yaml]\n" + stsa:
+            f"replay: ['{run}']\nscenarios: [scenarios/quick.yaml]\n" + stsa:
                 "'scenarios'",
             f"held_out: ['{run}']\n" + stsa: "'held_out'",
         }

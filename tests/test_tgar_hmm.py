@@ -14,9 +14,9 @@ from mns_drake.learning.hmm import baum_welch_step, forward_backward, viterbi
 from mns_drake.learning.motor_classes import MotorClasses
 from mns_drake.learning.tgar_hmm import TGARHMM
 from mns_drake.learning.tgarm import TGARM
+from mns_drake.outputs.scoring.metrics import aligned_rms
 from mns_drake.robot.actions import LABELS, make_action, min_jerk
 from mns_drake.robot.darwin_op import ARM_INDICES
-from mns_drake.scoring.metrics import aligned_rms
 
 
 def demonstration(label, n_frames, rng=None, noise=0.0):

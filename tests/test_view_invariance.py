@@ -2,8 +2,8 @@
 from the label image), end to end:
 with both levers (the defaults: body-centred framing, viewpoint variety
 while babbling), with framing alone (tests/scenarios/no_variety.yaml), and
-with neither (diagrams/ablation_view_specific.yaml); STSa's recall tests
-with and without (diagrams/ablation_recall_tests.yaml, the both-levers
+with neither (scenarios/ablation_view_specific.yaml); STSa's recall tests
+with and without (scenarios/ablation_recall_tests.yaml, the both-levers
 model recalled again); the open set; `mns-drake views` on the saved model.
 
 Measured on this scenario (seed 1), of 8 primitives: both levers: every
@@ -48,12 +48,12 @@ class TestViewInvariance(unittest.TestCase):
             shutil.rmtree(folder, ignore_errors=True)
         runs = {out: (SCENARIO, *extra) for out, extra in (
             (BOTH, ()), (FRAMED, (NO_VARIETY,)),
-            (ABLATION, (ROOT / "diagrams/ablation_view_specific.yaml",)))}
+            (ABLATION, (ROOT / "scenarios/ablation_view_specific.yaml",)))}
         cls.returncodes, cls.errors, cls.reports = {}, {}, {}
         # Two at a time, one a core: the two runs, then the third beside
         # the both-levers model recalled with the recall tests as before.
         recall = cli("recall", "--model", BOTH / "model.npz",
-                     ROOT / "diagrams/ablation_recall_tests.yaml", "--out",
+                     ROOT / "scenarios/ablation_recall_tests.yaml", "--out",
                      UNTESTED, "--workers", "1", "--quiet")
         names = list(runs)
         for batch in (names[:2], names[2:] + [UNTESTED]):

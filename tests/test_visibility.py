@@ -1,10 +1,10 @@
-"""What each camera can see of each action (``mns_drake.visibility``)."""
+"""What each camera can see of each action (``perception.visibility``)."""
 
 import unittest
 
+from mns_drake.perception.visibility import measure_visibility
 from mns_drake.robot.actions import LOWER_OF
 from mns_drake.scenario import ImageRotation, Perspective, load_scenario
-from mns_drake.visibility import measure_visibility
 
 
 class VisibilityTest(unittest.TestCase):

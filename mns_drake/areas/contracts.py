@@ -2,7 +2,7 @@
 
 ``BuildMnsDiagram`` connects each area by port name, and the run reads
 what it learned through a few methods; an area block registered from
-outside (``blocks.register_area``) is built with the keyword arguments the
+outside (``plugins.register_area``) is built with the keyword arguments the
 shipped area gets and held to the contract those arguments give
 (``contract``): its input and output ports by name and size (``None``: an
 abstract ``ImageRgba8U``), the methods the run and the scoring call, and
@@ -28,7 +28,7 @@ from mns_drake.areas.events import (
     Segment,
     size,
 )
-from mns_drake.blocks import KINDS, BlockError
+from mns_drake.plugins.registry import KINDS, BlockError
 
 
 @dataclasses.dataclass(frozen=True)
@@ -223,7 +223,7 @@ def make_area(area: str, block, shipped: type, **kwargs):
     run nothing)."""
     if block is None:
         return shipped(**kwargs)
-    from mns_drake.blocks import make_block
+    from mns_drake.plugins.registry import make_block
     field = f"area_blocks.{area}"
 
     def make():

@@ -51,9 +51,9 @@ from mns_drake.areas.events import (
     read,
     size,
 )
-from mns_drake.blocks import check_motor_model
 from mns_drake.learning.gaussians import gaussian_log_likelihoods
 from mns_drake.learning.motor_classes import MotorClasses
+from mns_drake.plugins.registry import check_motor_model
 from mns_drake.scenario.areas import FixedHmm, Plugin
 
 # A PD-tracked joint may overshoot its limit by a little under the plant's
@@ -135,7 +135,7 @@ class F5State:
 def make_repertoire(config, *, n_joints: int | None = None
                     ) -> MotorClasses:
     """F5's estimator from an ``F5`` scenario record. A plugin motor model
-    is held to its contract (``blocks.MotorModel``) on segments of
+    is held to its contract (``plugins.MotorModel``) on segments of
     ``n_joints`` arm joints first, when given."""
     common = dict(vigilance=config.vigilance,
                   initial_covariance=config.initial_covariance,

@@ -12,7 +12,7 @@ Ports
 input ``rgba_image`` (and ``learning_image``, a moving camera's, for a
 channel with view-tolerant features; with view-tolerant features on body
 parts, ``label_image`` and, while they learn, ``learning_label_image``:
-``mns_drake.body_parts``; a channel that learns its own part detector
+``perception.body_parts``; a channel that learns its own part detector
 also reads ``learning_depth_image`` while it learns, and only
 ``depth_image`` in later phases: ``learning/body_part_detector.py``);
 outputs ``slow_features``
@@ -43,10 +43,6 @@ from pydrake.systems.framework import LeafSystem
 from pydrake.systems.sensors import ImageDepth32F, ImageLabel16I, ImageRgba8U
 
 from mns_drake.areas.events import Segment, pack
-from mns_drake.blocks import check_feature_block, make_feature_block
-from mns_drake.body_parts import PARTS, body_part_vector, centred_vector
-from mns_drake.body_parts import SIZE as BODY_PART_VALUES
-from mns_drake.framing import apply_warp, frame_warp, measure_framing
 from mns_drake.learning.body_part_detector import OUTSIDE, BodyPartDetector
 from mns_drake.learning.feature_stream import SlowFeatureSegmenter
 from mns_drake.learning.inc_ksfa import (
@@ -55,6 +51,18 @@ from mns_drake.learning.inc_ksfa import (
     IncrementalPCA,
 )
 from mns_drake.learning.segmentation import ZETA_CAP
+from mns_drake.perception.body_parts import (
+    PARTS,
+    body_part_vector,
+    centred_vector,
+)
+from mns_drake.perception.body_parts import SIZE as BODY_PART_VALUES
+from mns_drake.perception.framing import (
+    apply_warp,
+    frame_warp,
+    measure_framing,
+)
+from mns_drake.plugins.registry import check_feature_block, make_feature_block
 from mns_drake.scenario.areas import IncKsfa, LinearSfa, Pca, Plugin
 
 # Neighbours of its own value an impulse may have (see impulses), and the
@@ -198,7 +206,7 @@ def frame_channel(channel: SlowFeatureSegmenter, grey: np.ndarray, config):
     is). The phase's framing is measured on its first frame that shows
     the demonstrator (at rest, where every schedule starts) and kept for
     the phase; the channel's first phase sets its reference
-    (``mns_drake.framing``)."""
+    (``mns_drake.perception.framing``)."""
     if channel.framing_seen_ is None:
         seen = measure_framing(grey)
         if seen is None:

@@ -62,9 +62,9 @@ from mns_drake.areas.events import (
     read,
     size,
 )
-from mns_drake.blocks import check_memory, make_block
 from mns_drake.intervals import frames, overlap
 from mns_drake.learning.tgar_am import FAILED, TGARAM
+from mns_drake.plugins.registry import check_memory, make_block
 from mns_drake.scenario.areas import Plugin
 
 
@@ -267,7 +267,7 @@ class VisualMemory(LeafSystem):
 
     def recall_logged(self, features: dict, segments: dict) -> dict:
         """The recall phase's records made again from logged inputs
-        (``mns_drake/replay.py``): ``features`` stream -> (frame of each
+        (``pipeline/replay.py``): ``features`` stream -> (frame of each
         row, rows x features) of every stream (a fallback's too);
         ``segments`` stream -> (first, last, frame it completed at) of
         each primitive its STSp found, in order. The learned memory is

@@ -8,8 +8,8 @@ import copy
 
 import numpy as np
 
-from mns_drake.body_parts import centroids_of
 from mns_drake.learning.segmentation import EpisodicSegmenter
+from mns_drake.perception.body_parts import centroids_of
 
 
 def _shallow_copy(obj):
@@ -120,7 +120,7 @@ class SlowFeatureSegmenter:
         self.tolerant_input = tolerant_input
         self.tolerant_pending_ = []
         self.tolerant_features_ = None
-        # STSp's framing (``mns_drake.framing``): the demonstrator at rest
+        # STSp's framing (``perception.framing``): the demonstrator at rest
         # as this channel's camera framed it while it learned, as the
         # current phase's camera frames it, and the warp between the two
         # (False: none needed).
@@ -227,7 +227,7 @@ class SlowFeatureSegmenter:
              tolerant_seen: bool = True) -> None:
         """Learns and segments the next frame. The tolerant model, if any,
         reads ``tolerant_x`` (default ``x``: another input, such as the
-        body parts of ``mns_drake.body_parts``, may stand in) and learns
+        body parts of ``perception.body_parts``, may stand in) and learns
         ``learn_from`` (default what it reads); with ``tolerant_seen``
         False it neither reads nor learns this frame (its input could not
         be had) and its features hold."""

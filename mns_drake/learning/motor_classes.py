@@ -29,7 +29,7 @@ class MotorClasses(Estimator):
     model : "tgar_hmm" (the paper), "fixed_hmm" (the ablation,
         ``learning/fixed_hmm.py``, with ``n_states``, ``n_iter`` and
         ``tol``) or "plugin": the motor model registered as ``plugin``
-        (``mns_drake.blocks``, its settings the YAML ``plugin_settings``).
+        (``plugins.registry``, its settings the YAML ``plugin_settings``).
     The rest are those of ``TGARHMM``.
 
     Attributes
@@ -65,7 +65,7 @@ class MotorClasses(Estimator):
                       initial_covariance=self.initial_covariance,
                       covariance_floor=self.covariance_floor)
         if self.model == "plugin":
-            from mns_drake.blocks import make_block
+            from mns_drake.plugins.registry import make_block
             return make_block("motor_model", self.plugin,
                               self.plugin_settings, field="f5.model",
                               **common)

@@ -9,7 +9,7 @@ import dataclasses
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
-from mns_drake.body_parts import PARTS
+from mns_drake.perception.body_parts import PARTS
 from mns_drake.robot.actions import RAISE_LABELS, make_action
 from mns_drake.robot.darwin_op import NUM_JOINTS
 from mns_drake.robot.scene import AddMirrorScene

@@ -9,7 +9,7 @@ import numpy as np
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from mns_drake.body_parts import PARTS
+from mns_drake.perception.body_parts import PARTS
 from mns_drake.robot.darwin_op import JOINT_NAMES
 
 

@@ -57,7 +57,7 @@ class Pca:
 
 @dataclasses.dataclass
 class Plugin:
-    """A block registered from outside the package (``mns_drake.blocks``,
+    """A block registered from outside the package (``plugins.registry``,
     ``--plugin``): its name, and its own settings as YAML text (read into
     the block's settings dataclass)."""
     name: str = ""
@@ -94,7 +94,7 @@ class STSp:
     # Framing before downsampling: "none" (the camera's frame as it is) or
     # "body" (each phase's frames zoomed and turned so the demonstrator at
     # rest appears at the size and roll the channel learned it at: a camera
-    # farther away or rolled; mns_drake/framing.py).
+    # farther away or rolled; mns_drake/perception/framing.py).
     framing: str = "body"
     # With "body": the frame STSp reads, zoomed by this about the centre
     # (at 1.3 the demonstrator with both arms overhead still fits, and a
@@ -266,7 +266,7 @@ class STSa(VisualMemory):
     # not in the body parts (docs/view_invariance.md, "Checked by body
     # parts"). The memory's vigilance everywhere (own 0.85, paths 0, new
     # [0.85], no second try, no check) is the rule before these tests
-    # (diagrams/ablation_recall_tests.yaml).
+    # (scenarios/ablation_recall_tests.yaml).
     own_view_end_vigilance: float = 0.95
     own_view_loose_end_vigilance: float = 0.85
     own_view_loose_path_vigilance: float = 0.9

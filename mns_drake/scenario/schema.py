@@ -3,7 +3,7 @@
 One dataclass schema in Drake's pattern (``examples/hardware_sim``): fields
 are plain values or Drake's own config structs (``CameraConfig``,
 ``MultibodyPlantConfig``, ``VisualizationConfig``). The defaults of
-``Scenario`` are the built-in default scenario (``diagrams/default.yaml``
+``Scenario`` are the built-in default scenario (``scenarios/default.yaml``
 spells them out). Why each default is what it is: docs/scenario.md.
 
 (No ``from __future__ import annotations`` here: ``yaml_load_typed`` reads
@@ -143,7 +143,7 @@ class ViewpointVariety:
     # many as each view's own).
     n_components: int = 0
     # What the view-tolerant features learn from and read: "body_parts"
-    # (the demonstrator's body parts, body-centred: mns_drake/body_parts.py)
+    # (the demonstrator's body parts, body-centred: perception/body_parts.py)
     # or "image" (the view's STSp frame, as before; docs/
     # view_invariance.md, "Body parts").
     tolerant_input: str = "body_parts"
@@ -267,7 +267,7 @@ class Recall:
     partner: Partner = dataclasses.field(default_factory=Partner)
     # Which trained STSp reads a perspective camera: "pixels" (the channel
     # whose body-part detector is surest of the camera's depth image at
-    # the recall's first frame; mns_drake/routing.py) or "declared" (the
+    # the recall's first frame; perception/routing.py) or "declared" (the
     # trained camera nearest by the scenario's azimuth and elevation: an
     # oracle, for ablation).
     routing: str = "pixels"
@@ -334,7 +334,7 @@ class Scenario:
     # stsp_<view>, f5, pf, stsa, aip (`mns-drake plot` draws them).
     log_signals: list[str] = dataclasses.field(default_factory=lambda: [
         "stsp_*.*", "f5.*", "pf.*", "stsa.*", "aip.*"])
-    # Whole areas replaced by registered blocks (mns_drake/blocks.py): area
+    # Whole areas replaced by registered blocks (plugins/registry.py): area
     # (stsp, f5, pf, stsa or aip) -> {name, settings}; empty: the paper's.
     area_blocks: dict[str, Plugin] = dataclasses.field(default_factory=dict)
     # Meshcat: its publish_period sets the replay's frame rate; the LCM

@@ -12,7 +12,7 @@ import pathlib
 import numpy as np
 from scipy import stats
 
-from mns_drake.headline import headline_numbers
+from mns_drake.outputs.headline import headline_numbers
 from mns_drake.persistence import write_atomically
 
 # The numbers the figure draws, if the runs have them.

@@ -89,8 +89,8 @@ def execute(folder: str, scenario_yaml: str, digest: str,
     """Runs one whole run into ``folder`` (on a worker, after importing
     the ``plugins``): returns its timing, or the one-line error it failed
     with."""
-    from mns_drake import experiment
-    from mns_drake.blocks import load_plugins
+    from mns_drake.pipeline import experiment
+    from mns_drake.plugins.registry import load_plugins
 
     folder = pathlib.Path(folder)
     try:

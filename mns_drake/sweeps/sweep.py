@@ -14,10 +14,10 @@ import time
 import tqdm
 from pydrake.common.yaml import yaml_dump_typed
 
-from mns_drake.blocks import plugin_paths
+from mns_drake.distributed.cluster import dask_client, map_tasks
 from mns_drake.persistence import check_out_dir
+from mns_drake.plugins.registry import plugin_paths
 from mns_drake.sweeps.aggregate import aggregate, write_sweep
-from mns_drake.sweeps.cluster import dask_client, map_tasks
 from mns_drake.sweeps.runs import (
     execute,
     plan_sweep,

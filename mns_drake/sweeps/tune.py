@@ -37,11 +37,11 @@ import warnings
 
 import yaml
 
-from mns_drake.blocks import plugin_paths
+from mns_drake.distributed.cluster import dask_client, map_tasks, worker_pids
+from mns_drake.outputs.scoring.recall import pooled_rows, recall_summary
 from mns_drake.persistence import check_out_dir, write_atomically
+from mns_drake.plugins.registry import plugin_paths
 from mns_drake.scenario import ScenarioError
-from mns_drake.scoring.recall import pooled_rows, recall_summary
-from mns_drake.sweeps.cluster import dask_client, map_tasks, worker_pids
 from mns_drake.sweeps.runs import (
     execute,
     plan_run,
@@ -133,8 +133,8 @@ def replay_task(run_dir: str, tune_set: str, trial: str,
                 plugins=()) -> dict:
     """One saved run's recall replayed (on a worker) under the tune file's
     set and a trial's values: its per-view rows, or the one-line error."""
-    from mns_drake.blocks import load_plugins
-    from mns_drake.replay import replay_recall
+    from mns_drake.pipeline.replay import replay_recall
+    from mns_drake.plugins.registry import load_plugins
 
     try:
         load_plugins(plugins)

@@ -3,7 +3,7 @@
 # 15 and 25 degrees from v1, farther, rolled and outside every sector. The partner
 # also performs two pairs never babbled (the open set). Both levers are on
 # (the defaults); lay tests/scenarios/no_variety.yaml over it for framing
-# alone, diagrams/ablation_view_specific.yaml for neither. Its body parts
+# alone, scenarios/ablation_view_specific.yaml for neither. Its body parts
 # come from the label image (the oracle), so that the levers are measured
 # apart from the part detector, whose cost on views never trained
 # docs/results.md measures on the default scenario.

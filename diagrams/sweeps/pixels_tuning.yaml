@@ -1,9 +1,0 @@
-# The same two variants over seeds 0-4, the seeds every setting was chosen
-# on (docs/results.md):
-#   mns-drake sweep diagrams/sweeps/pixels_tuning.yaml --out sweeps/pixels_tuning
-# 10 runs, about 70 minutes on two cores.
-scenarios: [diagrams/default.yaml]
-variants:
-  - {name: detector}
-  - {name: label_parts, overlays: [diagrams/ablation_label_parts.yaml]}
-seeds: [0, 1, 2, 3, 4]

@@ -2,8 +2,10 @@
 (headless) Chromium, its first picture taken, and the robots found in it.
 The replay opens framed on the observer and its twin (not on an empty
 floor with both robots a few pixels tall), with every perspective camera
-drawn as a labelled frustum."""
+drawn as a small labelled frustum that covers no robot, and the area
+markers with their legend."""
 
+import dataclasses
 import os
 import pathlib
 import shutil
@@ -85,8 +87,12 @@ class TestReplayInABrowser(unittest.TestCase):
         scenario = load_scenario(overrides=(
             "{babbling: {actions: [RAR180], repetitions: 1}, "
             "viewpoint_variety: {azimuth_deg: 0.0, elevation_deg: 0.0}}"))
-        # Babbling renders the trained perspectives (recall, every one).
-        cls.views = [p.name for p in scenario.perspectives if p.trained]
+        # Every perspective trained, so that babbling stages them all, as
+        # the recall does (one of them stands where the replay looks
+        # from).
+        scenario.perspectives = [dataclasses.replace(p, trained=True)
+                                 for p in scenario.perspectives]
+        cls.views = [p.name for p in scenario.perspectives]
         meshcat = make_meshcat()
         mns = BuildMnsDiagram(scenario=scenario,
                               schedule=phase_schedule(scenario, "babbling"),
@@ -96,6 +102,14 @@ class TestReplayInABrowser(unittest.TestCase):
         cls.html = cls.dir / "recording.html"
         cls.html.write_text(meshcat.StaticHtml())
         cls.image = screenshot(cls.html, cls.dir / "replay.png")
+        # The same picture with every camera's frustum and name plate, and
+        # the legend, hidden.
+        for view in cls.views:
+            meshcat.SetProperty(f"/perspectives/{view}", "visible", False)
+        meshcat.SetProperty("/mns_markers/legend", "visible", False)
+        unlabelled = cls.dir / "unlabelled.html"
+        unlabelled.write_text(meshcat.StaticHtml())
+        cls.unlabelled = screenshot(unlabelled, cls.dir / "unlabelled.png")
 
     @classmethod
     def tearDownClass(cls):
@@ -115,11 +129,22 @@ class TestReplayInABrowser(unittest.TestCase):
         self.assertLess(centres[0], WIDTH / 2)
         self.assertGreater(centres[1], WIDTH / 2)
 
+    def test_no_label_or_frustum_covers_a_robot(self):
+        labels = np.abs(self.image.astype(int) - self.unlabelled.astype(
+            int)).max(axis=2) > 40
+        self.assertGreater(labels.sum(), 500)      # the cameras are seen
+        found = robots(self.unlabelled)
+        self.assertEqual(len(found), 2)
+        for x, y, w, h, _area in found:
+            self.assertEqual(labels[y:y + h, x:x + w].sum(), 0,
+                             (x, y, w, h))
+
     def test_every_perspective_camera_is_a_labelled_frustum(self):
         for view in self.views:
             for part in ("frustum", "label"):
                 self.assertTrue(self.meshcat.HasPath(
                     f"/perspectives/{view}/{part}"), (view, part))
+        self.assertTrue(self.meshcat.HasPath("/mns_markers/legend"))
 
 
 class TestStaging(unittest.TestCase):

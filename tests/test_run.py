@@ -302,6 +302,44 @@ class TestQuickRun(unittest.TestCase):
         self.assertIn("no signal 'f5.nothing'", result.stderr)
         self.assertEqual(result.stderr.strip().count("\n"), 0)
 
+    def test_plots_name_components_and_classes(self):
+        """A recall vector's components are named by its fields, a motor
+        class by its action, and F5's executed class in the recall phase
+        is the class PF recalled while its primitive plays."""
+        from mns_drake.outputs.signals import (
+            class_changes,
+            component_names,
+            load_signals,
+            motor_class_component,
+            run_class_names,
+        )
+        signals, _, fps = load_signals(OUT / "signals.npz")
+        recall = signals["recall"]
+        self.assertEqual(component_names("aip.recall_v1", 4),
+                         ["count", "response", "confidence", "failed"])
+        self.assertEqual(component_names("stsp_v0.slow_features", 3),
+                         ["[0]", "[1]", "[2]"])
+        self.assertEqual(motor_class_component(
+            "aip.recall_v1", component_names("aip.recall_v1", 4)), 1)
+        self.assertIsNone(motor_class_component(
+            "stsa.recall_v1", component_names("stsa.recall_v1", 4)))
+        names = run_class_names(OUT)
+        report = json.loads((OUT / "report.json").read_text())
+        self.assertEqual(names, {int(c): n for c, n in
+                                 report["f5"]["class_names"].items()})
+        t, executed = recall["f5.executed_class"]
+        played = class_changes(t, executed[:, 0], names)
+        self.assertGreater(len(played), 0)
+        # Each class played is one PF recalled (its response) before it.
+        t_pf, pf = recall["pf.recall_v0"]
+        for time, c, label in played:
+            self.assertEqual(label, names[c])
+            before = pf[t_pf <= time]
+            self.assertIn(c, set(before[:, 1].astype(int)), (time, label))
+        # And nothing plays before the first recall.
+        first = t_pf[np.argmax(pf[:, 0] > 0)]
+        self.assertTrue(np.all(executed[t < first, 0] == -1))
+
     def test_body_parts_from_depth(self):
         """The quick model's part detectors find the partner's parts
         within a few pixels of the label image on the trained cameras and
@@ -317,7 +355,8 @@ class TestQuickRun(unittest.TestCase):
                            rows["v1"]["mean_centroid_error_px"])
         self.assertIn("## Body parts from depth",
                       (OUT / "report.md").read_text())
-        self.assertIn(">depth_image<",
+        # The brain reads each perspective's depth image.
+        self.assertIn(">v1.depth_image<",
                       (OUT / "diagram_recall.dot").read_text())
 
     def test_routes_from_pixels_alone(self):

@@ -9,6 +9,8 @@ Each vector is a Drake ``namedview``, so code reads ``segment.first``, not
 
 from __future__ import annotations
 
+import fnmatch
+
 import numpy as np
 from pydrake.common.containers import namedview
 
@@ -23,6 +25,21 @@ MotorSegment = namedview("MotorSegment",
 Recall = namedview("Recall", ["count", "response", "confidence", "failed"])
 # STSa's ``learned_pair``: the latest unit and the motor class it goes with.
 LearnedPair = namedview("LearnedPair", ["count", "unit", "motor_class"])
+
+
+# Which event vector flows through a port, by fnmatch pattern of its
+# signal name (SYSTEM.PORT): ``plot`` names the components by it.
+EVENT_PORTS = (("*.last_segment", Segment), ("*.segment", Segment),
+               ("*.motor_segment", MotorSegment),
+               ("*.learned_pair", LearnedPair), ("*.recall_*", Recall),
+               ("*.unit_*", Recall), ("*.recalled_class", Recall))
+
+
+def event_view(signal: str):
+    """The event vector (a namedview) of signal ``signal`` (SYSTEM.PORT),
+    None for a signal that is no event."""
+    return next((view for pattern, view in EVENT_PORTS
+                 if fnmatch.fnmatchcase(signal, pattern)), None)
 
 
 def size(view) -> int:

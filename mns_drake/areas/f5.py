@@ -17,11 +17,13 @@ in the recall phase); outputs
 across classes; -1 before any), ``node_count``, ``motor_class`` (of the
 last primitive learned or classified; -1 before any), ``motor_segment``
 ([primitives completed, first frame, last frame, motor class] of the latest
-one: what the pathways associate with), ``class_count`` and
-``desired_state`` ([q; v], 40, ROBOTIS order: when a class is recalled, its
-primitive generated along the most likely state path (``TGARHMM.generate``)
-over the class's mean duration, from the pose held when it was recalled;
-otherwise that pose, still).
+one: what the pathways associate with), ``class_count``,
+``executed_class`` (the class whose primitive it is playing, -1 while it
+holds a pose: what the observer imitates) and ``desired_state`` ([q; v],
+40, ROBOTIS order: when a class is recalled, its primitive generated along
+the most likely state path (``TGARHMM.generate``) over the class's mean
+duration, from the pose held when it was recalled; otherwise that pose,
+still).
 
 With ``learning=False`` (the phases after babbling) F5 classifies each
 primitive (``MotorClasses.classify``, -1 when no class resonates) and learns
@@ -200,6 +202,9 @@ class F5(LeafSystem):
                 self._motor_segment(self.state(c))),
             prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort(
+            "executed_class", 1, self._calc_executed_class,
+            prerequisites_of_calc=ticket | {self.time_ticket()})
+        self.DeclareVectorOutputPort(
             "desired_state", 2 * n, self._calc_desired_state,
             prerequisites_of_calc=ticket | {self.time_ticket()})
 
@@ -265,6 +270,12 @@ class F5(LeafSystem):
         s.playback = model.generate(n)
         s.playback_start = frame + 1
         s.played.append((s.recalls_seen, frame + 1, n, c))
+
+    def _calc_executed_class(self, context, output):
+        s = self.state(context)
+        k = int(round(context.get_time() / self._period)) - s.playback_start
+        playing = s.playback is not None and 0 <= k < len(s.playback)
+        output.SetAtIndex(0, s.last_recalled if playing else -1)
 
     def _calc_desired_state(self, context, output):
         q, v = self._commanded(self.state(context),

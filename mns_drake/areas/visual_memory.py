@@ -99,16 +99,28 @@ class Stream:
 
     ``n_features``: the size of the stream's features (0: the memory's
     ``n_features``; STSp's view-tolerant features may be fewer:
-    ``width``)."""
+    ``width``).
+
+    ``features_from``, ``segments_from``: the STSp streams whose features
+    it reads and whose segments cut it (default: its own name; a view's
+    view-tolerant stream reads the view's STSp, a noisy copy cut by the
+    clean self view's segments reads its own STSp's features)."""
     name: str
     feature_view: str
     n_features: int = 0
+    features_from: str = ""
+    segments_from: str = ""
     fallback: str | None = None
     fallback_only: bool = False
     end_vigilance: tuple = ()
     path_vigilance: float | None = None
     retry: tuple | None = None
     fallback_check_vigilance: float | None = None
+
+    def __post_init__(self):
+        for field in ("features_from", "segments_from"):
+            if not getattr(self, field):
+                object.__setattr__(self, field, self.name)
 
     def width(self, n_features: int) -> int:
         """The size of this stream's features in a memory of

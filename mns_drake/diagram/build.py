@@ -41,8 +41,6 @@ from mns_drake.diagram.visualization import add_meshcat_visualizer
 from mns_drake.perception.body_parts import PARTS
 from mns_drake.perception.routing import view_routes
 from mns_drake.perception.seen_through import (
-    pf_feature_stream,
-    pf_segment_stream,
     pf_streams,
     stsa_streams,
 )
@@ -484,14 +482,13 @@ def _add_pathways(builder, scenario, phase, learned, shard, senses,
     learning = phase == "association"
     stsa = aip = None
 
-    def connect_streams(area, streams, segment_of=lambda s: s.name,
-                        features_of=lambda s: stsp[s.name].GetOutputPort(
-                            "slow_features")):
+    def connect_streams(area, streams, features_of=lambda s: stsp[
+            s.features_from].GetOutputPort("slow_features")):
         for s in streams:
             builder.Connect(features_of(s),
                             area.GetInputPort(f"slow_features_{s.name}"))
             builder.Connect(
-                stsp[segment_of(s)].GetOutputPort("last_segment"),
+                stsp[s.segments_from].GetOutputPort("last_segment"),
                 area.GetInputPort(f"segment_{s.name}"))
         if learning:
             builder.Connect(f5.GetOutputPort("motor_segment"),
@@ -506,10 +503,7 @@ def _add_pathways(builder, scenario, phase, learned, shard, senses,
         "pf", PF, config=scenario.pf, streams=streams, n_features=n,
         period=period, learning=learning,
         memory=recall_memory(learned.pf, scenario.pf)))
-    connect_streams(
-        pf, streams, segment_of=lambda s: pf_segment_stream(s.name),
-        features_of=lambda s: stsp[pf_feature_stream(s.name)]
-        .GetOutputPort("slow_features"))
+    connect_streams(pf, streams)
     if scenario.stsa.enabled:
         views = senses.views
         # A view whose STSp has view-tolerant features (viewpoint
@@ -529,17 +523,14 @@ def _add_pathways(builder, scenario, phase, learned, shard, senses,
         # view-tolerant classes learn from over those segments, while
         # the view's own classes learn its own camera.
         def stsa_features(s):
-            view = s.name.removesuffix("_tolerant")
+            view = s.features_from
             seen = f"{view}_moving" if s.fallback_only \
                 and f"{view}_moving" in stsp else view
             return stsp[seen].GetOutputPort(
                 "tolerant_slow_features" if s.fallback_only
                 else "slow_features")
 
-        connect_streams(stsa, streams,
-                        segment_of=lambda s: s.name.removesuffix(
-                            "_tolerant"),
-                        features_of=stsa_features)
+        connect_streams(stsa, streams, features_of=stsa_features)
         aip = builder.AddNamedSystem("aip", area_block(
             "aip", AIP, streams=views, period=period, learning=learning,
             memory=learned.aip))

@@ -3,14 +3,20 @@
 Over the demonstrator's head: a sphere that is grey while the self view's
 STSp is idle and green while it reports a primitive under way
 (``segment_state``), and, in the recall phase, a cube in the colour of the
-motor class PF last recalled (black: recall failed). Each change is sent
-live and written into Meshcat's recording, so ``recording*.html`` replays
-it.
+motor class PF last recalled (black: recall failed), with a legend plate
+beside them that says so. Each change is sent live and written into
+Meshcat's recording, so ``recording*.html`` replays it.
+
+The perspective cameras are drawn small and thin, each named by a plate
+above its frustum, under ``/perspectives/<name>`` (Meshcat's controls
+toggle them), so that none covers a robot in the replay's picture.
 """
 
 from __future__ import annotations
 
 import colorsys
+import pathlib
+import tempfile
 
 import numpy as np
 from pydrake.geometry import (
@@ -62,6 +68,16 @@ class AreaMarkers(LeafSystem):
 
     def _create(self, context):
         m, p = self._meshcat, self._position
+        legend = ["sphere: self view's STSp",
+                  "  grey idle, green a primitive"]
+        if self._n_classes:
+            legend += ["cube: PF's recalled class",
+                       "  its colour; black failed"]
+        with tempfile.TemporaryDirectory(prefix="mns_legend_") as folder:
+            m.SetObject(f"{PREFIX}/legend", Mesh(_plate_mesh(
+                pathlib.Path(folder), "legend", legend, LEGEND_WIDTH_M)))
+        m.SetTransform(f"{PREFIX}/legend",
+                       RigidTransform(p + LEGEND_OFFSET_M))
         for name, rgba in (("idle", Rgba(0.6, 0.6, 0.6, 1)),
                            ("active", Rgba(0.1, 0.8, 0.2, 1))):
             m.SetObject(f"{PREFIX}/segment/{name}", Sphere(0.03), rgba)
@@ -103,20 +119,31 @@ class AreaMarkers(LeafSystem):
 # a little above, near enough that the two robots fill the picture.
 _VIEW_FROM = np.array([0.1, -0.75, 0.2])
 _VIEW_AT = np.array([0.0, 0.0, -0.12])
-# A perspective camera's frustum: drawn this deep (m).
-FRUSTUM_DEPTH_M = 0.10
+# A perspective camera's frustum: drawn this deep (m), this thick (px).
+FRUSTUM_DEPTH_M = 0.05
+FRUSTUM_LINE_PX = 1.0
+# Its name plate: this wide (m), this far above its apex.
+LABEL_WIDTH_M, LABEL_RAISE_M = 0.035, 0.03
+# The markers' legend: this wide, beside the markers (towards the
+# observer, over the gap between the robots).
+LEGEND_WIDTH_M = 0.26
+LEGEND_OFFSET_M = np.array([-0.3, 0.0, 0.0])
 
 
-def _label_mesh(folder, name: str, width_m: float = 0.07) -> str:
+def _plate_mesh(folder, name: str, lines, width_m: float) -> str:
     """An OBJ quad (standing upright, facing -Y and +Y) textured with
-    ``name`` in dark letters on white; returns its path."""
+    ``lines`` of dark text on white; returns its path."""
     import cv2
 
-    image = np.full((40, 160, 3), 255, np.uint8)
-    cv2.putText(image, name, (6, 30), cv2.FONT_HERSHEY_SIMPLEX, 1.0,
-                (30, 30, 30), 2, cv2.LINE_AA)
+    columns = max(len(line) for line in lines)
+    image = np.full((12 + 34 * len(lines), 12 + 19 * columns, 3), 255,
+                    np.uint8)
+    for i, line in enumerate(lines):
+        cv2.putText(image, line, (6, 34 * (i + 1)), cv2.FONT_HERSHEY_SIMPLEX,
+                    0.9, (30, 30, 30), 2, cv2.LINE_AA)
     cv2.imwrite(str(folder / f"{name}.png"), image)
-    w, h = width_m / 2, width_m / 8
+    w = width_m / 2
+    h = w * image.shape[0] / image.shape[1]
     (folder / f"{name}.mtl").write_text(
         f"newmtl label\nKa 1 1 1\nKd 1 1 1\nmap_Kd {name}.png\n")
     (folder / f"{name}.obj").write_text(
@@ -135,9 +162,6 @@ def stage_scene(meshcat: Meshcat, *, observer_xyz, demonstrator_xyz,
     perspective camera as a frustum with its name over it, under
     ``/perspectives/<name>``. ``perspectives``: name -> X_WC (Drake's
     camera convention: +Z the view, +Y down)."""
-    import pathlib
-    import tempfile
-
     middle = (np.asarray(observer_xyz, float)
               + np.asarray(demonstrator_xyz, float)) / 2
     meshcat.SetCameraPose(middle + _VIEW_FROM, middle + _VIEW_AT)
@@ -153,18 +177,19 @@ def stage_scene(meshcat: Meshcat, *, observer_xyz, demonstrator_xyz,
 
 def _stage_perspectives(meshcat, folder, perspectives, corners):
     """Each perspective's frustum (``corners`` in its camera frame) and
-    name label, the label meshes written to ``folder``."""
+    name plate, the plates' meshes written to ``folder``."""
     for name, X_WC in perspectives.items():
         apex = X_WC.translation()
         ends = np.array([X_WC.multiply(c) for c in corners])
         starts = np.vstack([np.repeat(apex[None], 4, axis=0), ends])
         stops = np.vstack([ends, np.roll(ends, -1, axis=0)])
         path = f"/perspectives/{name}"
-        meshcat.SetLineSegments(f"{path}/frustum", starts.T, stops.T, 2.0,
-                                Rgba(0.9, 0.5, 0.1, 1.0))
-        meshcat.SetObject(f"{path}/label", Mesh(_label_mesh(folder, name)))
-        meshcat.SetTransform(f"{path}/label",
-                             RigidTransform(apex + [0, 0, 0.05]))
+        meshcat.SetLineSegments(f"{path}/frustum", starts.T, stops.T,
+                                FRUSTUM_LINE_PX, Rgba(0.9, 0.5, 0.1, 1.0))
+        meshcat.SetObject(f"{path}/label", Mesh(_plate_mesh(
+            folder, name, [name], LABEL_WIDTH_M)))
+        meshcat.SetTransform(f"{path}/label", RigidTransform(
+            apex + [0, 0, LABEL_RAISE_M]))
 
 
 def add_meshcat_visualizer(builder, scenario, phase, learned, meshcat, scene,

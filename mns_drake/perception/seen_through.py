@@ -109,7 +109,8 @@ def stsa_streams(scenario: Scenario, views, tolerant,
                 Stream(f"{v}_tolerant", f"{seen_through[v]}_tolerant",
                        n_features=scenario.viewpoint_variety.components(
                            scenario.stsp),
-                       fallback_only=True)]
+                       fallback_only=True, features_from=v,
+                       segments_from=v)]
         else:
             streams.append(Stream(v, seen_through[v], **tests[v]))
     return streams
@@ -121,15 +122,7 @@ def pf_streams(scenario: Scenario, noisy) -> list:
     clean self view's segments (Fig 15's diagnostic, ``clean_cut``); each
     with PF's path test."""
     path = scenario.pf.path_vigilance or None
-    return [Stream(name, "v0", path_vigilance=path) for name in
-            ["v0"] + list(noisy) + [clean_cut(name) for name in noisy]]
-
-
-def pf_feature_stream(stream: str) -> str:
-    """The STSp stream whose slow features PF's ``stream`` reads."""
-    return stream.removesuffix(CLEAN_CUT)
-
-
-def pf_segment_stream(stream: str) -> str:
-    """The STSp stream whose segments cut PF's ``stream``."""
-    return "v0" if stream.endswith(CLEAN_CUT) else stream
+    return [Stream(name, "v0", path_vigilance=path)
+            for name in ["v0", *noisy]] + [
+        Stream(clean_cut(name), "v0", path_vigilance=path,
+               features_from=name, segments_from="v0") for name in noisy]

@@ -39,8 +39,6 @@ from mns_drake.outputs.scoring.recall import noise_rows, recall_table
 from mns_drake.outputs.scoring.truth import truth_of
 from mns_drake.outputs.signals import load_signals
 from mns_drake.perception.seen_through import (
-    pf_feature_stream,
-    pf_segment_stream,
     pf_streams,
     stsa_streams,
 )
@@ -208,8 +206,8 @@ def replay_recall(run_dir, scenarios=(), *, overrides: str | None = None,
             learning=False, memory=recall_memory(learned.pf, scenario.pf))
     pf_recalls = pf.recall_logged(*_logged_streams(
         signals, run_dir, streams, fps, port_of=lambda s: "slow_features",
-        features_of=lambda s: pf_feature_stream(s.name),
-        segments_of=lambda s: pf_segment_stream(s.name)))
+        features_of=lambda s: s.features_from,
+        segments_of=lambda s: s.segments_from))
 
     def pf_row(stream):
         return recall_table(pf_recalls[stream], truth, lambda r: r.response,
@@ -254,8 +252,8 @@ def _replay_stsa(scenario, learned, signals, run_dir, fps, run_rows, truth,
         signals, run_dir, streams, fps,
         port_of=lambda s: "tolerant_slow_features" if s.fallback_only
         else "slow_features",
-        features_of=lambda s: s.name.removesuffix("_tolerant"),
-        segments_of=lambda s: None if s.fallback_only else s.name))
+        features_of=lambda s: s.features_from,
+        segments_of=lambda s: None if s.fallback_only else s.segments_from))
     aip = AIP(streams=views, period=period, learning=False,
               memory=learned.aip)
     aip_context = aip.CreateDefaultContext()

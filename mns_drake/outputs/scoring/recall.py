@@ -209,7 +209,7 @@ def recall_data(mns: MnsDiagram, context, scenario) -> RecallData:
                        for view, records in stsa_recalls.items()}
     segments = {stream: list(area.channel(mine(area)).segmenter_.segments_)
                 for stream, area in mns.stsp.items()
-                if stream == "v0" or stream.startswith("v0_sp")}
+                if stream == "v0" or stream in scenario.noise_streams()}
     return RecallData(
         views=list(mns.scene.cameras), truth=truth, q_partner=q_partner,
         q_observer=q_observer, pf_recalls=dict(pf_state.recalls),

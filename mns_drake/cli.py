@@ -188,6 +188,12 @@ def _parser() -> argparse.ArgumentParser:
 _QUIET_TRACKER = "ignore::UserWarning:multiprocessing.resource_tracker"
 
 
+def _refused(message) -> int:
+    """Says why a command was refused, on one line; its exit status."""
+    print(f"mns-drake: error: {message}", file=sys.stderr)
+    return 2
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     out = getattr(args, "out", None)
@@ -288,16 +294,14 @@ def _main(args) -> int:
                                out=args.out))
         except (FileNotFoundError, KeyError, ValueError) as e:
             message = e.args[0] if isinstance(e, KeyError) else e
-            print(f"mns-drake: error: {message}", file=sys.stderr)
-            return 2
+            return _refused(message)
         return 0
     if args.command == "compare":
         from mns_drake.outputs.compare import compare_runs
         try:
             print(compare_runs(args.runs), end="")
         except (FileNotFoundError, ValueError) as e:
-            print(f"mns-drake: error: {e}", file=sys.stderr)
-            return 2
+            return _refused(e)
         return 0
     if args.command == "replay":
         return _replay(args)
@@ -321,8 +325,7 @@ def _main(args) -> int:
         if args.workers < 1:
             raise ScenarioError(f"--workers {args.workers} must be >= 1")
     except (ScenarioError, ModelFileError, OutputError, BlockError) as e:
-        print(f"mns-drake: error: {e}", file=sys.stderr)
-        return 2
+        return _refused(e)
     if args.command == "views":
         return _views(args, scenario)
     meshcat = simulation.make_meshcat(args.meshcat_host, args.meshcat_port)
@@ -341,8 +344,7 @@ def _main(args) -> int:
         # Found while building a phase's diagram (a log_signals pattern
         # that matches no port of an area, a plugin block that breaks its
         # contract), before it is simulated.
-        print(f"mns-drake: error: {e}", file=sys.stderr)
-        return 2
+        return _refused(e)
     except (OSError, TimeoutError) as e:
         return _scheduler_failed(args, e)
     print(json.dumps({"out": args.out, "timing": report["timing"]}))
@@ -354,9 +356,7 @@ def _scheduler_failed(args, error) -> int:
     scheduler unreachable, said in one line (exit 2); without, raised."""
     if not args.scheduler:
         raise error
-    print(f"mns-drake: error: --scheduler {args.scheduler}: {error}",
-          file=sys.stderr)
-    return 2
+    return _refused(f"--scheduler {args.scheduler}: {error}")
 
 
 def _shard_options(command) -> None:
@@ -375,13 +375,10 @@ def _views(args, scenario) -> int:
     from mns_drake.pipeline.view_tuning import view_tuning
     if not 0 < args.step <= 90 or not 360 / args.step == round(
             360 / args.step):
-        print(f"mns-drake: error: --step {args.step:g} must divide 360 "
-              "degrees and be at most 90", file=sys.stderr)
-        return 2
+        return _refused(f"--step {args.step:g} must divide 360 "
+                        "degrees and be at most 90")
     if args.batch < 1:
-        print(f"mns-drake: error: --batch {args.batch} must be >= 1",
-              file=sys.stderr)
-        return 2
+        return _refused(f"--batch {args.batch} must be >= 1")
     try:
         result = view_tuning(model_path=args.model, scenario=scenario,
                              out_dir=args.out, step_deg=args.step,
@@ -389,8 +386,7 @@ def _views(args, scenario) -> int:
                              progress=not args.quiet, workers=args.workers,
                              scheduler=args.scheduler, plugins=args.plugin)
     except ValueError as e:
-        print(f"mns-drake: error: {e}", file=sys.stderr)
-        return 2
+        return _refused(e)
     except (OSError, TimeoutError) as e:
         return _scheduler_failed(args, e)
     print(json.dumps({"out": args.out,
@@ -412,8 +408,7 @@ def _replay(args) -> int:
                                overrides=args.overrides,
                                model_path=args.model)
     except (ScenarioError, ModelFileError, OutputError) as e:
-        print(f"mns-drake: error: {e}", file=sys.stderr)
-        return 2
+        return _refused(e)
     print(replay_table(result), end="")
     if args.out:
         write_atomically(args.out, json.dumps(result, indent=1).encode())
@@ -434,8 +429,7 @@ def _sweep_or_tune(args) -> int:
         if args.command == "tune" and spec.replay:
             replay_runs(spec, f"tune file '{args.file}'")
     except (ScenarioError, OutputError, BlockError) as e:
-        print(f"mns-drake: error: {e}", file=sys.stderr)
-        return 2
+        return _refused(e)
     options = dict(workers=args.workers, scheduler=args.scheduler,
                    progress=not args.quiet, plugins=args.plugin)
     from mns_drake.sweeps.sweep import run_sweep
@@ -449,19 +443,15 @@ def _sweep_or_tune(args) -> int:
         body = run_tune(spec, args.out, trials=args.trials,
                         where=f"tune file '{args.file}'", **options)
     except ObjectiveError as e:
-        print(f"mns-drake: error: tune file '{args.file}': {e}",
-              file=sys.stderr)
-        return 2
+        return _refused(f"tune file '{args.file}': {e}")
     except ScenarioError as e:
         # A replay tune's runs refusing its values (a field of the model).
-        print(f"mns-drake: error: {e}", file=sys.stderr)
-        return 2
+        return _refused(e)
     except (OSError, TimeoutError) as e:
         # An unreachable scheduler, most often.
         where = f"--scheduler {args.scheduler}" if args.scheduler else \
             "the local cluster"
-        print(f"mns-drake: error: {where}: {e}", file=sys.stderr)
-        return 2
+        return _refused(f"{where}: {e}")
     print(json.dumps({"out": args.out, "best_value": body["best_value"],
                       "trials": body["complete_trials"],
                       "wall_s": round(body["wall_s"], 1)}))

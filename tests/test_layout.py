@@ -1,4 +1,5 @@
-"""The package's layout: no module imports itself round a circle."""
+"""The package's layout: no module imports itself round a circle, and no
+function does more than one job (none over 80 lines)."""
 
 import ast
 import pathlib
@@ -91,6 +92,33 @@ class TestImports(unittest.TestCase):
                       graph["mns_drake.distributed.shards"])
         self.assertIn("mns_drake.scenario.loading",
                       graph["mns_drake.scenario"])
+
+
+# One job a function: no longer than this many lines (docstring in).
+MAX_FUNCTION_LINES = 80
+
+
+def long_functions(max_lines: int = MAX_FUNCTION_LINES) -> list:
+    """"module.py:function (lines)" of every function of the package
+    longer than ``max_lines``."""
+    found = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                lines = node.end_lineno - node.lineno + 1
+                if lines > max_lines:
+                    found.append(f"{path.relative_to(PACKAGE)}:{node.name} "
+                                 f"({lines})")
+    return found
+
+
+class TestFunctions(unittest.TestCase):
+    def test_no_function_is_over_80_lines(self):
+        self.assertEqual(long_functions(), [])
+
+    def test_the_count_sees_a_long_function(self):
+        # A bar of 20 lines finds the package's longer functions.
+        self.assertTrue(long_functions(20))
 
 
 if __name__ == "__main__":

@@ -49,15 +49,15 @@ def animation_tracks(html: str, track: str = ".position") -> dict:
 def rendered_at(scenario):
     """Every scene built meanwhile renders its perspectives where
     ``scenario`` puts them, whatever the scenario it is built from says."""
-    import mns_drake.diagram.build
+    import mns_drake.diagram.senses
     import mns_drake.perception.routing
-    real = mns_drake.diagram.build.AddMirrorScene
+    real = mns_drake.diagram.senses.AddMirrorScene
     poses = {p.name: p for p in scenario.perspectives}
 
     def add(builder, *, perspectives, **kwargs):
         return real(builder, perspectives=[poses.get(p.name, p)
                                            for p in perspectives], **kwargs)
-    with mock.patch.object(mns_drake.diagram.build, "AddMirrorScene",
+    with mock.patch.object(mns_drake.diagram.senses, "AddMirrorScene",
                            add), \
             mock.patch.object(mns_drake.perception.routing,
                               "AddMirrorScene", add):

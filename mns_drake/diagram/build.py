@@ -12,7 +12,6 @@ signals.
 
 from __future__ import annotations
 
-import dataclasses
 import fnmatch
 
 import numpy as np
@@ -22,10 +21,8 @@ from pydrake.systems.primitives import LogVectorOutput, Multiplexer
 
 from mns_drake.areas.aip import AIP
 from mns_drake.areas.contracts import make_area
-from mns_drake.areas.f5 import F5, JointLayout
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
-from mns_drake.areas.stsp import STSp
 from mns_drake.areas.visual_memory import recall_memory
 from mns_drake.diagram.phase_types import (
     Learned,
@@ -33,48 +30,26 @@ from mns_drake.diagram.phase_types import (
     MnsDiagram,
     Replay,
     Shard,
-    varied_channel,
-    varied_views,
 )
 from mns_drake.diagram.playback import Playback
+from mns_drake.diagram.senses import (
+    PHASES,
+    SHARE_PERIOD_S,
+    Senses,
+    add_senses,
+    joint_layout,
+)
 from mns_drake.diagram.visualization import add_meshcat_visualizer
-from mns_drake.perception.body_parts import PARTS
-from mns_drake.perception.routing import view_routes
-from mns_drake.perception.seen_through import (
-    pf_streams,
-    stsa_streams,
-)
+from mns_drake.perception.seen_through import pf_streams, stsa_streams
 from mns_drake.robot.actions import Schedule
-from mns_drake.robot.cameras import ForegroundShare, SaltPepperNoise
-from mns_drake.robot.darwin_op import (
-    ARM_INDICES,
-    JOINT_NAMES,
-    NUM_JOINTS,
-    URDF_PATH,
-    rest_pose,
-)
-from mns_drake.robot.scene import AddMirrorScene, MotorBabbling, Scene
-from mns_drake.robot.urdf import joint_limits
 from mns_drake.scenario import Scenario
-from mns_drake.seeds import stream
 
-PHASES = ("babbling", "association", "recall")
-
-# The foreground share is a check, not a signal: measured and logged at
-# 5 Hz (at 30 Hz it cost 3 % of a run).
-SHARE_PERIOD_S = 0.2
+__all__ = ["PHASES", "BuildMnsDiagram", "area_ports", "joint_layout",
+           "pathway_inputs"]
 
 # What the pathways read of each STSp (with F5's motor segments): what an
 # association shard logs for them to learn from (``pathway_inputs``).
 PATHWAY_INPUTS = ("slow_features", "tolerant_slow_features", "last_segment")
-
-
-def joint_layout(urdf) -> JointLayout:
-    """F5's view of the DARwIn-OP of ``urdf``: its 20 joints in ROBOTIS
-    order, the arms' among them, and each joint's limits."""
-    lower, upper = joint_limits(urdf, JOINT_NAMES)
-    return JointLayout(n_joints=NUM_JOINTS, arm=np.asarray(ARM_INDICES),
-                       lower=lower, upper=upper)
 
 
 def area_ports(areas) -> dict:
@@ -86,26 +61,6 @@ def area_ports(areas) -> dict:
             if port.get_data_type() == PortDataType.kVectorValued:
                 ports[f"{area.get_name()}.{port.get_name()}"] = port
     return ports
-
-
-@dataclasses.dataclass
-class _Senses:
-    """What a diagram's scene, frozen or learning STSp and F5 give the
-    rest of it."""
-    scene: Scene | None
-    # View (or noisy stream) name -> its STSp channel (or its playback).
-    stsp: dict
-    f5: F5 | None
-    # The cameras, in the diagram's order.
-    views: list
-    # Signal name -> port of the scene's signals.
-    signals: dict
-    # The cameras whose foreground share is logged.
-    shared: tuple = ()
-    # View -> routing.Route of each perspective (recall), and view -> the
-    # channel that reads it (every view's own before recall).
-    routes: dict = dataclasses.field(default_factory=dict)
-    seen_through: dict = dataclasses.field(default_factory=dict)
 
 
 class _Brain:
@@ -185,8 +140,8 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
 
     period = 1.0 / scenario.camera.fps
     if replay is None:
-        senses = _add_senses(builder, brain, scenario, schedule, phase,
-                             learned, shard, area_block)
+        senses = add_senses(builder, brain, scenario, schedule, phase,
+                            learned, shard, area_block)
     else:
         senses = _add_playback(brain.builder, replay, period)
     stsp, f5, scene = senses.stsp, senses.f5, senses.scene
@@ -196,37 +151,19 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     if phase == "recall" or (phase == "association" and shard is None):
         pf, stsa, aip = _add_pathways(brain.builder, scenario, phase,
                                       learned, shard, senses, area_block)
-    if phase == "recall":
-        brain.builder.Connect(pf.GetOutputPort("recall_v0"),
-                              f5.GetInputPort("recalled_class"))
-        brain.export(f5.GetOutputPort("desired_state"), "f5.desired_state")
     show = meshcat is not None and scene is not None and (
         shard is None or shard.self_view)
     logged = _logged_area_ports(scenario, phase, shard, replay, stsp, f5,
                                 pf, stsa, aip)
-    for name, port in logged.items():
-        brain.export(port, name)
-    if show:
-        brain.export(stsp["v0"].GetOutputPort("segment_state"),
-                     "stsp_v0.segment_state")
-        if pf is not None:
-            brain.export(pf.GetOutputPort("recall_v0"), "pf.recall_v0")
-    brain_system = brain.add_to(builder)
-    if phase == "recall":
-        builder.Connect(brain_system.GetOutputPort("f5.desired_state"),
-                        scene.desired_state["observer"])
+    brain_system = _close_brain(builder, brain, phase, senses, pf, logged,
+                                show)
 
     # Add the loggers, sampled at the camera rate.
     loggers = _add_loggers(builder, {**senses.signals, **{
         name: brain_system.GetOutputPort(name) for name in logged}}, period)
-
     visualizer = None
     if scene is not None:
-        # Export what the outside may use.
-        for name, port in scene.q_sensed.items():
-            builder.ExportOutput(port, f"{name}.q_sensed")
-        for view, port in scene.cameras.items():
-            builder.ExportOutput(port, f"camera.{view}.rgba_image")
+        _export_scene(builder, scene)
     if show:
         # Meshcat's visualizer (a shard's replay is the self view's).
         visualizer = add_meshcat_visualizer(
@@ -240,6 +177,39 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     return MnsDiagram(diagram, scene, schedule, phase, loggers, visualizer,
                       stsp, f5, pf, stsa, aip, share_columns=senses.shared,
                       routes=senses.routes, brain=brain_system)
+
+
+def _close_brain(builder, brain: _Brain, phase, senses: Senses, pf, logged,
+                 show: bool):
+    """The brain's last wires and exported outputs (what is ``logged``,
+    what Meshcat shows if ``show``, F5's commands in the recall phase),
+    the brain built into ``builder`` and F5 wired to the observer."""
+    stsp, f5 = senses.stsp, senses.f5
+    if phase == "recall":
+        brain.builder.Connect(pf.GetOutputPort("recall_v0"),
+                              f5.GetInputPort("recalled_class"))
+        brain.export(f5.GetOutputPort("desired_state"), "f5.desired_state")
+    for name, port in logged.items():
+        brain.export(port, name)
+    if show:
+        brain.export(stsp["v0"].GetOutputPort("segment_state"),
+                     "stsp_v0.segment_state")
+        if pf is not None:
+            brain.export(pf.GetOutputPort("recall_v0"), "pf.recall_v0")
+    brain_system = brain.add_to(builder)
+    if phase == "recall":
+        builder.Connect(brain_system.GetOutputPort("f5.desired_state"),
+                        senses.scene.desired_state["observer"])
+    return brain_system
+
+
+def _export_scene(builder, scene) -> None:
+    """What the outside may use: the robots' sensed joint angles and the
+    cameras' images."""
+    for name, port in scene.q_sensed.items():
+        builder.ExportOutput(port, f"{name}.q_sensed")
+    for view, port in scene.cameras.items():
+        builder.ExportOutput(port, f"camera.{view}.rgba_image")
 
 
 def _logged_area_ports(scenario, phase, shard, replay, stsp, f5, pf, stsa,
@@ -273,7 +243,7 @@ def pathway_inputs(stsp: dict, f5) -> dict:
     return ports
 
 
-def _add_playback(builder, replay: Replay, period: float) -> _Senses:
+def _add_playback(builder, replay: Replay, period: float) -> Senses:
     # A playback in place of each STSp and of F5, named and ported as
     # they are, so the pathways are wired as in the whole diagram.
     by_system = {}
@@ -284,192 +254,9 @@ def _add_playback(builder, replay: Replay, period: float) -> _Senses:
         signals, period=period)) for system, signals in by_system.items()}
     stsp = {system.removeprefix("stsp_"): p for system, p in playback.items()
             if system.startswith("stsp_")}
-    return _Senses(scene=None, stsp=stsp, f5=playback["f5"],
+    return Senses(scene=None, stsp=stsp, f5=playback["f5"],
                    views=list(replay.views), signals={},
                    seen_through={v: v for v in replay.views})
-
-
-def _add_senses(builder, brain: _Brain, scenario, schedule, phase, learned,
-                shard, area_block) -> _Senses:
-    # Add the mirror scene: both robots and every camera. Views never
-    # trained are only rendered in the recall phase.
-    demonstrator = "partner" if phase == "recall" else "twin"
-    robot = scenario.robot
-    self_view = shard is None or shard.self_view
-    perspectives = [p for p in scenario.perspectives
-                    if (p.trained or phase == "recall")
-                    and (shard is None or p.name in shard.views)]
-    scene = AddMirrorScene(
-        builder, plant_config=scenario.plant, motion=robot.motion,
-        kp=robot.kp, kd=robot.kd, mirror_distance_m=robot.mirror_distance_m,
-        demonstrator=demonstrator, camera=scenario.camera,
-        perspectives=perspectives, urdf=robot.urdf or None,
-        # Of the whole scenario: a moving camera's draws are its place in
-        # this list, the same in every shard.
-        moving=varied_views(scenario, phase),
-        variety=scenario.viewpoint_variety,
-        seed=stream(scenario.random_seed, "moving_viewpoints",
-                    PHASES.index(phase)), partner=scenario.recall.partner)
-
-    # Add the motor commands.
-    babbling = builder.AddNamedSystem("motor_babbling",
-                                      MotorBabbling(schedule))
-    actor = "partner" if phase == "recall" else "observer"
-    builder.Connect(babbling.get_output_port(), scene.desired_state[actor])
-
-    # Add an STSp channel per view (frozen after babbling); in the recall
-    # phase each perspective is seen through the trained view's STSp its
-    # route picks (mns_drake/perception/routing.py), and the self view's noisy
-    # copies through v0's.
-    period = 1.0 / scenario.camera.fps
-    routes = view_routes(scenario, learned, schedule, [
-        p.name for p in perspectives]) if phase == "recall" else {}
-    seen_through = {"v0": "v0", **{p.name: p.name for p in perspectives},
-                    **{v: r.channel for v, r in routes.items()}}
-    width, height = scenario.camera.width, scenario.camera.height
-
-    # The label-image values of the demonstrator's body parts (Drake
-    # labels each pixel with its body's index), for view-tolerant
-    # features that read body parts.
-    part_labels = [int(scene.plant.GetBodyByName(
-        part, scene.instances[demonstrator]).index()) for part in PARTS]
-    body_labels = [int(b) for b in scene.plant.GetBodyIndices(
-        scene.instances[demonstrator])]
-
-    def add_stsp(name, image_port, channel_of, config=scenario.stsp, *,
-                 label_port=None, depth_port=None, **segmentation):
-        channel = None if learned is None else \
-            learned.stsp[channel_of].frozen_copy(**segmentation)
-        moving = scene.moving_cameras.get(name) if phase == "babbling" \
-            else None
-        if moving is not None:
-            channel = varied_channel(scenario, name)
-        on_parts = channel is not None and channel.tolerant_model is not \
-            None and channel.tolerant_input == "body_parts"
-        # A channel with a part detector learns it while babbling and
-        # reads body parts through it, from depth alone, later.
-        detector = on_parts and channel.part_detector is not None
-        detects = detector and not channel.learning
-        ports = {}
-        if on_parts and not detects:
-            ports["label_image"] = label_port or scene.label_images.get(name)
-        if detects:
-            ports["depth_image"] = depth_port or scene.depth_images.get(name)
-        if moving is not None and on_parts:
-            ports["learning_label_image"] = scene.moving_label_images[name]
-            if detector:
-                ports["learning_depth_image"] = \
-                    scene.moving_depth_images[name]
-        if None in ports.values():
-            raise ValueError(
-                f"perspective {name}: STSp {channel_of}'s view-tolerant "
-                "features read body parts, and this view has no camera "
-                "of its own (an image rotation)")
-        area = brain.builder.AddNamedSystem(f"stsp_{name}", area_block(
-            "stsp", STSp, config=config, width=width, height=height,
-            period=period, view=name, channel=channel,
-            learning_image=moving is not None,
-            body_part_labels=part_labels if on_parts and not detects
-            else None,
-            body_labels=body_labels if moving is not None and detector
-            else None,
-            detect_parts=detects))
-        brain.feed(image_port, area.GetInputPort("rgba_image"),
-                   f"{name}.rgba_image")
-        if moving is not None:
-            # Viewpoint variety: the features learn from the moving camera.
-            brain.feed(moving, area.GetInputPort("learning_image"),
-                       f"{name}_moving.rgba_image")
-        for port_name, port in ports.items():
-            seen_by = f"{name}_moving" if port_name.startswith(
-                "learning_") else name
-            brain.feed(port, area.GetInputPort(port_name),
-                       f"{seen_by}.{port_name.removeprefix('learning_')}")
-        return area
-
-    # The foreground share first: it has every camera render ahead of the
-    # areas (see ForegroundShare); moving cameras come after the views.
-    # A shard without the self view leaves the head camera out (no STSp,
-    # no foreground share), so it is never rendered.
-    seen = {v: port for v, port in scene.cameras.items()
-            if v != "v0" or self_view}
-    shared = {**seen,
-              **{f"{v}_moving": port
-                 for v, port in scene.moving_cameras.items()}}
-    share = builder.AddNamedSystem("foreground_share", ForegroundShare(
-        list(shared), width=scenario.camera.width,
-        height=scenario.camera.height,
-        background_rgba=scenario.camera.background.rgba, period=period,
-        stride=max(1, round(SHARE_PERIOD_S / period))))
-    for i, port in enumerate(shared.values()):
-        builder.Connect(port, share.get_input_port(i))
-
-    # The head camera's frame is read whole (framing_zoom is for the
-    # perspectives, whose cameras may come nearer than the one learned
-    # from; the head camera never moves), through the self view's filter.
-    head = dataclasses.replace(
-        scenario.stsp, framing_zoom=1.0,
-        median_filter=scenario.stsp.self_view_median_filter)
-    stsp = {view: add_stsp(view, port, seen_through[view],
-                           head if view == "v0" else scenario.stsp)
-            for view, port in seen.items()}
-    if phase == "association":
-        # Viewpoint variety: what STSa memorizes is seen by the moving
-        # camera, through the view's own STSp.
-        for view, port in scene.moving_cameras.items():
-            stsp[f"{view}_moving"] = add_stsp(
-                f"{view}_moving", port, view,
-                label_port=scene.moving_label_images[view],
-                depth_port=scene.moving_depth_images[view])
-    if phase == "recall":
-        for k, (name, (density, median)) in enumerate(
-                scenario.noise_streams().items()):
-            if shard is not None and name not in shard.noise:
-                continue            # another shard's (k stays its seed)
-            image = scene.cameras["v0"]
-            if density > 0:
-                noise = builder.AddNamedSystem(f"noise_{name}",
-                                               SaltPepperNoise(
-                    width=width, height=height, density=density,
-                    period=period,
-                    seed=stream(scenario.random_seed, "salt_pepper", k)))
-                builder.Connect(image, noise.get_input_port())
-                image = noise.get_output_port()
-            # Denoised: the filter, and the change over more frames; each
-            # stream takes its own noise floor off (docs/scenario.md,
-            # "Noise").
-            half_width = scenario.recall.denoise_change_half_width \
-                if median else head.change_half_width
-            stsp[name] = add_stsp(
-                name, image, "v0", dataclasses.replace(
-                    head, median_filter=median, change_half_width=half_width),
-                change_half_width=half_width,
-                noise_floor_factor=head.noise_floor_factor)
-
-    # Add F5: it learns (babbling) or classifies (association) the
-    # primitives the self view's STSp finds, and plays what PF recalls.
-    f5 = brain.builder.AddNamedSystem("f5", area_block(
-        "f5", F5, config=scenario.f5,
-        joints=joint_layout(robot.urdf or URDF_PATH),
-        period=period, learning=phase == "babbling",
-        repertoire=None if learned is None else learned.f5,
-        hold=rest_pose(robot.head_tilt_rad))) if self_view else None
-    if f5 is not None:
-        brain.feed(scene.q_sensed["observer"], f5.GetInputPort("q_sensed"),
-                   "observer.q_sensed")
-    if f5 is not None and phase != "recall":
-        brain.builder.Connect(stsp["v0"].GetOutputPort("last_segment"),
-                              f5.GetInputPort("segment"))
-
-    signals = {
-        "observer.q_sensed": scene.q_sensed["observer"],
-        f"{demonstrator}.q_sensed": scene.q_sensed[demonstrator],
-        "motor_babbling.desired_state": babbling.get_output_port(),
-        "cameras.foreground_share": share.get_output_port(),
-    }
-    return _Senses(scene=scene, stsp=stsp, f5=f5, views=list(scene.cameras),
-                   signals=signals, shared=tuple(shared), routes=routes,
-                   seen_through=seen_through)
 
 
 def _add_pathways(builder, scenario, phase, learned, shard, senses,

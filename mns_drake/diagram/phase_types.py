@@ -179,3 +179,7 @@ class MnsDiagram:
         signal = self.loggers[name]
         log = signal.logger.FindLog(root_context)
         return log.sample_times().copy(), log.data()[signal.rows].T.copy()
+
+    def logs(self, root_context) -> dict:
+        """Signal name -> ``log`` of every logged signal."""
+        return {name: self.log(root_context, name) for name in self.loggers}

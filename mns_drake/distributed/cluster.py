@@ -17,6 +17,8 @@ import warnings
 
 import dask
 
+from mns_drake.distributed.tasks import failure
+
 # Times a task may lose its worker before the sweep gives it up.
 ALLOWED_FAILURES = 3
 
@@ -105,8 +107,7 @@ def _as_completed(futures):
             try:
                 result = future.result()
             except Exception as e:      # noqa: BLE001 - reported
-                result = {"ok": False,
-                          "error": f"{type(e).__name__}: {e}".splitlines()[0]}
+                result = failure(e)
             yield futures[future], result
     finally:
         for future in futures:

@@ -40,12 +40,12 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import time
-import traceback
 
 import numpy as np
 
 from mns_drake.diagram.build import BuildMnsDiagram, pathway_inputs
 from mns_drake.diagram.phase_types import Replay, Shard
+from mns_drake.distributed.tasks import failure
 from mns_drake.outputs.scoring.recall import RecallData
 from mns_drake.pipeline.association import AssociationData, association_data
 from mns_drake.pipeline.babbling import BabblingData
@@ -206,22 +206,18 @@ def simulate_shard(phase: str, scenario_yaml: str, shard: Shard, *,
         context, _ = simulate(mns)
         if phase == "association":
             return {"ok": True, "wall_s": time.perf_counter() - t0,
-                    "signals": {name: mns.log(context, name)
-                                for name in mns.loggers},
+                    "signals": mns.logs(context),
                     "inputs": list(pathway_inputs(mns.stsp, mns.f5)),
                     "share_columns": list(mns.share_columns),
                     "f5": None if mns.f5 is None else mns.f5.state(
                         mns.f5.GetMyContextFromRoot(context)).repertoire}
         return {"ok": True, "data": recall_data(mns, context, scenario),
-                "signals": {name: mns.log(context, name)
-                            for name in mns.loggers},
+                "signals": mns.logs(context),
                 "share_columns": list(mns.share_columns),
                 "recording": meshcat.StaticHtml() if record else None,
                 "wall_s": time.perf_counter() - t0}
     except Exception as e:          # noqa: BLE001 - reported, not raised
-        line = str(e).splitlines()[0] if str(e) else type(e).__name__
-        return {"ok": False, "error": f"{type(e).__name__}: {line}",
-                "traceback": traceback.format_exc()}
+        return failure(e)
 
 
 def merge_recall(parts: list[RecallData], views: list) -> RecallData:

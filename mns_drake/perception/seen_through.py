@@ -15,9 +15,8 @@ noisy copies), for the diagram and for replaying a run's recall
 
 from __future__ import annotations
 
-import numpy as np
-
 from mns_drake.areas.visual_memory import Stream
+from mns_drake.robot.cameras import view_direction
 from mns_drake.scenario import Perspective, Scenario
 
 # A noisy stream's features cut by the clean self view's segments (a PF
@@ -35,9 +34,7 @@ def feature_views(scenario: Scenario) -> dict:
     looks from azimuth 0, elevation 0; an image-rotation view is nearest
     the trained one of closest roll)."""
     def direction(p):
-        az, el = np.radians(p.azimuth_deg), np.radians(p.elevation_deg)
-        return np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az),
-                         np.sin(el)])
+        return view_direction(p.azimuth_deg, p.elevation_deg)
 
     head = Perspective(name="v0", azimuth_deg=0.0, elevation_deg=0.0)
     trained = [head] + [p for p in scenario.perspectives if p.trained]

@@ -55,5 +55,4 @@ def association_data(mns, context, *, f5: MotorClasses | None = None,
         f5 = mns.f5.state(mns.f5.GetMyContextFromRoot(context)).repertoire
     return AssociationData(
         **memories, f5=f5, report=score_association(mns, context),
-        logs=logs if logs is not None else {
-            name: mns.log(context, name) for name in mns.loggers})
+        logs=logs if logs is not None else mns.logs(context))

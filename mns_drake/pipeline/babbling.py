@@ -49,6 +49,6 @@ def babbling_data(mns, context, snapshots, meshcat=None) -> BabblingData:
     return BabblingData(
         stsp=mns.channels(context),
         f5=mns.f5.state(mine(mns.f5)) if mns.f5 is not None else None,
-        logs={name: mns.log(context, name) for name in mns.loggers},
+        logs=mns.logs(context),
         snapshots=snapshots, share_columns=list(mns.share_columns),
         recording=meshcat.StaticHtml() if meshcat is not None else None)

@@ -225,7 +225,7 @@ def run_recall(*, scenario: Scenario, learned: Learned, class_names: dict,
         context, _ = simulate(mns, realtime_rate=realtime_rate,
                               progress=progress)
         data = recall_data(mns, context, scenario)
-        logged = {name: mns.log(context, name) for name in mns.loggers}
+        logged = mns.logs(context)
         recording = meshcat.StaticHtml() if meshcat is not None else None
     result = score_recall(data, scenario, learned, class_names)
     result["body_part_detector"] = detector_accuracy(
@@ -374,6 +374,10 @@ def run(*, scenario: Scenario, out_dir, meshcat: Meshcat | None = None,
                     client=client, plugins=plugins, t_start=t_start)
 
 
+# The recall phase's timings, moved into the report's.
+RECALL_TIMING = ("recall_wall_s", "recall_shards", "recall_shard_wall_s")
+
+
 def _run(scenario, out_dir, *, meshcat, realtime_rate, progress, client,
          plugins, t_start) -> dict:
     # What only the report reads is done beside the phases: on the
@@ -443,17 +447,20 @@ def _run(scenario, out_dir, *, meshcat, realtime_rate, progress, client,
                    "association_shards": len(association_walls),
                    "association_shard_wall_s": association_walls,
                    "association_replay_wall_s": replay_s,
-                   "recall_wall_s": recall.pop("recall_wall_s"),
-                   "recall_shards": recall.pop("recall_shards"),
-                   "recall_shard_wall_s": recall.pop("recall_shard_wall_s")},
+                   **{key: recall.pop(key) for key in RECALL_TIMING}},
         "babbling": _babbling_report(babbled, schedule, scenario, times,
                                      q_sensed, truth),
         "segmentation": segmentation,
         "f5": f5_report,
         "association": associated.report,
         **recall,
-        "rejected_inputs": {
-            "camera_frames": {view: channel.rejected_frames_
-                              for view, channel in babbled.stsp.items()},
-            "joint_frames": babbled.f5.rejected_frames},
+        "rejected_inputs": _rejected_inputs(babbled),
     })
+
+
+def _rejected_inputs(babbled) -> dict:
+    """The camera frames (per view) and joint-angle frames babbling could
+    not use."""
+    return {"camera_frames": {view: channel.rejected_frames_
+                              for view, channel in babbled.stsp.items()},
+            "joint_frames": babbled.f5.rejected_frames}

@@ -27,7 +27,9 @@ import time
 
 import numpy as np
 
+from mns_drake.distributed.tasks import failure
 from mns_drake.persistence import write_atomically
+from mns_drake.robot.cameras import view_direction
 from mns_drake.scenario import Perspective, Scenario
 
 SWEEPS = ("azimuth", "elevation", "distance", "roll")
@@ -37,15 +39,9 @@ DISTANCE_FACTORS = (0.6, 0.75, 0.9, 1.1, 1.3, 1.5)
 ROLL_OFFSETS_DEG = (-20, -15, -10, -5, 5, 10, 15, 20)
 
 
-def direction(azimuth_deg: float, elevation_deg: float) -> np.ndarray:
-    az, el = np.radians(azimuth_deg), np.radians(elevation_deg)
-    return np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az),
-                     np.sin(el)])
-
-
 def angle_between(p: Perspective, q: Perspective) -> float:
     """Degrees between two perspectives' viewing directions."""
-    c = direction(p.azimuth_deg, p.elevation_deg) @ direction(
+    c = view_direction(p.azimuth_deg, p.elevation_deg) @ view_direction(
         q.azimuth_deg, q.elevation_deg)
     return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
 
@@ -166,13 +162,8 @@ def view_tuning(*, model_path, scenario: Scenario, out_dir,
     The batches are recalls of their own, spread over ``workers`` (or
     the cluster at ``scheduler``): the same result but for ``wall_s``."""
     # Imported here: the command line checks its input before pydrake.
-    from pydrake.common.yaml import yaml_dump_typed
-
-    from mns_drake.distributed import shards
-    from mns_drake.distributed.cluster import map_tasks
     from mns_drake.outputs.figures import view_tuning_figure
     from mns_drake.pipeline.saved_model import check_fits, load_learned
-    from mns_drake.plugins.registry import plugin_paths
 
     t0 = time.perf_counter()
     learned, names, _ = load_learned(model_path)
@@ -194,25 +185,65 @@ def view_tuning(*, model_path, scenario: Scenario, out_dir,
         match = next((q for q in trained if _same_pose(p, q)), None)
         if match is not None:
             own[p.name] = match.name
-    to_run = [p for _, _, p in views if p.name not in own]
+    recall = _recall_views(
+        [p for _, _, p in views if p.name not in own], scenario, trained,
+        model_path, (learned, names), batch=batch, progress=progress,
+        workers=workers, scheduler=scheduler, plugins=plugins)
+    rows = _rows(views, centre, own, trained, recall)
+    widths = _widths(rows["azimuth"], trained, ring_el, centre)
+    result = {
+        "model": str(model_path), "step_deg": step_deg,
+        "ring_elevation_deg": ring_el, "around": centre.name,
+        "trained": [{"view": q.name, "azimuth_deg": q.azimuth_deg,
+                     "elevation_deg": q.elevation_deg,
+                     "distance_m": q.distance_m, "roll_deg": q.roll_deg}
+                    for q in trained],
+        "sweeps": rows,
+        # Apart from the cameras' widths: a camera may be named "mean".
+        "half_max_width_deg": widths,
+        "mean_half_max_width_deg": float(np.mean(list(widths.values())))
+        if widths else None,
+        "wall_s": time.perf_counter() - t0}
+    write_atomically(out_dir / "view_tuning.json",
+                     json.dumps(result, indent=1).encode())
+    write_atomically(out_dir / "view_tuning.md",
+                     tuning_markdown(result).encode())
+    view_tuning_figure(out_dir / "figures" / "view_tuning.png", result)
+    return result
+
+
+def _batches(to_run: list, batch: int, n_workers: int) -> list:
+    """At most ``batch`` cameras a diagram, in a multiple of the workers'
+    number of batches of near-equal size: each batch pays the plant's and
+    the trained cameras' fixed cost once."""
+    n = len(to_run)
+    n_batches = -(-n // batch) if n else 0
+    n_batches = -(-n_batches // n_workers) * n_workers
+    cut = np.linspace(0, n, n_batches + 1).round().astype(int)
+    return [to_run[a:b] for a, b in zip(cut[:-1], cut[1:]) if b > a]
+
+
+def _recall_views(to_run, scenario, trained, model_path, loaded, *, batch,
+                  progress, workers, scheduler, plugins) -> dict:
+    """View -> its recall table, ``to_run`` recalled in batches beside the
+    trained cameras (on the workers, or here)."""
+    from pydrake.common.yaml import yaml_dump_typed
+
+    from mns_drake.distributed import shards
+    from mns_drake.distributed.cluster import map_tasks
+    from mns_drake.plugins.registry import plugin_paths
+
     recall = {}
     # Noise is another question: only the clean streams.
     quiet = dataclasses.replace(scenario.recall, salt_pepper=[0.0])
     with shards.engine(workers=workers, scheduler=scheduler) as client:
-        n_workers = 1 if client is None else shards.n_shards(client)
-        # At most ``batch`` cameras a diagram, in a multiple of the
-        # workers' number of batches of near-equal size: each batch pays
-        # the plant's and the trained cameras' fixed cost once.
-        n = len(to_run)
-        n_batches = -(-n // batch) if n else 0
-        n_batches = -(-n_batches // n_workers) * n_workers
-        cut = np.linspace(0, n, n_batches + 1).round().astype(int)
-        batches = [to_run[a:b] for a, b in zip(cut[:-1], cut[1:]) if b > a]
+        batches = _batches(to_run, batch, 1 if client is None
+                           else shards.n_shards(client))
         jobs = [(yaml_dump_typed(dataclasses.replace(
             scenario, perspectives=trained + part, recall=quiet)),
             str(model_path), plugin_paths(plugins)) for part in batches]
         if client is None:
-            done = ((i, _recall_batch(*job, loaded=(learned, names)))
+            done = ((i, _recall_batch(*job, loaded=loaded))
                     for i, job in enumerate(jobs))
         else:
             done = map_tasks(client, _recall_batch, jobs,
@@ -224,15 +255,19 @@ def view_tuning(*, model_path, scenario: Scenario, out_dir,
             recall.update(result["per_view"])
             if progress:
                 print(f"views: {k + 1} of {len(batches)} batches done "
-                      f"({sum(len(b) for b in batches)} cameras)",
-                      flush=True)
+                      f"({len(to_run)} cameras)", flush=True)
+    return recall
+
+
+def _rows(views, centre, own, trained, recall) -> dict:
+    """Sweep -> its rows (one per camera, in order of the swept value)."""
     rows = {sweep: [] for sweep in SWEEPS}
     # The sweeps pass through the trained camera they are around.
     views = views + [(sweep, value, dataclasses.replace(centre, trained=False))
                      for sweep, value in (
                          ("elevation", centre.elevation_deg),
                          ("distance", 1.0), ("roll", centre.roll_deg))]
-    own[centre.name] = centre.name
+    own = {**own, centre.name: centre.name}
     # The trained views a view may be read through (the head camera's v0
     # looks from azimuth 0, elevation 0).
     cameras = {q.name: q for q in trained}
@@ -255,34 +290,20 @@ def view_tuning(*, model_path, scenario: Scenario, out_dir,
             "wrong_pct": 100.0 * wrong / max(table["trials"], 1)})
     for sweep in SWEEPS:
         rows[sweep].sort(key=lambda r: r["value"])
-    ring = rows["azimuth"]
+    return rows
+
+
+def _widths(ring, trained, ring_el, centre) -> dict:
+    """Trained camera on the ring -> the half-maximum width of recall
+    about it."""
     on_ring = [q for q in trained if abs(q.elevation_deg - ring_el) < 1e-6
                and abs(q.distance_m - centre.distance_m) < 1e-6
                and abs(q.roll_deg) < 1e-6]
-    widths = {q.name: half_max_width([r["value"] for r in ring],
-                                     [r["recall_pct"] for r in ring],
-                                     q.azimuth_deg,
-                                     [r["seen_through"] for r in ring])
-              for q in on_ring}
-    result = {
-        "model": str(model_path), "step_deg": step_deg,
-        "ring_elevation_deg": ring_el, "around": centre.name,
-        "trained": [{"view": q.name, "azimuth_deg": q.azimuth_deg,
-                     "elevation_deg": q.elevation_deg,
-                     "distance_m": q.distance_m, "roll_deg": q.roll_deg}
-                    for q in trained],
-        "sweeps": rows,
-        # Apart from the cameras' widths: a camera may be named "mean".
-        "half_max_width_deg": widths,
-        "mean_half_max_width_deg": float(np.mean(list(widths.values())))
-        if widths else None,
-        "wall_s": time.perf_counter() - t0}
-    write_atomically(out_dir / "view_tuning.json",
-                     json.dumps(result, indent=1).encode())
-    write_atomically(out_dir / "view_tuning.md",
-                     tuning_markdown(result).encode())
-    view_tuning_figure(out_dir / "figures" / "view_tuning.png", result)
-    return result
+    return {q.name: half_max_width([r["value"] for r in ring],
+                                   [r["recall_pct"] for r in ring],
+                                   q.azimuth_deg,
+                                   [r["seen_through"] for r in ring])
+            for q in on_ring}
 
 
 def _recall_batch(scenario_yaml: str, model_path: str, plugins, *,
@@ -306,8 +327,7 @@ def _recall_batch(scenario_yaml: str, model_path: str, plugins, *,
                                 class_names=names, out_dir=scratch)
         return {"ok": True, "per_view": result["recall"]["per_view"]}
     except Exception as e:      # noqa: BLE001 - reported to the caller
-        return {"ok": False,
-                "error": f"{type(e).__name__}: {e}".splitlines()[0]}
+        return failure(e)
 
 
 def tuning_markdown(result: dict) -> str:

@@ -95,6 +95,15 @@ class SaltPepperNoise(LeafSystem):
         output.get_mutable_value().mutable_data[:] = noisy
 
 
+def view_direction(azimuth_deg: float, elevation_deg: float) -> np.ndarray:
+    """The unit vector of a perspective's azimuth and elevation (from the
+    demonstrator towards azimuth 0 it points +X), to compare two views'
+    directions by their dot product."""
+    az, el = np.radians(azimuth_deg), np.radians(elevation_deg)
+    return np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az),
+                     np.sin(el)])
+
+
 def perspective_pose(*, target, azimuth_deg: float, elevation_deg: float,
                      distance_m: float, roll_deg: float = 0.0
                      ) -> RigidTransform:

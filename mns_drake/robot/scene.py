@@ -216,6 +216,34 @@ def AddMirrorScene(builder: DiagramBuilder, *, plant_config:
     if demonstrator not in ("twin", "partner"):
         raise ValueError(f"demonstrator must be 'twin' or 'partner', "
                          f"not {demonstrator!r}")
+    plant, scene_graph, instances = _add_robots(
+        builder, plant_config=plant_config, motion=motion, kp=kp, kd=kd,
+        mirror_distance_m=mirror_distance_m, demonstrator=demonstrator,
+        camera=camera, urdf=urdf, partner=partner)
+    names = ("observer", demonstrator)
+    maps = {n: JointMap.Make(plant, instances[n]) for n in names}
+    command, desired_state = _add_commands(builder, demonstrator)
+    if motion == "pd":
+        q_sensed = _add_pd_drive(builder, plant, instances, maps, command)
+    else:
+        q_sensed = _add_kinematic_drive(builder, plant, scene_graph,
+                                        instances, maps, command)
+    cameras, label_images, moving_cameras, moving_labels, depths, \
+        moving_depths = add_cameras(
+        builder, plant, scene_graph, camera, perspectives,
+        observer=instances["observer"],
+        target=[2 * mirror_distance_m, 0, CHEST_HEIGHT_M], moving=moving,
+        variety=variety, seed=seed)
+    return Scene(plant, scene_graph, motion, instances, maps, desired_state,
+                 q_sensed, cameras, label_images, moving_cameras,
+                 moving_labels, depths, moving_depths)
+
+
+def _add_robots(builder, *, plant_config, motion, kp, kd, mirror_distance_m,
+                demonstrator, camera, urdf, partner) -> tuple:
+    """(plant, scene graph, name -> model instance): the observer on its
+    stand and the demonstrator facing it, the plant finalized, the
+    renderers added."""
     X_WO = RigidTransform([0, 0, TORSO_HEIGHT_M])
     X_WD = RigidTransform(RotationMatrix.MakeZRotation(np.pi),
                           [2 * mirror_distance_m, 0, TORSO_HEIGHT_M])
@@ -227,7 +255,6 @@ def AddMirrorScene(builder: DiagramBuilder, *, plant_config:
         scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
         plant = MultibodyPlant(0.0)
         plant.RegisterAsSourceForSceneGraph(scene_graph)
-    names = ("observer", demonstrator)
     instances = {
         "observer": AddDarwinOp(plant, name="observer", X_WT=X_WO,
                                 renderers=[SELF_RENDERER], urdf=urdf),
@@ -243,13 +270,17 @@ def AddMirrorScene(builder: DiagramBuilder, *, plant_config:
         scene_graph.AddRenderer(renderer, make_render_engine(
             camera.renderer_class or "RenderEngineGl",
             camera.background.rgba[:3]))
-    maps = {n: JointMap.Make(plant, instances[n]) for n in names}
+    return plant, scene_graph, instances
 
-    # Each robot's command [q; v] in ROBOTIS order. The demonstrator moves
-    # the mirrored joints of its command: the twin's command is the
-    # observer's own, the partner's its own input, given in the observer's
-    # convention (a partner "performing RAR90" shows what the mirror showed
-    # while the observer performed RAR90).
+
+def _add_commands(builder, demonstrator) -> tuple:
+    """({robot: its command port}, {robot: the input that takes it}).
+
+    Each robot's command is [q; v] in ROBOTIS order. The demonstrator
+    moves the mirrored joints of its command: the twin's command is the
+    observer's own, the partner's its own input, given in the observer's
+    convention (a partner "performing RAR90" shows what the mirror showed
+    while the observer performed RAR90)."""
     command, desired_state = {}, {}
     observer_command = builder.AddNamedSystem("observer_command",
                                               PassThrough(2 * NUM_JOINTS))
@@ -264,57 +295,57 @@ def AddMirrorScene(builder: DiagramBuilder, *, plant_config:
     else:
         desired_state[demonstrator] = mirror.get_input_port()
     command[demonstrator] = mirror.get_output_port()
+    return command, desired_state
 
+
+def _select_q() -> np.ndarray:
+    return np.hstack([np.eye(NUM_JOINTS), np.zeros((NUM_JOINTS,
+                                                     NUM_JOINTS))])
+
+
+def _add_pd_drive(builder, plant, instances, maps, command) -> dict:
+    """Each robot's command into its PD-controlled actuators; returns
+    {robot: its sensed joint angles (ROBOTIS order)}."""
     q_sensed = {}
-    select_q = np.hstack([np.eye(NUM_JOINTS), np.zeros((NUM_JOINTS,
-                                                        NUM_JOINTS))])
-    if motion == "pd":
-        for n in names:
-            to_actuators = builder.AddNamedSystem(
-                f"{n}_to_actuators",
-                MatrixGain(maps[n].robotis_to_desired_state()))
-            builder.Connect(command[n], to_actuators.get_input_port())
-            builder.Connect(to_actuators.get_output_port(),
-                            plant.get_desired_state_input_port(instances[n]))
-            sense = builder.AddNamedSystem(
-                f"{n}_q_sensed",
-                MatrixGain(select_q @ maps[n].state_to_robotis()))
-            builder.Connect(plant.get_state_output_port(instances[n]),
-                            sense.get_input_port())
-            q_sensed[n] = sense.get_output_port()
-    else:
-        mux = builder.AddNamedSystem(
-            "kinematic_commands", Multiplexer([2 * NUM_JOINTS] * 2))
-        P = np.zeros((plant.num_positions(), 4 * NUM_JOINTS))
-        for k, n in enumerate(names):
-            builder.Connect(command[n], mux.get_input_port(k))
-            start = _position_start(plant, instances[n])
-            P[start:start + NUM_JOINTS,
-              2 * NUM_JOINTS * k:2 * NUM_JOINTS * k + NUM_JOINTS] = \
-                maps[n].P_q.T
-            # Kinematically, the sensed positions are the commanded ones.
-            sense = builder.AddNamedSystem(f"{n}_q_sensed",
-                                           MatrixGain(select_q))
-            builder.Connect(command[n], sense.get_input_port())
-            q_sensed[n] = sense.get_output_port()
-        positions = builder.AddNamedSystem("kinematic_positions",
-                                           MatrixGain(P))
-        to_pose = builder.AddNamedSystem(
-            "kinematic_pose", MultibodyPositionToGeometryPose(plant))
-        builder.Connect(mux.get_output_port(), positions.get_input_port())
-        builder.Connect(positions.get_output_port(), to_pose.get_input_port())
-        builder.Connect(to_pose.get_output_port(),
-                        scene_graph.get_source_pose_port(plant.get_source_id()))
+    for n, map_ in maps.items():
+        to_actuators = builder.AddNamedSystem(
+            f"{n}_to_actuators", MatrixGain(map_.robotis_to_desired_state()))
+        builder.Connect(command[n], to_actuators.get_input_port())
+        builder.Connect(to_actuators.get_output_port(),
+                        plant.get_desired_state_input_port(instances[n]))
+        sense = builder.AddNamedSystem(
+            f"{n}_q_sensed", MatrixGain(_select_q() @ map_.state_to_robotis()))
+        builder.Connect(plant.get_state_output_port(instances[n]),
+                        sense.get_input_port())
+        q_sensed[n] = sense.get_output_port()
+    return q_sensed
 
-    cameras, label_images, moving_cameras, moving_labels, depths, \
-        moving_depths = add_cameras(
-        builder, plant, scene_graph, camera, perspectives,
-        observer=instances["observer"],
-        target=[2 * mirror_distance_m, 0, CHEST_HEIGHT_M], moving=moving,
-        variety=variety, seed=seed)
-    return Scene(plant, scene_graph, motion, instances, maps, desired_state,
-                 q_sensed, cameras, label_images, moving_cameras,
-                 moving_labels, depths, moving_depths)
+
+def _add_kinematic_drive(builder, plant, scene_graph, instances, maps,
+                         command) -> dict:
+    """Each robot posed at its commanded joint angles (no dynamics);
+    returns {robot: its sensed joint angles, the commanded ones}."""
+    q_sensed = {}
+    mux = builder.AddNamedSystem(
+        "kinematic_commands", Multiplexer([2 * NUM_JOINTS] * 2))
+    P = np.zeros((plant.num_positions(), 4 * NUM_JOINTS))
+    for k, (n, map_) in enumerate(maps.items()):
+        builder.Connect(command[n], mux.get_input_port(k))
+        start = _position_start(plant, instances[n])
+        P[start:start + NUM_JOINTS,
+          2 * NUM_JOINTS * k:2 * NUM_JOINTS * k + NUM_JOINTS] = map_.P_q.T
+        sense = builder.AddNamedSystem(f"{n}_q_sensed",
+                                       MatrixGain(_select_q()))
+        builder.Connect(command[n], sense.get_input_port())
+        q_sensed[n] = sense.get_output_port()
+    positions = builder.AddNamedSystem("kinematic_positions", MatrixGain(P))
+    to_pose = builder.AddNamedSystem(
+        "kinematic_pose", MultibodyPositionToGeometryPose(plant))
+    builder.Connect(mux.get_output_port(), positions.get_input_port())
+    builder.Connect(positions.get_output_port(), to_pose.get_input_port())
+    builder.Connect(to_pose.get_output_port(),
+                    scene_graph.get_source_pose_port(plant.get_source_id()))
+    return q_sensed
 
 
 def _position_start(plant, instance) -> int:

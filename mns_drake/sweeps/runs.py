@@ -17,10 +17,10 @@ import dataclasses
 import hashlib
 import pathlib
 import shutil
-import traceback
 
 from pydrake.common.yaml import yaml_dump_typed
 
+from mns_drake.distributed.tasks import failure
 from mns_drake.scenario import ScenarioError, load_scenario
 
 DIGEST_FILE = "scenario.sha256"
@@ -103,6 +103,4 @@ def execute(folder: str, scenario_yaml: str, digest: str,
         (folder / DIGEST_FILE).write_text(digest + "\n")
         return {"ok": True, "wall_s": report["timing"]["wall_s"]}
     except Exception as e:     # noqa: BLE001 - reported, not raised
-        line = str(e).splitlines()[0] if str(e) else type(e).__name__
-        return {"ok": False, "error": f"{type(e).__name__}: {line}",
-                "traceback": traceback.format_exc()}
+        return failure(e)

@@ -38,6 +38,7 @@ import warnings
 import yaml
 
 from mns_drake.distributed.cluster import dask_client, map_tasks, worker_pids
+from mns_drake.distributed.tasks import failure
 from mns_drake.outputs.scoring.recall import pooled_rows, recall_summary
 from mns_drake.persistence import check_out_dir, write_atomically
 from mns_drake.plugins.registry import plugin_paths
@@ -142,9 +143,7 @@ def replay_task(run_dir: str, tune_set: str, trial: str,
                                extra=[("the trial's values", trial)])
         return {"ok": True, "per_view": result["per_view"]}
     except Exception as e:     # noqa: BLE001 - reported, not raised
-        line = str(e).splitlines()[0] if str(e) else type(e).__name__
-        return {"ok": False, "error": f"{run_dir}: {type(e).__name__}: "
-                                      f"{line}"}
+        return failure(e, where=f"{run_dir}: ")
 
 
 def pooled_report(results) -> dict:

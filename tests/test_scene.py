@@ -1,5 +1,6 @@
 """The simulated scene: cameras see the demonstrator, PD tracking, truth."""
 
+import dataclasses
 import pathlib
 import unittest
 
@@ -378,3 +379,26 @@ class TestMovingViewpoints(unittest.TestCase):
             # Drawn over the whole range, not one corner of it.
             self.assertGreater(values.max(), 0.8 * half)
             self.assertLess(values.min(), -0.8 * half)
+
+    def test_the_detectors_frames_come_from_their_wider_sector(self):
+        from pydrake.geometry import SceneGraph
+
+        from mns_drake.learning.body_part_detector import FRAME_STRIDE
+        from mns_drake.robot.cameras import MovingViewpoints
+        wide = dataclasses.replace(self.variety, detector_azimuth_deg=35.0,
+                                   detector_elevation_deg=25.0)
+        viewpoints = MovingViewpoints(
+            SceneGraph(), [self.perspective], target=[0.8, 0, 0.3],
+            variety=wide, period=self.period, seed=[7, 4, 0],
+            detector_stride=FRAME_STRIDE)
+        for frame in range(1, 4 * FRAME_STRIDE):
+            self.assertEqual(
+                viewpoints.half_widths(frame),
+                (35.0, 25.0) if frame % FRAME_STRIDE == 0 else
+                (self.variety.azimuth_deg, self.variety.elevation_deg))
+        # Off by default: every frame from the moving camera's ranges.
+        self.assertEqual(self.variety.detector_azimuth_deg, 0.0)
+        default = self.diagram.GetSubsystemByName("moving_viewpoints")
+        self.assertEqual(default.half_widths(FRAME_STRIDE),
+                         (self.variety.azimuth_deg,
+                          self.variety.elevation_deg))

@@ -74,8 +74,8 @@ class TestSweep(unittest.TestCase):
                      lambda r: r["recall"]["overall_pct"]),
                     ("segmentation F1, v1", lambda r: r["segmentation"]
                      ["per_view"]["v1"]["boundary_f1"]),
-                    ("imitation joint RMS (rad)",
-                     lambda r: r["imitation"]["joint_rmse_rad"])):
+                    ("F5 class purity %",
+                     lambda r: 100 * r["f5"]["class_purity"])):
                 x = np.array([value(r) for r in reports])
                 s = numbers[row]
                 self.assertEqual(s["n"], 2)
@@ -83,6 +83,11 @@ class TestSweep(unittest.TestCase):
                 self.assertAlmostEqual(s["std"], x.std(ddof=1))
                 self.assertAlmostEqual(s["ci95"], stats.t.ppf(0.975, 1)
                                        * x.std(ddof=1) / math.sqrt(2))
+            # A number no run measured (nothing imitated) has no row,
+            # rather than a mean of nothing.
+            imitated = [r["imitation"]["joint_rmse_rad"] for r in reports]
+            self.assertEqual("imitation joint RMS (rad)" in numbers,
+                             None not in imitated, imitated)
         # The two variants differ in what they ran: PCA features.
         self.assertIn("Pca", self.reports("pca")[0]["scenario"])
         self.assertTrue((self.out / "figures" / "sweep.png").is_file())

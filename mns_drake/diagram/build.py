@@ -252,8 +252,8 @@ def _add_playback(builder, replay: Replay, period: float) -> Senses:
         by_system.setdefault(system, {})[port] = signal
     playback = {system: builder.AddNamedSystem(system, Playback(
         signals, period=period)) for system, signals in by_system.items()}
-    stsp = {system.removeprefix("stsp_"): p for system, p in playback.items()
-            if system.startswith("stsp_")}
+    stsp = {s: playback[f"stsp_{s}"] for s in replay.streams
+            if f"stsp_{s}" in playback}
     return Senses(scene=None, stsp=stsp, f5=playback["f5"],
                    views=list(replay.views), signals={},
                    seen_through={v: v for v in replay.views})

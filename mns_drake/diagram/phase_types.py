@@ -98,6 +98,8 @@ class Replay:
     views: tuple
     # "stsp_<name>.<port>" and "f5.motor_segment" -> (times, values).
     signals: dict
+    # The STSp streams the signals are of (views and moving cameras).
+    streams: tuple = ()
 
 
 @dataclasses.dataclass

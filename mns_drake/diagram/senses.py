@@ -174,7 +174,7 @@ class _StspChannels:
             channel = varied_channel(scenario, name)
         ports, on_parts, detector = self._part_ports(
             name, channel, moving is not None, label_port, depth_port)
-        if None in ports.values():
+        if None in [port for port, _ in ports.values()]:
             raise ValueError(
                 f"perspective {name}: STSp {channel_of}'s view-tolerant "
                 "features read body parts, and this view has no camera "
@@ -197,16 +197,14 @@ class _StspChannels:
             # Viewpoint variety: the features learn from the moving camera.
             self._brain.feed(moving, area.GetInputPort("learning_image"),
                              f"{name}_moving.rgba_image")
-        for port_name, port in ports.items():
-            seen_by = f"{name}_moving" if port_name.startswith(
-                "learning_") else name
-            self._brain.feed(port, area.GetInputPort(port_name),
-                             f"{seen_by}.{port_name.removeprefix('learning_')}")
+        for port_name, (port, flows) in ports.items():
+            self._brain.feed(port, area.GetInputPort(port_name), flows)
         return area
 
     def _part_ports(self, name, channel, moving, label_port, depth_port):
-        """(STSp input -> the scene's port, whether its view-tolerant
-        features read body parts, whether it has a part detector)."""
+        """(STSp input -> (the scene's port, the brain's input it enters
+        by), whether its view-tolerant features read body parts, whether
+        it has a part detector)."""
         scene = self._scene
         on_parts = channel is not None and channel.tolerant_model is not \
             None and channel.tolerant_input == "body_parts"
@@ -216,14 +214,18 @@ class _StspChannels:
         detects = detector and not channel.learning
         ports = {}
         if on_parts and not detects:
-            ports["label_image"] = label_port or scene.label_images.get(name)
+            ports["label_image"] = (label_port or scene.label_images.get(
+                name), f"{name}.label_image")
         if detects:
-            ports["depth_image"] = depth_port or scene.depth_images.get(name)
+            ports["depth_image"] = (depth_port or scene.depth_images.get(
+                name), f"{name}.depth_image")
         if moving and on_parts:
-            ports["learning_label_image"] = scene.moving_label_images[name]
+            ports["learning_label_image"] = (
+                scene.moving_label_images[name], f"{name}_moving.label_image")
             if detector:
-                ports["learning_depth_image"] = \
-                    scene.moving_depth_images[name]
+                ports["learning_depth_image"] = (
+                    scene.moving_depth_images[name],
+                    f"{name}_moving.depth_image")
         return ports, on_parts, detector
 
 

@@ -305,11 +305,12 @@ def replay_association(results: list[dict], mns, scenario, learned
     replay = BuildMnsDiagram(
         scenario=scenario, schedule=mns.schedule, phase="association",
         learned=learned, replay=Replay(views=tuple(mns.scene.cameras),
-                                       signals=recorded))
+                                       signals=recorded,
+                                       streams=tuple(mns.stsp)))
     context, _ = simulate(replay)
     logs = merge_signals(
         [r["signals"] for r in results]
-        + [{name: replay.log(context, name) for name in replay.loggers}],
+        + [replay.logs(context)],
         list(mns.loggers), [r["share_columns"] for r in results] + [[]],
         list(mns.share_columns))
     return association_data(replay, context, f5=results[0]["f5"], logs=logs)

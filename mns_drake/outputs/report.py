@@ -216,7 +216,7 @@ def _imitation(imitation: dict) -> str:
 
 def _detector_lines(detector: dict | None) -> list:
     """The part detectors' accuracy on the partner and the routing they
-    would give (``scoring/body_parts.py``) as a table."""
+    would give (``outputs/scoring/body_parts.py``) as a table."""
     if not detector:
         return []
     lines = ["", "## Body parts from depth (the part detectors)", "",

@@ -83,11 +83,14 @@ class TestSweep(unittest.TestCase):
                 self.assertAlmostEqual(s["std"], x.std(ddof=1))
                 self.assertAlmostEqual(s["ci95"], stats.t.ppf(0.975, 1)
                                        * x.std(ddof=1) / math.sqrt(2))
-            # A number no run measured (nothing imitated) has no row,
-            # rather than a mean of nothing.
-            imitated = [r["imitation"]["joint_rmse_rad"] for r in reports]
-            self.assertEqual("imitation joint RMS (rad)" in numbers,
-                             None not in imitated, imitated)
+            # A run that measured nothing (imitated nothing) adds nothing
+            # to a number, rather than a mean of nothing.
+            imitated = [x for x in (r["imitation"]["joint_rmse_rad"]
+                                    for r in reports) if x is not None]
+            row = numbers.get("imitation joint RMS (rad)")
+            self.assertEqual(row["n"] if row else 0, len(imitated))
+            if imitated:
+                self.assertAlmostEqual(row["mean"], np.mean(imitated))
         # The two variants differ in what they ran: PCA features.
         self.assertIn("Pca", self.reports("pca")[0]["scenario"])
         self.assertTrue((self.out / "figures" / "sweep.png").is_file())

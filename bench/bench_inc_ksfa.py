@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 from mns_drake.areas.stsp import make_channel
-from mns_drake.scenario import STSp
+from mns_drake.scenario import STSpConfig
 
 WINDOW = 500
 
@@ -33,7 +33,7 @@ def frames(n, rng, size=(30, 40)):
 
 
 def main(n_frames=20_000):
-    channel = make_channel(STSp())
+    channel = make_channel(STSpConfig())
     rng = np.random.default_rng(0)
     times, sizes = np.zeros(n_frames), {}
     for i, x in enumerate(frames(n_frames, rng)):

@@ -67,7 +67,7 @@ from mns_drake.learning.batch_sfa import batch_kernel_sfa  # noqa: E402
 from mns_drake.learning.tgar_hmm import TGARHMM  # noqa: E402
 from mns_drake.pipeline import experiment, saved_model, simulation  # noqa: E402
 from mns_drake.robot.scene import AddMirrorScene, MotorBabbling  # noqa: E402
-from mns_drake.scenario import STSp, load_scenario  # noqa: E402
+from mns_drake.scenario import STSpConfig, load_scenario  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -168,7 +168,7 @@ def babbling_wall_times(scenario, slice_s=5.0):
 def inc_ksfa_scaling(n_frames):
     """(ms a frame at 1,000, at n_frames, at 5,000; state MB at 1,000 and
     at n_frames; batch refit s on 5,000 frames)."""
-    channel = make_channel(STSp())
+    channel = make_channel(STSpConfig())
     rng = np.random.default_rng(0)
     times, sizes, kept = np.zeros(n_frames), {}, []
     for i, x in enumerate(frames(n_frames, rng)):
@@ -183,7 +183,7 @@ def inc_ksfa_scaling(n_frames):
     def around(k):
         return 1e3 * times[max(0, k - 250):k + 250].mean()
 
-    config = STSp()
+    config = STSpConfig()
     t0 = time.perf_counter()
     batch_kernel_sfa(np.array(kept), config.features.gamma,
                      config.n_components, config.whiten_tol)

@@ -16,7 +16,7 @@ from mns_drake.robot.darwin_op import (
     NUM_JOINTS,
     URDF_PATH,
 )
-from mns_drake.scenario import F5 as F5Config
+from mns_drake.scenario import F5Config
 
 FPS = 30.0
 JOINTS = joint_layout(URDF_PATH)

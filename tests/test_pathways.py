@@ -17,8 +17,7 @@ from mns_drake.areas.aip import AIP
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
 from mns_drake.areas.visual_memory import Stream
-from mns_drake.scenario import PF as PFConfig
-from mns_drake.scenario import STSa as STSaConfig
+from mns_drake.scenario import PFConfig, STSaConfig
 
 FPS = 30.0
 N = 4

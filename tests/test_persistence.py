@@ -21,14 +21,14 @@ from mns_drake.persistence import (
     load_model,
     save_model,
 )
-from mns_drake.scenario import STSp
+from mns_drake.scenario import STSpConfig
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 
 def learned_things():
     rng = np.random.default_rng(0)
-    channel = make_channel(STSp(warm_up_frames=20))
+    channel = make_channel(STSpConfig(warm_up_frames=20))
     for _ in range(60):
         channel.step(rng.uniform(size=1200))
     repertoire = MotorClasses(covariance_floor=1e-2)
@@ -100,7 +100,7 @@ class TestPersistence(unittest.TestCase):
         lacks them) loads without them and steps on."""
         from mns_drake.perception.framing import FramingReference
         rng = np.random.default_rng(0)
-        channel = make_channel(STSp(warm_up_frames=20),
+        channel = make_channel(STSpConfig(warm_up_frames=20),
                                tolerant_dictionary=30)
         channel.framing_reference_ = FramingReference(
             rng.uniform(size=(60, 80)), 1.5)

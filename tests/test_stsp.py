@@ -28,8 +28,7 @@ from mns_drake.learning.segmentation import (
 )
 from mns_drake.outputs.scoring.metrics import segmentation_scores
 from mns_drake.perception.body_parts import body_part_vector
-from mns_drake.scenario import IncKsfa, LinearSfa, Pca
-from mns_drake.scenario import STSp as STSpConfig
+from mns_drake.scenario import IncKsfa, LinearSfa, Pca, STSpConfig
 
 W, H, FPS = 80, 60, 30.0
 MOVES = [(20, 40), (70, 95)]     # frames in which the square moves

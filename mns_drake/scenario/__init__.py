@@ -12,15 +12,15 @@ line and exit status 2.
 """
 
 from mns_drake.scenario.areas import (
-    F5,
-    PF,
+    F5Config,
     FixedHmm,
     IncKsfa,
     LinearSfa,
     Pca,
+    PFConfig,
     Plugin,
-    STSa,
-    STSp,
+    STSaConfig,
+    STSpConfig,
     TgarAm,
     TgarHmm,
 )
@@ -38,7 +38,8 @@ from mns_drake.scenario.schema import (
 )
 from mns_drake.scenario.validation import validate
 
-__all__ = ["F5", "PF", "STSa", "STSp", "Babbling", "FixedHmm",
+__all__ = ["F5Config", "PFConfig", "STSaConfig", "STSpConfig",
+           "Babbling", "FixedHmm",
            "GroundTruth", "ImageRotation", "IncKsfa", "LinearSfa", "Pca",
            "Perspective", "Plugin", "Recall", "Robot", "Scenario",
            "ScenarioError", "TgarAm", "TgarHmm", "ViewpointVariety",

@@ -69,7 +69,7 @@ class Plugin:
 
 
 @dataclasses.dataclass
-class STSp:
+class STSpConfig:
     """STSp, one channel per view: slow features and episodic segmentation.
 
     The defaults were measured on the default and quick scenarios
@@ -172,7 +172,7 @@ class FixedHmm:
 
 
 @dataclasses.dataclass
-class F5:
+class F5Config:
     """F5: motor classes by TGAR-HMM on the sensed arm joint angles."""
     # Each class's model: !TgarHmm (the paper, the default) or !FixedHmm
     # (the ablation), each with its own settings, or a registered !Plugin.
@@ -201,7 +201,7 @@ class TgarAm:
 
 
 @dataclasses.dataclass
-class VisualMemory:
+class VisualMemoryConfig:
     """What PF's and STSa's TGAR-AMs share (Algorithm 2)."""
     # The memory: !TgarAm (the paper, the default) or a registered
     # !Plugin (given the settings below).
@@ -226,7 +226,7 @@ class VisualMemory:
 
 
 @dataclasses.dataclass
-class PF(VisualMemory):
+class PFConfig(VisualMemoryConfig):
     """PF's TGAR-AM over the self view's slow features (Algorithm 2)."""
     # Recall's path test: the frames of a primitive must resonate with
     # their states under Y on the whole at this vigilance (0: no such
@@ -238,7 +238,7 @@ class PF(VisualMemory):
 
 
 @dataclasses.dataclass
-class STSa(VisualMemory):
+class STSaConfig(VisualMemoryConfig):
     """STSa's TGAR-AM over every trained view (``enabled: false`` is the
     ablation without STSa and the AIP pathway: only the self view is
     recalled)."""

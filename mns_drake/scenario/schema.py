@@ -21,7 +21,13 @@ from pydrake.visualization import VisualizationConfig
 
 from mns_drake.robot.actions import LABELS
 from mns_drake.robot.darwin_op import HEAD_TILT_DEFAULT
-from mns_drake.scenario.areas import F5, PF, Plugin, STSa, STSp
+from mns_drake.scenario.areas import (
+    F5Config,
+    PFConfig,
+    Plugin,
+    STSaConfig,
+    STSpConfig,
+)
 from mns_drake.scenario.errors import finite, require
 
 
@@ -321,12 +327,12 @@ class Scenario:
     viewpoint_variety: ViewpointVariety = dataclasses.field(
         default_factory=ViewpointVariety)
     babbling: Babbling = dataclasses.field(default_factory=Babbling)
-    stsp: STSp = dataclasses.field(default_factory=STSp)
-    f5: F5 = dataclasses.field(default_factory=F5)
+    stsp: STSpConfig = dataclasses.field(default_factory=STSpConfig)
+    f5: F5Config = dataclasses.field(default_factory=F5Config)
     association: Babbling = dataclasses.field(
         default_factory=_default_association)
-    pf: PF = dataclasses.field(default_factory=PF)
-    stsa: STSa = dataclasses.field(default_factory=STSa)
+    pf: PFConfig = dataclasses.field(default_factory=PFConfig)
+    stsa: STSaConfig = dataclasses.field(default_factory=STSaConfig)
     recall: Recall = dataclasses.field(default_factory=Recall)
     ground_truth: GroundTruth = dataclasses.field(default_factory=GroundTruth)
     # The areas' output ports to log in every phase and save in

@@ -51,6 +51,9 @@ viewpoint_variety:      # moving cameras while babbling (0 = none)
   tolerant_input: body_parts  # ... read from: body_parts | image
   body_parts_from: detector   # ... found by: detector (learned, depth) | label_image
   body_parts_gamma: 1.0 # ... their Inc-KSFA kernel's gamma on body parts
+repertoire:             # Table 1's 24 (repertoires/table1.yaml), and what a file adds
+  poses: {}             # name -> {ROBOTIS joint: angle}; the rest at rest
+  primitives: {}        # label -> {description, start, end, duration_range_s}
 babbling:
   actions: [RAR180, RBAF, RAL180, LBAF, LAR180, RLAF90, LAL180, LLAF90,
             BAR180, RRAF, BAL180, LRAF, LAR90, RRAF90, LAL90, LRAF90,

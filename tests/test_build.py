@@ -218,11 +218,45 @@ class TestNoisyStreams(unittest.TestCase):
 
 
 class TestBrain(unittest.TestCase):
-    def test_the_brain_holds_the_areas_and_their_pathways_alone(self):
+    @classmethod
+    def setUpClass(cls):
         scenario = load_scenario()
-        mns = BuildMnsDiagram(scenario=scenario, phase="recall",
-                              learned=untrained(scenario),
-                              schedule=phase_schedule(scenario, "recall"))
+        cls.mns = BuildMnsDiagram(scenario=scenario, phase="recall",
+                                  learned=untrained(scenario),
+                                  schedule=phase_schedule(scenario, "recall"))
+
+    def test_the_whole_is_scene_commands_brain_and_logging(self):
+        mns = self.mns
+        self.assertEqual([s.get_name() for s in mns.diagram.GetSystems()],
+                         ["motor_babbling", "scene", "brain", "logging"])
+        scene = {type(s).__name__ for s in mns.scene.diagram.GetSystems()}
+        self.assertLessEqual({"SceneGraph", "RgbdSensor", "SaltPepperNoise",
+                              "ForegroundShare"}, scene)
+        self.assertFalse(scene & {"STSp", "F5", "VectorLogSink"})
+        logging = mns.diagram.GetSubsystemByName("logging")
+        self.assertEqual({type(s).__name__ for s in logging.GetSystems()},
+                         {"Multiplexer", "VectorLogSink"})
+        # The scene's outputs are what the brain reads, by the names it
+        # reads them (no label image: the detectors read depth), and the
+        # logged signals; the logging's inputs are named for the signals.
+        whole = diagram_wires(mns.diagram)
+        self.assertEqual(whole["signals every 0.0333 s", "u0"][0],
+                         "observer_q_sensed")
+        outputs = {mns.scene.diagram.get_output_port(i).get_name()
+                   for i in range(mns.scene.diagram.num_output_ports())}
+        brain = {mns.brain.get_input_port(i).get_name()
+                 for i in range(mns.brain.num_input_ports())}
+        self.assertLessEqual(brain, outputs)
+        self.assertLessEqual({"v7.rgba_image", "v7.depth_image",
+                              "observer.q_sensed", "v0_sp10.rgba_image",
+                              "geometry_query"}, outputs)
+        self.assertFalse([name for name in outputs if "label" in name])
+        inputs = {logging.get_input_port(i).get_name()
+                  for i in range(logging.num_input_ports())}
+        self.assertIn("pf.recall_v0", inputs)
+
+    def test_the_brain_holds_the_areas_and_their_pathways_alone(self):
+        mns = self.mns
         kinds = {type(s).__name__ for s in mns.brain.GetSystems()}
         self.assertEqual(kinds, {"STSp", "F5", "PF", "STSa", "AIP"})
         self.assertIn("brain", [s.get_name()

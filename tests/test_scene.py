@@ -198,12 +198,16 @@ class TestPdTracking(unittest.TestCase):
 
     def test_the_cameras_render_ahead_of_the_areas(self):
         # A diagram runs its systems' updates in the order they were
-        # added: the foreground share, which reads every camera, first,
-        # then the brain with the areas.
+        # added: the scene, whose foreground share reads every camera,
+        # first, then the brain with the areas.
         names = [system.get_name() for system in
                  self.mns.diagram.GetSystems()]
-        self.assertLess(names.index("foreground_share"),
-                        names.index("brain"))
+        self.assertLess(names.index("scene"), names.index("brain"))
+        self.assertIs(self.mns.diagram.GetSubsystemByName("scene"),
+                      self.mns.scene.diagram)
+        scene = {system.get_name() for system in
+                 self.mns.scene.diagram.GetSystems()}
+        self.assertIn("foreground_share", scene)
         areas = {system.get_name() for system in
                  self.mns.brain.GetSystems()}
         self.assertLessEqual({"stsp_v0", "stsp_v1", "f5"}, areas)

@@ -112,8 +112,8 @@ class TestBabblingShards(unittest.TestCase):
         # camera that moves in its shard.
         mine = BuildMnsDiagram(scenario=scenario, schedule=schedule,
                                shard=first)
-        viewpoints = [m.diagram.GetSubsystemByName("moving_viewpoints")
-                      for m in (whole, mine)]
+        viewpoints = [m.scene.diagram.GetSubsystemByName(
+            "moving_viewpoints") for m in (whole, mine)]
         for frame in (1, 7, 300):
             np.testing.assert_array_equal(
                 viewpoints[0].pose(1, frame).GetAsMatrix4(),

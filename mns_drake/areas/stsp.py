@@ -76,9 +76,7 @@ _NO_VOTE = np.iinfo(np.uint16).max
 _NETWORK_3X3 = [(i, i + 1) for r in range(9) for i in range(r % 2, 8, 2)]
 
 # A 320 x 240 frame is too small to split across threads: OpenCV's pool
-# only waits on cores the renderer keeps busy (single-threaded, the grey
-# conversion and downsampling cost a fifth less over 30 s of the default
-# babbling).
+# only waits on cores the renderer keeps busy.
 cv2.setNumThreads(1)
 
 
@@ -383,8 +381,7 @@ class STSp(LeafSystem):
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
         # The outputs are numeric state the update writes: a state output
         # port is served without a call into Python, which a logger on
-        # every port of every view otherwise makes each frame (about 7 %
-        # of a default run).
+        # every port of every view would otherwise make each frame.
         self._outputs = {}
         for name, value in self._output_values(channel).items():
             self._outputs[name] = self.DeclareDiscreteState(value)

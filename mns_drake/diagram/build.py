@@ -1,10 +1,11 @@
 """Scenario -> Diagram: the one place the blocks of mns-drake are wired.
 
-``BuildMnsDiagram`` adds, in this order: the mirror scene (plant, robots,
-cameras), the motor command sources, the brain (a sub-diagram, ``_Brain``:
-STSp and F5, ``_add_senses``, or in an association replay what they
-output played back; the pathways PF, STSa and AIP), the signal loggers
-and, when given a Meshcat, its visualizer. What the outside may use is
+``BuildMnsDiagram`` adds, in this order: the mirror scene (a sub-diagram,
+``scene``: plant, robots, cameras, noise), the motor command source, the
+brain (a sub-diagram, ``brain``: STSp and F5, ``add_senses``, or in an
+association replay what they output played back; the pathways PF, STSa
+and AIP), the signal loggers (a sub-diagram, ``logging``) and, when given
+a Meshcat, its visualizer. What the outside may use is
 exported with dotted names (``observer.q_sensed``,
 ``camera.v0.rgba_image``); callers never reach into subsystems for
 signals.
@@ -24,6 +25,7 @@ from mns_drake.areas.contracts import make_area
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
 from mns_drake.areas.visual_memory import recall_memory
+from mns_drake.diagram.nesting import Nested
 from mns_drake.diagram.phase_types import (
     Learned,
     LoggedSignal,
@@ -38,6 +40,7 @@ from mns_drake.diagram.senses import (
     Senses,
     add_senses,
     joint_layout,
+    nest_scene,
 )
 from mns_drake.diagram.visualization import add_meshcat_visualizer
 from mns_drake.perception.seen_through import pf_streams, stsa_streams
@@ -61,43 +64,6 @@ def area_ports(areas) -> dict:
             if port.get_data_type() == PortDataType.kVectorValued:
                 ports[f"{area.get_name()}.{port.get_name()}"] = port
     return ports
-
-
-class _Brain:
-    """The brain's own builder, nested in the whole diagram's as one
-    ``brain`` sub-diagram (the areas and their pathways, no scene or
-    logging block): a port of the scene enters it through an exported
-    input named for what flows (``feed``), and what the rest reads leaves
-    it exported under its signal name, SYSTEM.PORT (``export``)."""
-
-    def __init__(self):
-        self.builder = DiagramBuilder()
-        self._sources = {}          # exported input name -> outer port
-        self._exported = {}         # exported output name -> inner port
-
-    def feed(self, outer_port, inner_port, name: str) -> None:
-        """``inner_port`` of an area reads ``outer_port`` of the scene,
-        through the brain's input ``name``."""
-        if name in self._sources:
-            if self._sources[name] is not outer_port:
-                raise ValueError(f"the brain's input {name!r} is fed twice")
-            self.builder.ConnectInput(name, inner_port)
-            return
-        self.builder.ExportInput(inner_port, name)
-        self._sources[name] = outer_port
-
-    def export(self, inner_port, name: str) -> None:
-        """``inner_port`` leaves the brain as its output ``name``."""
-        if name not in self._exported:
-            self.builder.ExportOutput(inner_port, name)
-            self._exported[name] = inner_port
-
-    def add_to(self, builder: DiagramBuilder):
-        """Builds the brain, adds it to ``builder`` and feeds its inputs."""
-        brain = builder.AddNamedSystem("brain", self.builder.Build())
-        for name, port in self._sources.items():
-            builder.Connect(port, brain.GetInputPort(name))
-        return brain
 
 
 def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
@@ -131,7 +97,7 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         raise ValueError("a recall shard has the self view (F5 imitates)")
     if replay is not None and (phase != "association" or shard is not None):
         raise ValueError("only the association phase is replayed, whole")
-    builder, brain = DiagramBuilder(), _Brain()
+    builder, brain = DiagramBuilder(), Nested("brain")
 
     def area_block(area, shipped, **kwargs):
         # The paper's area, or the block the scenario names in its place.
@@ -155,19 +121,20 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         shard is None or shard.self_view)
     logged = _logged_area_ports(scenario, phase, shard, replay, stsp, f5,
                                 pf, stsa, aip)
-    brain_system = _close_brain(builder, brain, phase, senses, pf, logged,
-                                show)
+    scene_system, brain_system = _close_brain(builder, brain, phase, senses,
+                                              pf, logged, show)
 
     # Add the loggers, sampled at the camera rate.
     loggers = _add_loggers(builder, {**senses.signals, **{
         name: brain_system.GetOutputPort(name) for name in logged}}, period)
     visualizer = None
     if scene is not None:
-        _export_scene(builder, scene)
+        _export_scene(builder, scene, scene_system)
     if show:
         # Meshcat's visualizer (a shard's replay is the self view's).
         visualizer = add_meshcat_visualizer(
-            builder, scenario, phase, learned, meshcat, scene,
+            builder, scenario, phase, learned, meshcat,
+            scene_system.GetOutputPort("geometry_query"),
             brain_system.GetOutputPort("stsp_v0.segment_state"),
             brain_system.GetOutputPort("pf.recall_v0")
             if pf is not None else None, period)
@@ -179,11 +146,12 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
                       routes=senses.routes, brain=brain_system)
 
 
-def _close_brain(builder, brain: _Brain, phase, senses: Senses, pf, logged,
+def _close_brain(builder, brain: Nested, phase, senses: Senses, pf, logged,
                  show: bool):
-    """The brain's last wires and exported outputs (what is ``logged``,
-    what Meshcat shows if ``show``, F5's commands in the recall phase),
-    the brain built into ``builder`` and F5 wired to the observer."""
+    """(the scene's sub-diagram, the brain's): the brain's last wires and
+    exported outputs (what is ``logged``, what Meshcat shows if ``show``,
+    F5's commands in the recall phase), the scene and the brain built into
+    ``builder``, the brain fed from the scene, F5 wired to the observer."""
     stsp, f5 = senses.stsp, senses.f5
     if phase == "recall":
         brain.builder.Connect(pf.GetOutputPort("recall_v0"),
@@ -196,20 +164,24 @@ def _close_brain(builder, brain: _Brain, phase, senses: Senses, pf, logged,
                      "stsp_v0.segment_state")
         if pf is not None:
             brain.export(pf.GetOutputPort("recall_v0"), "pf.recall_v0")
-    brain_system = brain.add_to(builder)
+    scene = None if senses.scene is None else nest_scene(builder, senses,
+                                                          brain)
+    brain_system = brain.add_to(builder, source=scene)
     if phase == "recall":
         builder.Connect(brain_system.GetOutputPort("f5.desired_state"),
-                        senses.scene.desired_state["observer"])
-    return brain_system
+                        scene.GetInputPort("observer.desired_state"))
+    return scene, brain_system
 
 
-def _export_scene(builder, scene) -> None:
+def _export_scene(builder, scene, system) -> None:
     """What the outside may use: the robots' sensed joint angles and the
-    cameras' images."""
-    for name, port in scene.q_sensed.items():
-        builder.ExportOutput(port, f"{name}.q_sensed")
-    for view, port in scene.cameras.items():
-        builder.ExportOutput(port, f"camera.{view}.rgba_image")
+    cameras' images, of the scene's sub-diagram ``system``."""
+    for name in scene.q_sensed:
+        builder.ExportOutput(system.GetOutputPort(f"{name}.q_sensed"),
+                             f"{name}.q_sensed")
+    for view in scene.cameras:
+        builder.ExportOutput(system.GetOutputPort(f"{view}.rgba_image"),
+                             f"camera.{view}.rgba_image")
 
 
 def _logged_area_ports(scenario, phase, shard, replay, stsp, f5, pf, stsa,
@@ -331,25 +303,26 @@ def _add_pathways(builder, scenario, phase, learned, shard, senses,
 
 
 def _add_loggers(builder, signals: dict, period: float) -> dict:
-    """Signal name -> ``LoggedSignal`` of ``signals`` (name -> port)."""
+    """Signal name -> ``LoggedSignal`` of ``signals`` (name -> port), in
+    the ``logging`` sub-diagram: an input per signal, named for it."""
     # One logger per rate, its signals stacked by a multiplexer: a logger
     # is a system, and the simulator asks every system for its next event
-    # at every plant step (the default run logs over 50 ports).
+    # at every plant step.
     rates = {}
     for name, port in signals.items():
         rates.setdefault(SHARE_PERIOD_S if name == "cameras.foreground_share"
                          else period, []).append((name, port))
-    loggers = {}
+    logging, loggers = Nested("logging"), {}
     for publish_period, members in rates.items():
         sizes = [port.size() for _, port in members]
-        mux = builder.AddNamedSystem(f"signals every {publish_period:.3g} s",
-                                     Multiplexer(sizes))
-        for i, (_, port) in enumerate(members):
-            builder.Connect(port, mux.get_input_port(i))
-        logger = LogVectorOutput(mux.get_output_port(), builder,
+        mux = logging.builder.AddNamedSystem(
+            f"signals every {publish_period:.3g} s", Multiplexer(sizes))
+        for i, (name, port) in enumerate(members):
+            logging.feed(port, mux.get_input_port(i), name)
+        logger = LogVectorOutput(mux.get_output_port(), logging.builder,
                                  publish_period=publish_period)
         logger.set_name(f"log every {publish_period:.3g} s")
         for (name, _), end, size in zip(members, np.cumsum(sizes), sizes):
             loggers[name] = LoggedSignal(logger, slice(end - size, end))
+    logging.add_to(builder)
     return loggers
-

@@ -1,9 +1,10 @@
 """The block diagrams of the scenario files in ``scenarios/``, checked in
 under ``diagrams/``: ``mns-drake diagrams`` writes ``NAME.PHASE.dot``
 (and ``.svg`` where Graphviz is installed) for each scenario file and
-phase, and
-``NAME.brain.dot``, the recall's brain sub-diagram; ``--check`` only says
-which are out of date.
+phase (the scene, the motor commands, the brain and the logging, each
+one block), and ``NAME.scene.dot`` and ``NAME.brain.dot``, the recall's
+scene and brain sub-diagrams; ``--check`` only says which are out of
+date.
 
 Drake numbers systems by a process-wide counter and lists edges in no
 fixed order, so the DOT text is made canonical (``canonical_dot``).
@@ -75,8 +76,9 @@ def canonical_dot(dot: str) -> str:
 
 def scenario_dots(path) -> dict:
     """File name -> canonical DOT of scenario file ``path``: each phase's
-    whole diagram (``NAME.PHASE.dot``, the brain one block in it) and the
-    recall's brain, where every pathway is (``NAME.brain.dot``). Built with
+    whole diagram (``NAME.PHASE.dot``, its sub-diagrams a block each), the
+    recall's scene, where every camera is (``NAME.scene.dot``), and its
+    brain, where every pathway is (``NAME.brain.dot``). Built with
     untrained areas: the structure does not depend on what is learned."""
     scenario = load_scenario([path])
     schedule = make_schedule(labels=["RAR90"], repetitions=1,
@@ -92,8 +94,10 @@ def scenario_dots(path) -> dict:
         dots[f"{stem}.{phase}.dot"] = canonical_dot(
             mns.diagram.GetGraphvizString(max_depth=1))
         if phase == "recall":
-            dots[f"{stem}.brain.dot"] = canonical_dot(
-                mns.brain.GetGraphvizString(max_depth=1))
+            for part, diagram in (("scene", mns.scene.diagram),
+                                  ("brain", mns.brain)):
+                dots[f"{stem}.{part}.dot"] = canonical_dot(
+                    diagram.GetGraphvizString(max_depth=1))
     return dots
 
 

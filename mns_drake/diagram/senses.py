@@ -1,28 +1,28 @@
 """The senses of a phase's diagram: the mirror scene (robots, cameras,
-noise, the foreground share), the motor commands, and the areas that read
-it first, STSp (a channel per camera or noisy copy) and F5, added to the
-brain sub-diagram (``build._Brain``). ``add_senses`` is what
+noise, the foreground share; the ``scene`` sub-diagram), the motor
+commands, and the areas that read it first, STSp (a channel per camera or
+noisy copy) and F5, added to the ``brain`` sub-diagram. ``add_senses`` is what
 ``BuildMnsDiagram`` calls; the pathways come after (``build.py``)."""
 
 from __future__ import annotations
 
 import dataclasses
 
-import numpy as np
-
 from mns_drake.areas.f5 import F5, JointLayout
 from mns_drake.areas.stsp import STSp
+from mns_drake.diagram.nesting import Nested
 from mns_drake.diagram.phase_types import varied_channel, varied_views
 from mns_drake.perception.body_parts import PARTS
 from mns_drake.perception.routing import view_routes
+from mns_drake.robot.actions import TABLE1
 from mns_drake.robot.cameras import ForegroundShare, SaltPepperNoise
 from mns_drake.robot.darwin_op import (
-    ARM_INDICES,
     JOINT_NAMES,
     NUM_JOINTS,
     URDF_PATH,
     rest_pose,
 )
+from mns_drake.robot.repertoire import Repertoire
 from mns_drake.robot.scene import AddMirrorScene, MotorBabbling, Scene
 from mns_drake.robot.urdf import joint_limits
 from mns_drake.seeds import stream
@@ -30,15 +30,16 @@ from mns_drake.seeds import stream
 PHASES = ("babbling", "association", "recall")
 
 # The foreground share is a check, not a signal: measured and logged at
-# 5 Hz (at 30 Hz it cost 3 % of a run).
+# 5 Hz, which costs next to nothing (docs/performance.md).
 SHARE_PERIOD_S = 0.2
 
 
-def joint_layout(urdf) -> JointLayout:
+def joint_layout(urdf, repertoire: Repertoire = TABLE1) -> JointLayout:
     """F5's view of the DARwIn-OP of ``urdf``: its 20 joints in ROBOTIS
-    order, the arms' among them, and each joint's limits."""
+    order, those ``repertoire`` moves among them, and each joint's
+    limits."""
     lower, upper = joint_limits(urdf, JOINT_NAMES)
-    return JointLayout(n_joints=NUM_JOINTS, arm=np.asarray(ARM_INDICES),
+    return JointLayout(n_joints=NUM_JOINTS, arm=repertoire.moved_joints(),
                        lower=lower, upper=upper)
 
 
@@ -52,7 +53,8 @@ class Senses:
     f5: F5 | None
     # The cameras, in the diagram's order.
     views: list
-    # Signal name -> port of the scene's signals.
+    # Signal name -> port of the signals logged outside the brain (the
+    # motor commands; the scene's, once it is built).
     signals: dict
     # The cameras whose foreground share is logged.
     shared: tuple = ()
@@ -60,21 +62,38 @@ class Senses:
     # channel that reads it (every view's own before recall).
     routes: dict = dataclasses.field(default_factory=dict)
     seen_through: dict = dataclasses.field(default_factory=dict)
+    # The scene's sub-diagram, until built (``nest_scene``), its signals
+    # (name -> port inside it), and the robot the motor commands move.
+    scene_part: Nested | None = None
+    scene_signals: dict = dataclasses.field(default_factory=dict)
+    actor: str = "observer"
 
 
 def add_senses(builder, brain, scenario, schedule, phase, learned, shard,
                area_block) -> Senses:
-    """The scene and the motor commands in ``builder``; STSp and F5 in
-    ``brain``, fed from the scene."""
+    """The scene (in ``Senses.scene_part``, built by ``nest_scene``) and
+    the motor commands in ``builder``; STSp and F5 in ``brain``, fed from
+    the scene."""
     demonstrator = "partner" if phase == "recall" else "twin"
     perspectives = [p for p in scenario.perspectives
                     if (p.trained or phase == "recall")
                     and (shard is None or p.name in shard.views)]
-    scene = _add_scene(builder, scenario, phase, demonstrator, perspectives)
+    # A shard without the self view leaves the head camera out (no STSp,
+    # no foreground share), so it is never rendered.
+    self_view = shard is None or shard.self_view
+    part = Nested("scene")
+    scene = _add_mirror_scene(part.builder, scenario, phase, demonstrator,
+                              perspectives)
+    noisy = _add_noise(part.builder, scenario, shard,
+                       scene.cameras["v0"]) if phase == "recall" else {}
+    seen = {v: port for v, port in scene.cameras.items()
+            if v != "v0" or self_view}
+    # The foreground share first: it has every camera render ahead of the
+    # areas (see ForegroundShare).
+    share, shared = _add_foreground_share(part.builder, scenario, scene,
+                                          seen)
     babbling = builder.AddNamedSystem("motor_babbling",
                                       MotorBabbling(schedule))
-    actor = "partner" if phase == "recall" else "observer"
-    builder.Connect(babbling.get_output_port(), scene.desired_state[actor])
 
     # In the recall phase each perspective is seen through the trained
     # view's STSp its route picks (perception/routing.py), and the self
@@ -83,32 +102,51 @@ def add_senses(builder, brain, scenario, schedule, phase, learned, shard,
         p.name for p in perspectives]) if phase == "recall" else {}
     seen_through = {"v0": "v0", **{p.name: p.name for p in perspectives},
                     **{v: r.channel for v, r in routes.items()}}
-    # A shard without the self view leaves the head camera out (no STSp,
-    # no foreground share), so it is never rendered.
-    self_view = shard is None or shard.self_view
-    seen = {v: port for v, port in scene.cameras.items()
-            if v != "v0" or self_view}
-    # The foreground share first: it has every camera render ahead of the
-    # areas (see ForegroundShare).
-    share, shared = _add_foreground_share(builder, scenario, scene, seen)
     channels = _StspChannels(brain, scenario, phase, learned, scene,
                              demonstrator, area_block)
-    stsp = _add_channels(builder, channels, scenario, phase, shard, scene,
-                         seen, seen_through)
+    stsp = _add_channels(channels, scenario, phase, shard, scene, seen,
+                         seen_through, noisy)
     f5 = _add_f5(brain, scenario, phase, learned, scene, stsp,
                  area_block) if self_view else None
-    signals = {
+    scene_signals = {
         "observer.q_sensed": scene.q_sensed["observer"],
         f"{demonstrator}.q_sensed": scene.q_sensed[demonstrator],
-        "motor_babbling.desired_state": babbling.get_output_port(),
         "cameras.foreground_share": share.get_output_port(),
     }
     return Senses(scene=scene, stsp=stsp, f5=f5, views=list(scene.cameras),
-                  signals=signals, shared=tuple(shared), routes=routes,
-                  seen_through=seen_through)
+                  signals={"motor_babbling.desired_state":
+                           babbling.get_output_port()},
+                  shared=tuple(shared), routes=routes,
+                  seen_through=seen_through, scene_part=part,
+                  scene_signals=scene_signals,
+                  actor="partner" if phase == "recall" else "observer")
 
 
-def _add_scene(builder, scenario, phase, demonstrator, perspectives):
+def nest_scene(builder, senses: Senses, brain: Nested):
+    """Builds the scene sub-diagram into ``builder`` and returns it: its
+    outputs what ``brain`` is fed (under the names the brain reads them
+    by), the scene's signals, every camera's colour image and the geometry
+    queries; its inputs each robot's ``ROBOT.desired_state``, the actor's
+    wired to the motor commands. The ``Senses`` then read its ports."""
+    part, scene = senses.scene_part, senses.scene
+    for name, port in [*brain.sources(), *senses.scene_signals.items()]:
+        part.export(port, name)
+    for view, port in scene.cameras.items():
+        part.export(port, f"{view}.rgba_image")
+    part.export(scene.geometry_query, "geometry_query")
+    for robot, port in scene.desired_state.items():
+        part.builder.ExportInput(port, f"{robot}.desired_state")
+    system = part.add_to(builder)
+    builder.Connect(senses.signals["motor_babbling.desired_state"],
+                    system.GetInputPort(f"{senses.actor}.desired_state"))
+    senses.signals = {**{name: system.GetOutputPort(name)
+                         for name in senses.scene_signals}, **senses.signals}
+    scene.diagram = system
+    return system
+
+
+def _add_mirror_scene(builder, scenario, phase, demonstrator,
+                      perspectives) -> Scene:
     """Both robots and every camera (views never trained only in the
     recall phase)."""
     robot = scenario.robot
@@ -239,11 +277,12 @@ def _head_config(scenario):
         median_filter=scenario.stsp.self_view_median_filter)
 
 
-def _add_channels(builder, channels, scenario, phase, shard, scene, seen,
-                  seen_through) -> dict:
+def _add_channels(channels, scenario, phase, shard, scene, seen,
+                  seen_through, noisy) -> dict:
     """Stream -> STSp: a channel per view ``seen`` (frozen after
     babbling), read through ``seen_through``'s; in the association phase
-    the moving cameras', in the recall phase the noisy copies'."""
+    the moving cameras', in the recall phase the self view's noisy copies
+(``noisy``: stream -> its noisy image, where it adds noise)."""
     head = _head_config(scenario)
     stsp = {view: channels.add(view, port, seen_through[view],
                                head if view == "v0" else scenario.stsp)
@@ -257,36 +296,45 @@ def _add_channels(builder, channels, scenario, phase, shard, scene, seen,
                 label_port=scene.moving_label_images[view],
                 depth_port=scene.moving_depth_images[view])
     if phase == "recall":
-        stsp.update(_add_noisy_streams(builder, channels, scenario, shard,
-                                       scene, head))
+        stsp.update(_add_noisy_channels(channels, scenario, shard, scene,
+                                        head, noisy))
     return stsp
 
 
-def _add_noisy_streams(builder, channels, scenario, shard, scene,
-                       head) -> dict:
-    """Stream -> STSp of each noisy copy of the self view (this shard's):
-    salt-and-pepper noise on the head camera, and the denoised ones."""
+def _add_noise(builder, scenario, shard, image) -> dict:
+    """Noisy stream -> the salt-and-pepper noise block's port on the head
+    camera's ``image``, for this shard's streams that add noise."""
     camera = scenario.camera
-    stsp = {}
-    for k, (name, (density, median)) in enumerate(
+    noisy = {}
+    for k, (name, (density, _)) in enumerate(
             scenario.noise_streams().items()):
+        if density == 0 or shard is not None and name not in shard.noise:
+            continue            # no noise, or another shard's (k its seed)
+        noise = builder.AddNamedSystem(f"noise_{name}", SaltPepperNoise(
+            width=camera.width, height=camera.height, density=density,
+            period=1.0 / camera.fps,
+            seed=stream(scenario.random_seed, "salt_pepper", k)))
+        builder.Connect(image, noise.get_input_port())
+        noisy[name] = noise.get_output_port()
+    return noisy
+
+
+def _add_noisy_channels(channels, scenario, shard, scene, head,
+                        noisy) -> dict:
+    """Stream -> STSp of each noisy copy of the self view (this shard's):
+    the ``noisy`` head camera images, and the denoised ones."""
+    stsp = {}
+    for name, (_, median) in scenario.noise_streams().items():
         if shard is not None and name not in shard.noise:
-            continue            # another shard's (k stays its seed)
-        image = scene.cameras["v0"]
-        if density > 0:
-            noise = builder.AddNamedSystem(f"noise_{name}", SaltPepperNoise(
-                width=camera.width, height=camera.height, density=density,
-                period=1.0 / camera.fps,
-                seed=stream(scenario.random_seed, "salt_pepper", k)))
-            builder.Connect(image, noise.get_input_port())
-            image = noise.get_output_port()
+            continue            # another shard's
         # Denoised: the filter, and the change over more frames; each
         # stream takes its own noise floor off (docs/scenario.md, "Noise").
         half_width = scenario.recall.denoise_change_half_width \
             if median else head.change_half_width
         stsp[name] = channels.add(
-            name, image, "v0", dataclasses.replace(
-                head, median_filter=median, change_half_width=half_width),
+            name, noisy.get(name, scene.cameras["v0"]), "v0",
+            dataclasses.replace(head, median_filter=median,
+                                change_half_width=half_width),
             change_half_width=half_width,
             noise_floor_factor=head.noise_floor_factor)
     return stsp
@@ -299,7 +347,8 @@ def _add_f5(brain, scenario, phase, learned, scene, stsp, area_block):
     robot = scenario.robot
     f5 = brain.builder.AddNamedSystem("f5", area_block(
         "f5", F5, config=scenario.f5,
-        joints=joint_layout(robot.urdf or URDF_PATH),
+        joints=joint_layout(robot.urdf or URDF_PATH,
+                            scenario.repertoire.model()),
         period=1.0 / scenario.camera.fps, learning=phase == "babbling",
         repertoire=None if learned is None else learned.f5,
         hold=rest_pose(robot.head_tilt_rad)))

@@ -192,18 +192,19 @@ def _stage_perspectives(meshcat, folder, perspectives, corners):
             apex + [0, 0, LABEL_RAISE_M]))
 
 
-def add_meshcat_visualizer(builder, scenario, phase, learned, meshcat, scene,
-                           segment_state, recall, period):
-    """Meshcat's visualizer of ``scene``, the cameras staged and the areas'
-    markers over the demonstrator: the self view's STSp ``segment_state``
-    and PF's ``recall`` of it (None: no PF) ports."""
+def add_meshcat_visualizer(builder, scenario, phase, learned, meshcat,
+                           geometry_query, segment_state, recall, period):
+    """Meshcat's visualizer of the scene's ``geometry_query`` port, the
+    cameras staged and the areas' markers over the demonstrator: the self
+    view's STSp ``segment_state`` and PF's ``recall`` of it (None: no PF)
+    ports."""
     robot = scenario.robot
     params = MeshcatVisualizerParams(
         publish_period=scenario.visualization.publish_period,
         delete_on_initialization_event=(
             scenario.visualization.delete_on_initialization_event))
     visualizer = MeshcatVisualizer.AddToBuilder(
-        builder, scene.scene_graph, meshcat, params)
+        builder, geometry_query, meshcat, params)
     c = scenario.camera
     d = 2 * robot.mirror_distance_m
     stage_scene(

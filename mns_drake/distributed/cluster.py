@@ -25,8 +25,8 @@ ALLOWED_FAILURES = 3
 # The local cluster's workers run one simulation each, all Python
 # callbacks and large arrays: Dask's statistical profiler (a stack sample
 # every 10 ms) and its nanny's MALLOC_TRIM_THRESHOLD_ of 64 KiB (every
-# freed frame returned to the kernel, and paged in again) cost a recall
-# shard 86 -> 130 s here; BLAS stays on one thread as Dask sets it.
+# freed frame returned to the kernel, and paged in again) slow a shard by
+# half (docs/performance.md); BLAS stays on one thread as Dask sets it.
 _CONFIG = {
     "distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
     "distributed.worker.profile.enabled": False,

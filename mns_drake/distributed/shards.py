@@ -50,12 +50,10 @@ from mns_drake.outputs.scoring.recall import RecallData
 from mns_drake.pipeline.association import AssociationData, association_data
 from mns_drake.pipeline.babbling import BabblingData
 
-# What a share of the recall phase costs, in rendered perspectives (the
-# default run, seed 0, two shards: 7.9 s a perspective, 3.9 s a raw noisy
-# stream, 22 s a denoised one, whose switching median dominated until it
-# sorted its 3 x 3 windows by a network: ~7 s less each, measured over
-# the four in one process; every shard also pays 20 s for the plant, the
-# partner and the self view, as bench/run_benchmarks.py measured it last).
+# What a share of the recall phase costs, in rendered perspectives: a
+# raw noisy stream renders nothing of its own, a denoised one also runs
+# the switching median (bench/run_benchmarks.py measures them;
+# docs/performance.md).
 COST = {"view": 1.0, "noise": 0.5, "denoised": 2.0}
 # The same of babbling, in fixed perspectives: one with a moving camera
 # renders twice and learns a second, larger dictionary; the self view

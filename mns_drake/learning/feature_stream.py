@@ -39,10 +39,11 @@ class SlowFeatureSegmenter:
     (``step``'s ``learn_from``): its slow features of each frame,
     ``tolerant_features_``, ignore small changes of viewpoint. The first
     model, learned from the view's own frames as without it, is what
-    segments and gives ``features_``. (Learned from the moving camera's
-    frames alone, the segmentation of the profile views lost boundaries:
-    quick scenario, F1 0.76 from 0.96.) The second model learns in the
-    same blocks but does not learn a novel frame at once: nothing
+    segments and gives ``features_``: learned from the moving camera's
+    frames alone, the profile views' segmentation loses boundaries
+    (docs/view_invariance.md, "2. Viewpoint variety"). The second model
+    learns in the same blocks but does not learn a novel frame at once:
+    nothing
     segments on it, and its dictionary is the same either way. With
     ``tolerant_block_frames`` it learns in blocks of that many frames
     from the first frame on instead (nothing reads these features before
@@ -93,7 +94,7 @@ class SlowFeatureSegmenter:
     def __deepcopy__(self, memo):
         # The segmenters' lists are reassigned, never mutated, so a shallow
         # copy of each is a snapshot (the framework copies this state twice
-        # a frame: with copy.copy this took 26 us, now under 3).
+        # a frame, and copy.copy's protocol is slow).
         other = _shallow_copy(self)
         other.segmenter_ = _shallow_copy(self.segmenter_)
         other.baseline_ = _shallow_copy(self.baseline_)
@@ -324,8 +325,8 @@ class SlowFeatureSegmenter:
         # one against the dictionary as it grows), the block's frames are
         # expanded on the grown dictionary (no zero padding), and nothing
         # segments on these features. Learned at once, each novel frame of
-        # a moving camera cost an eigen-update at up to 500 atoms: a third
-        # of a babbling shard's time. The block list is reassigned, never
+        # a moving camera would cost an eigen-update at up to 500 atoms
+        # (docs/performance.md). The block list is reassigned, never
         # appended to, so copies share it safely.
         pending = self.tolerant_pending_ + [y]
         if len(pending) >= block:

@@ -54,7 +54,7 @@ def update_centered_svd(U, s, mean, n, Z, *, max_rank=None):
 
     The left singular vectors and values of Psi are taken from the
     eigen-decomposition of Psi Psi^T (its eigenvalues are s^2): half the
-    cost of Psi's SVD at the dictionary's 500 atoms (measured), and exact
+    cost of Psi's SVD at the dictionary's 500 atoms, and exact
     but for directions below sqrt(1e-14) of the largest, which whitening
     never uses (``whiten_tol``). Once U spans the whole space (k = m: a
     full kernel dictionary's expansion is full rank) the new block has no

@@ -88,9 +88,8 @@ class TGARAM(Estimator):
         ``label``'s sub-network and the association layer are copied, every
         other sub-network is shared (learning a label never touches
         another's). What a diagram's copy-on-write state needs: a deep
-        copy of the whole memory at every pairing cost an association
-        phase about a third of its time (measured: 6.2 s of 32 s of the
-        default's, from 60 s on)."""
+        copy of the whole memory at every pairing costs an association
+        phase much of its time (docs/performance.md)."""
         other = copy.copy(self)
         other.memory_ = dict(self.memory_)
         if label in other.memory_:

@@ -42,9 +42,9 @@ def part_centroids(labels: np.ndarray, part_labels) -> np.ndarray | None:
     label-image values are ``part_labels`` (in PARTS order), hidden parts
     at their parent's; None when the torso or the head is not in view."""
     labels = np.ascontiguousarray(labels, np.int16)   # Drake's labels
-    # One pass over the image, then over the parts' pixels alone (a pass
-    # per part cost 1.5 ms a frame at 320 x 240, for each camera of each
-    # view-tolerant channel).
+    # One pass over the image, then over the parts' pixels alone: a pass
+    # per part would be paid again by every camera of every view-tolerant
+    # channel, every frame.
     part = _lookup(tuple(int(v) for v in part_labels))[
         labels.reshape(-1).view(np.uint16)]
     pixels = np.flatnonzero(part < len(PARTS))

@@ -9,18 +9,12 @@ learned in (``FramingReference``: the frame, small, and the roll of the
 demonstrator's silhouette); a later phase's frames are turned about the
 image centre by the change of the silhouette's roll, and zoomed by the
 factor that best registers its first frame with the reference one
-(``frame_warp``), before downsampling.
+(``frame_warp``), before downsampling. The silhouette's axis also turns
+with the camera's azimuth, so a turn is applied only when it registers
+the rest frame better than none; the cameras fixate the demonstrator, so
+no shift is registered. What registration buys is measured in
+docs/view_invariance.md, "1. Body-centred framing".
 
-Measured on renders of the demonstrator at rest (azimuth 45, the
-reference at 0.8 m; squared distance of 80 x 60 frames, where a half raise
-moves about 7): a camera at 1.0 / 1.2 / 0.6 m is 5.0 / 6.1 / 7.0 from the
-reference as it is, 0.2 / 0.4 / 2.0 registered (the head's top as the
-measure of size gave 2.5 / 1.8 / 2.2); rolled by -10 / 10 / 20 degrees,
-4.6 / 4.5 / 7.7 as it is, 0.03-0.04 turned back. Registering a vertical
-shift as well gained nothing (the cameras fixate the demonstrator). The
-silhouette's axis also turns with the camera's azimuth (up to 4 degrees
-7.5 degrees from a trained camera), so a turn is applied only when it
-registers the rest frame better than none.
 Pure numpy and OpenCV.
 """
 
@@ -45,13 +39,10 @@ ZOOM_RANGE = (0.5, 2.0)
 MIN_ZOOM_CHANGE = 0.02
 # A rest frame is zoomed only when the best horizontal and vertical zooms
 # agree within this (as log ratio): the rest frames then differ by a zoom
-# alone. Measured on renders at rest against azimuth 45, elevation 10,
-# 0.8 m: other distances 0.00-0.02; elevation 0 / -5 / 20 / 25: 0.05 /
-# 0.08 / 0.12 / 0.20; azimuth 22.5 / 67.5: 0.17 / 0.07. An elevation
-# change's best isotropic zoom (0.94 at elevation 0, 1.12 at 25) does harm:
-# a default model with viewpoint variety recalled the view 15 degrees above
-# v1 0 of 24 zoomed, 24 of 24 as it was; uncorrected, an 8 % change of
-# distance cost 21 of 24. A camera both nearer and elsewhere is not zoomed.
+# alone, as another distance makes them. Another elevation or azimuth
+# foreshortens the body, and an isotropic zoom there does harm
+# (docs/view_invariance.md, "1. Body-centred framing"), so a camera both
+# nearer and elsewhere is not zoomed.
 MAX_ZOOM_ANISOTROPY = 0.03
 MIN_ROLL_CHANGE_DEG = 1.0
 

@@ -35,7 +35,8 @@ def phase_schedule(scenario: Scenario, phase: str) -> Schedule:
                          duration_range_s=b.duration_range_s,
                          pause_range_s=b.pause_range_s,
                          fluid_probability=b.fluid_probability, rng=rng,
-                         head_tilt=scenario.robot.head_tilt_rad)
+                         head_tilt=scenario.robot.head_tilt_rad,
+                         repertoire=scenario.repertoire.model())
 
 
 def make_meshcat(host: str = "localhost", port: int | None = None) -> Meshcat:

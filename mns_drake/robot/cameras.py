@@ -230,17 +230,16 @@ class ForegroundShare(LeafSystem):
 
     It is measured in an unrestricted update, the pass in which STSp reads
     its frames, so each camera renders once a frame: read at publish time
-    or in a discrete update (after that pass is applied) every image was
-    rendered again (7 % of a default run at 5 Hz). The update fires every
-    frame, at STSp's times (a period of stride frames would fall a rounding
-    error apart from them), and measures every stride-th.
+    or in a discrete update (after that pass is applied) every image would
+    be rendered again. The update fires every frame, at STSp's times (a
+    period of stride frames would fall a rounding error apart from them),
+    and measures every stride-th.
 
     Every frame it also reads every camera, so that added to a diagram
     before the areas (a diagram runs its systems' updates in the order
-    they were added) it has the cameras render back to back and the areas
-    find their frames rendered: interleaved with the areas' work a render
-    cost 2.26 ms of the default babbling's frames, back to back 1.56 ms
-    (the renderer's threads and caches stay warm).
+    they were added) it has the cameras render back to back, the
+    renderer's threads and caches warm, and the areas find their frames
+    rendered (docs/performance.md).
     """
 
     def __init__(self, views, *, width: int, height: int, background_rgba,

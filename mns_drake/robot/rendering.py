@@ -84,10 +84,8 @@ def make_render_engine(renderer_class: str, background_rgb):
                          f"{RENDERERS}, not {renderer_class!r}")
     # llvmpipe's worker threads cost more than they save at these image
     # sizes, and they take the core a second worker process would use
-    # (measured, the default scenario's cameras at 320 x 240: GL 0.87 ->
-    # 0.93 real time and 22.4 -> 17.5 CPU seconds for 10 simulated; VTK
-    # 0.93 -> 1.37 real time at 160 x 120). Mesa reads it when the engine
-    # makes its context, so it is set before.
+    # (docs/performance.md). Mesa reads it when the engine makes its
+    # context, so it is set before.
     os.environ.setdefault("LP_NUM_THREADS", "0")
     if renderer_class == "RenderEngineGl":
         ensure_display()

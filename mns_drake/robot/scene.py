@@ -28,7 +28,12 @@ from pydrake.multibody.plant import (
     MultibodyPlantConfig,
 )
 from pydrake.multibody.tree import PdControllerGains
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.framework import (
+    Diagram,
+    DiagramBuilder,
+    LeafSystem,
+    OutputPort,
+)
 from pydrake.systems.primitives import MatrixGain, Multiplexer, PassThrough
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 from pydrake.systems.sensors import CameraConfig
@@ -182,6 +187,11 @@ class Scene:
     # views with a camera of their own, and of the moving cameras.
     depth_images: dict = dataclasses.field(default_factory=dict)
     moving_depth_images: dict = dataclasses.field(default_factory=dict)
+    # The scene graph's geometry queries (what a visualizer draws).
+    geometry_query: OutputPort | None = None
+    # The sub-diagram that holds the scene, where it is nested in one
+    # (its ports are then the sub-diagram's).
+    diagram: Diagram | None = None
 
     def SetPositions(self, root_context, name: str, q: np.ndarray) -> None:
         """Sets robot ``name``'s joint positions (ROBOTIS order, its own
@@ -236,7 +246,8 @@ def AddMirrorScene(builder: DiagramBuilder, *, plant_config:
         variety=variety, seed=seed)
     return Scene(plant, scene_graph, motion, instances, maps, desired_state,
                  q_sensed, cameras, label_images, moving_cameras,
-                 moving_labels, depths, moving_depths)
+                 moving_labels, depths, moving_depths,
+                 scene_graph.get_query_output_port())
 
 
 def _add_robots(builder, *, plant_config, motion, kp, kd, mirror_distance_m,

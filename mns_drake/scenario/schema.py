@@ -29,6 +29,7 @@ from mns_drake.scenario.areas import (
     STSpConfig,
 )
 from mns_drake.scenario.errors import finite, require
+from mns_drake.scenario.repertoire import RepertoireConfig, builtin_repertoire
 
 
 @dataclasses.dataclass
@@ -343,6 +344,11 @@ class Scenario:
     # Whole areas replaced by registered blocks (plugins/registry.py): area
     # (stsp, f5, pf, stsa or aip) -> {name, settings}; empty: the paper's.
     area_blocks: dict[str, Plugin] = dataclasses.field(default_factory=dict)
+    # The poses and primitives babbled and recalled: Table 1's
+    # (repertoires/table1.yaml) and any the scenario adds
+    # (scenario/repertoire.py).
+    repertoire: RepertoireConfig = dataclasses.field(
+        default_factory=builtin_repertoire)
     # Meshcat: its publish_period sets the replay's frame rate; the LCM
     # fields are unused (Meshcat is driven directly).
     visualization: VisualizationConfig = dataclasses.field(

@@ -5,10 +5,10 @@ types were checked by ``loading``)."""
 import fnmatch
 import xml.etree.ElementTree as ET
 
-from mns_drake.robot.actions import LABELS
-from mns_drake.robot.darwin_op import URDF_PATH
+from mns_drake.robot.darwin_op import JOINT_NAMES, URDF_PATH
 from mns_drake.robot.rendering import RENDERERS
-from mns_drake.robot.urdf import check_urdf
+from mns_drake.robot.repertoire import RepertoireError
+from mns_drake.robot.urdf import check_urdf, joint_limits
 from mns_drake.scenario.areas import AREAS, Plugin
 from mns_drake.scenario.errors import ScenarioError, finite, require
 from mns_drake.scenario.schema import (
@@ -29,11 +29,12 @@ def _check_schedule(s: Scenario, name: str) -> None:
     b = s
     for part in name.split("."):
         b = getattr(b, part)
+    labels = list(s.repertoire.primitives)
     require(len(b.actions) > 0 or name != "babbling", f"{name}.actions",
-             b.actions, "a non-empty list of Table 1 labels")
+             b.actions, "a non-empty list of the repertoire's labels")
     for i, label in enumerate(b.actions):
-        require(label in LABELS, f"{name}.actions[{i}]", label,
-                 ", ".join(LABELS))
+        require(label in labels, f"{name}.actions[{i}]", label,
+                 ", ".join(labels))
     require(isinstance(b.repetitions, int) and 1 <= b.repetitions <= 100,
              f"{name}.repetitions", b.repetitions, "1..100")
     _check_range_pair(b.duration_range_s, f"{name}.duration_range_s",
@@ -73,6 +74,7 @@ def _check_memory(m, name: str) -> None:
 def validate(s: Scenario) -> None:
     """Checks every field against its allowed range."""
     _check_robot(s)
+    _check_repertoire(s)
     _check_cameras(s)
     _check_variety(s)
     for name in ("babbling", "association", "recall.schedule"):
@@ -83,6 +85,24 @@ def validate(s: Scenario) -> None:
     _check_stsa(s)
     _check_recall(s)
     _check_blocks_and_outputs(s)
+
+
+def _check_repertoire(s: Scenario) -> None:
+    """Every joint and pose the repertoire names exists, every pose is
+    within the robot's joint limits (and its twin's), and every primitive
+    lies on a walk from rest and back."""
+    try:
+        repertoire = s.repertoire.model()
+        lower, upper = joint_limits(s.robot.urdf or URDF_PATH, JOINT_NAMES)
+        repertoire.check_limits(lower, upper, s.robot.head_tilt_rad)
+    except RepertoireError as e:
+        raise ScenarioError(
+            f"scenario field '{e.field}': {e.message}") from None
+    for label, p in s.repertoire.primitives.items():
+        if p.duration_range_s:
+            _check_range_pair(p.duration_range_s,
+                              f"repertoire.primitives.{label}."
+                              "duration_range_s", 0.3, 10.0)
 
 
 def _check_robot(s: Scenario) -> None:

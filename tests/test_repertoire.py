@@ -1,6 +1,7 @@
 """The repertoire as data: Table 1's file, poses and primitives a scenario
 adds, the walk over the pose graph, and the checks against the URDF."""
 
+import pathlib
 import subprocess
 import sys
 import textwrap
@@ -8,6 +9,9 @@ import unittest
 
 import numpy as np
 
+from mns_drake.diagram.senses import joint_layout
+from mns_drake.pipeline.simulation import phase_schedule
+from mns_drake.robot.actions import joint_segments
 from mns_drake.robot.darwin_op import JOINT_INDEX, URDF_PATH, rest_pose
 from mns_drake.robot.repertoire import (
     REST,
@@ -18,6 +22,8 @@ from mns_drake.robot.repertoire import (
 from mns_drake.robot.urdf import joint_limits
 from mns_drake.scenario import ScenarioError, load_scenario
 from mns_drake.scenario.repertoire import builtin_repertoire
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
 
 # Table 1's raises, with the pose each takes (right, left or both arms):
 # the paper's primitives as the code built them before they were data.
@@ -144,6 +150,39 @@ class TestChecks(unittest.TestCase):
         with self.assertRaisesRegex(RepertoireError,
                                     r"poses\.r_bent\.r_elbow: -4 is beyond"):
             Repertoire(poses, primitives).check_limits(lower, upper, 0.66)
+
+
+class TestFullBody(unittest.TestCase):
+    """``scenarios/full_body.yaml``: the elbows, the legs and the head."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.scenario = load_scenario([ROOT / "scenarios/quick.yaml",
+                                      ROOT / "scenarios/full_body.yaml"])
+        cls.schedule = phase_schedule(cls.scenario, "babbling")
+
+    def test_babbling_walks_the_head_elbows_and_legs(self):
+        labels = [p.label for p in self.schedule.primitives]
+        self.assertLessEqual({"RBE", "RUE", "LBE", "LUE", "RLL", "RLD",
+                              "LLL", "LLD", "HND", "HNU", "HTL", "HTB"},
+                             set(labels))
+        repertoire = self.schedule.repertoire
+        pose = REST
+        for label in labels:
+            self.assertEqual(repertoire.primitives[label].start, pose)
+            pose = repertoire.primitives[label].end
+
+    def test_f5_and_the_truth_read_the_joints_it_moves(self):
+        moved = joint_layout(URDF_PATH, self.schedule.repertoire).arm
+        for joint in ("r_knee", "l_hip_pitch", "head_tilt", "head_pan",
+                      "r_elbow"):
+            self.assertIn(JOINT_INDEX[joint], moved)
+        # The commanded angles' truth finds the leg lifts and the nods.
+        times = np.arange(0, self.schedule.end_time, 1 / 30)
+        q = np.array([self.schedule.desired_state(t)[0] for t in times])
+        found = [g.label for g in joint_segments(
+            times, q, self.schedule, speed_threshold=0.1)]
+        self.assertEqual(found, [p.label for p in self.schedule.primitives])
 
 
 class TestScenarioRepertoire(unittest.TestCase):

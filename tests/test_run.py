@@ -179,16 +179,27 @@ class TestQuickRun(unittest.TestCase):
         self.assertIn("random_seed: 1", scenario)
 
     def test_block_diagram(self):
+        # The whole, its scene, brain and logging a block each; then the
+        # scene and the brain drawn alone.
         dot = (OUT / "diagram.dot").read_text()
         if shutil.which("dot"):
-            self.assertIn("<svg", (OUT / "diagram.svg").read_text())
-        for name in ("motor_babbling", "camera_v0", "camera_v2", "twin_mirror",
-                     "stsp_v0", "stsp_v2", "f5"):
+            for name in ("diagram", "diagram.scene", "diagram_recall.brain"):
+                self.assertIn("<svg", (OUT / f"{name}.svg").read_text())
+        for name in ("motor_babbling", "name=scene", "name=brain",
+                     "name=logging", "v2.rgba_image", "f5.desired_state"):
             self.assertIn(name, dot)
-        recall = (OUT / "diagram_recall.dot").read_text()
-        for name in ("partner_mirror", "stsp_v3", "stsp_v0_sp20_median3",
-                     "noise_v0_sp20", "pf", "stsa", "aip", "f5"):
+        scene = (OUT / "diagram.scene.dot").read_text()
+        for name in ("camera_v0", "camera_v2", "twin_mirror"):
+            self.assertIn(name, scene)
+        self.assertIn("partner_mirror",
+                      (OUT / "diagram_recall.scene.dot").read_text())
+        self.assertIn("noise_v0_sp20",
+                      (OUT / "diagram_recall.scene.dot").read_text())
+        recall = (OUT / "diagram_recall.brain.dot").read_text()
+        for name in ("stsp_v3", "stsp_v0_sp20_median3", "name=pf",
+                     "name=stsa", "name=aip", "name=f5"):
             self.assertIn(name, recall)
+        self.assertNotIn("camera_v3", recall)
 
     def test_recall(self):
         """Table 2 on the quick scenario: 100 % from the self view, all but
@@ -413,7 +424,7 @@ class TestQuickRun(unittest.TestCase):
         truth = load_scenario(base=("model", yaml_text))
         elsewhere = load_scenario(base=("model", yaml_text), overrides=(
             "{perspectives: [{name: v1, azimuth_deg: 90.0}, {name: v2, "
-            "azimuth_deg: 180.0}, {name: v3, azimuth_deg: 100.0, "
+            "azimuth_deg: 180.0}, {name: v3, azimuth_deg: 170.0, "
             "elevation_deg: 40.0, distance_m: 1.1, roll_deg: 20.0, "
             "trained: false}]}"))
         with rendered_at(truth):
@@ -428,10 +439,11 @@ class TestQuickRun(unittest.TestCase):
                         if k != "nearest_by_geometry"}
             return [posed(v) for v in value] if isinstance(
                 value, list) else value
+        # v3 is as near v1 as v2 (135 degrees): the first is named.
         self.assertEqual(run["recall"]["per_view"]["v3"][
-            "nearest_by_geometry"], "v2")
-        self.assertEqual(again["recall"]["per_view"]["v3"][
             "nearest_by_geometry"], "v1")
+        self.assertEqual(again["recall"]["per_view"]["v3"][
+            "nearest_by_geometry"], "v2")
         for key in ("recall", "noise", "imitation", "body_part_detector"):
             self.assertEqual(posed(json.loads(json.dumps(again[key]))),
                              posed(run[key]), key)

@@ -94,8 +94,7 @@ def scenario_dots(path) -> dict:
         dots[f"{stem}.{phase}.dot"] = canonical_dot(
             mns.diagram.GetGraphvizString(max_depth=1))
         if phase == "recall":
-            for part, diagram in (("scene", mns.scene.diagram),
-                                  ("brain", mns.brain)):
+            for part, diagram in sub_diagrams(mns).items():
                 dots[f"{stem}.{part}.dot"] = canonical_dot(
                     diagram.GetGraphvizString(max_depth=1))
     return dots
@@ -113,11 +112,25 @@ def render_diagrams(scenarios=SCENARIOS, pictures=PICTURES, *,
             if target.is_file() and target.read_text() == dot:
                 continue
             changed.append(target)
-            if check:
-                continue
-            write_atomically(target, dot.encode())
-            if shutil.which("dot"):
-                svg = subprocess.run(["dot", "-Tsvg"], input=dot.encode(),
-                                     capture_output=True, check=True).stdout
-                write_atomically(target.with_suffix(".svg"), svg)
+            if not check:
+                write_drawing(target, dot)
     return changed
+
+
+def write_drawing(target, dot: str) -> None:
+    """Writes ``dot`` to ``target`` (NAME.dot) and, where Graphviz is
+    installed, its picture beside it (NAME.svg)."""
+    target = pathlib.Path(target)
+    write_atomically(target, dot.encode())
+    if shutil.which("dot"):
+        svg = subprocess.run(["dot", "-Tsvg"], input=dot.encode(),
+                             capture_output=True, check=True).stdout
+        write_atomically(target.with_suffix(".svg"), svg)
+
+
+def sub_diagrams(mns) -> dict:
+    """Part name -> each sub-diagram of ``mns`` drawn on its own: the
+    scene and the brain (an association replay has no scene)."""
+    parts = {"scene": None if mns.scene is None else mns.scene.diagram,
+             "brain": mns.brain}
+    return {name: d for name, d in parts.items() if d is not None}

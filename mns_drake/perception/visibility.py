@@ -17,8 +17,8 @@ renders themselves: the demonstrator is posed (kinematically) at
   ``hidden_share`` of the most it shows of that limb along the path: the
   far arm hanging behind the torso, whose raise starts out of sight.
 
-A lower travels the path of its raise backwards: it shares the raise's
-figures, its start being the raise's end.
+A primitive that travels another's path backwards (a lower, its raise's)
+shares its figures, its start being the other's end.
 """
 
 from __future__ import annotations
@@ -29,8 +29,8 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
 from mns_drake.areas.stsp import preprocess
-from mns_drake.robot.actions import LOWER_OF, RAISE_LABELS, make_action
 from mns_drake.robot.darwin_op import JOINT_NAMES, NUM_JOINTS, mirror_matrix
+from mns_drake.robot.repertoire import REST
 from mns_drake.robot.scene import AddMirrorScene
 
 # Default scenario: RLAF90 / LLAF90 from v3 0.04; the next smallest are
@@ -43,7 +43,7 @@ HIDDEN_SHARE = 0.05
 
 @dataclasses.dataclass
 class Visibility:
-    """What ``measure_visibility`` rendered, per view and Table 1 label."""
+    """What ``measure_visibility`` rendered, per view and primitive."""
     # {view: {label: visible motion}} (the STSp frames' summed change).
     motion: dict
     # {view: {label: (start, end)}}: pixels of the moving limb at the
@@ -73,8 +73,9 @@ class Visibility:
 
 
 def measure_visibility(scenario, *, samples: int = 6) -> Visibility:
-    """Renders every Table 1 action from every camera of ``scenario`` (its
-    STSp preprocessing) and measures what each view sees of it."""
+    """Renders every primitive of ``scenario``'s repertoire from every
+    camera (its STSp preprocessing) and measures what each view sees of
+    it."""
     builder = DiagramBuilder()
     scene = AddMirrorScene(
         builder, plant_config=scenario.plant, motion="kinematic", kp=1.0,
@@ -93,8 +94,9 @@ def measure_visibility(scenario, *, samples: int = 6) -> Visibility:
     head_tilt = scenario.robot.head_tilt_rad
     motion = {view: {} for view in scene.cameras}
     limb_share = {view: {} for view in scene.label_images}
-    for label in RAISE_LABELS:
-        action = make_action(label, head_tilt)
+    repertoire = scenario.repertoire.model()
+    for label, reverse in _paths(repertoire):
+        action = repertoire.action(label, head_tilt)
         # The twin moves the mirror of the observer's joints.
         moved = np.flatnonzero(mirror_matrix() @ (action.q_end
                                                   - action.q_start))
@@ -113,10 +115,34 @@ def measure_visibility(scenario, *, samples: int = 6) -> Visibility:
                 pixels[view].append(int(np.isin(render(port), limb).sum()))
         for view, xs in frames.items():
             energy = float(np.sum(np.diff(np.array(xs), axis=0) ** 2))
-            motion[view][label] = motion[view][LOWER_OF[label]] = energy
+            motion[view][label] = energy
+            if reverse:
+                motion[view][reverse] = energy
         for view, n in pixels.items():
             most = max(max(n), 1)
             start, end = n[0] / most, n[-1] / most
             limb_share[view][label] = (start, end)
-            limb_share[view][LOWER_OF[label]] = (end, start)
+            if reverse:
+                limb_share[view][reverse] = (end, start)
     return Visibility(motion, limb_share)
+
+
+def _paths(repertoire) -> list:
+    """(label, the label of its reverse or None) of every path rendered:
+    the primitives that leave rest first, each with the primitive that
+    travels its path backwards (a lower shares its raise's figures)."""
+    labels = sorted(repertoire.labels, key=lambda label: repertoire
+                    .primitives[label].start != REST)
+    paths, covered = [], set()
+    for label in labels:
+        if label in covered:
+            continue
+        p = repertoire.primitives[label]
+        reverse = next((other for other in labels if other not in covered
+                        and other != label
+                        and repertoire.primitives[other].start == p.end
+                        and repertoire.primitives[other].end == p.start),
+                       None)
+        covered.update({label, reverse} - {None})
+        paths.append((label, reverse))
+    return paths

@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import json
 import pathlib
-import shutil
-import subprocess
 import time
 
 import cv2
@@ -24,6 +22,7 @@ from pydrake.common.yaml import yaml_dump_typed
 from pydrake.geometry import Meshcat
 
 from mns_drake.diagram.build import BuildMnsDiagram
+from mns_drake.diagram.drawings import sub_diagrams, write_drawing
 from mns_drake.diagram.phase_types import Learned, MnsDiagram
 from mns_drake.distributed import shards
 from mns_drake.outputs.figures import (
@@ -71,17 +70,18 @@ from mns_drake.pipeline.simulation import (
     simulate,
 )
 from mns_drake.robot.actions import joint_segments
-from mns_drake.robot.darwin_op import ARM_INDICES, ARM_JOINTS
+from mns_drake.robot.darwin_op import JOINT_NAMES
 from mns_drake.scenario import Scenario, load_scenario
 
 
 def _write_diagram(mns: MnsDiagram, out_dir, name: str) -> None:
-    dot = mns.diagram.GetGraphvizString(max_depth=1)
-    write_atomically(out_dir / f"{name}.dot", dot.encode())
-    if shutil.which("dot"):
-        svg = subprocess.run(["dot", "-Tsvg"], input=dot.encode(),
-                             capture_output=True, check=True).stdout
-        write_atomically(out_dir / f"{name}.svg", svg)
+    # The whole (its sub-diagrams a block each), then the scene and the
+    # brain drawn alone.
+    write_drawing(out_dir / f"{name}.dot",
+                  mns.diagram.GetGraphvizString(max_depth=1))
+    for part, diagram in sub_diagrams(mns).items():
+        write_drawing(out_dir / f"{name}.{part}.dot",
+                      diagram.GetGraphvizString(max_depth=1))
 
 
 def _visibility(scenario_yaml: str):
@@ -122,11 +122,13 @@ def _babbling_files(out_dir, mns: MnsDiagram, data: BabblingData, scenario,
     f5_state = data.f5
     if f5_state.learned:
         first, last, c = f5_state.learned[0]
-        demo = q_sensed[first:last + 1, ARM_INDICES]
+        joints = scenario.repertoire.model().moved_joints()
+        demo = q_sensed[first:last + 1, joints]
         trajectory_figure(
             figures / "f5_generated.png", demonstrated=demo,
             generated=f5_state.repertoire.classes_[c].generate(len(demo)),
-            joint_names=ARM_JOINTS, fps=scenario.camera.fps,
+            joint_names=[JOINT_NAMES[j] for j in joints],
+            fps=scenario.camera.fps,
             title=f"class {c} "
                   f"({f5_report['class_names'][str(c)]}): demonstrated "
                   "(solid) and generated (dashed)")
@@ -393,7 +395,8 @@ def _run(scenario, out_dir, *, meshcat, realtime_rate, progress, client,
     babbling_wall_s = time.perf_counter() - t_start
     times, q_sensed, truth = truth_of(babbled.logs["observer.q_sensed"],
                                       schedule, scenario, "observer")
-    segments = f5_segments(babbled.f5, q_sensed)
+    segments = f5_segments(babbled.f5, q_sensed,
+                           scenario.repertoire.model().moved_joints())
     sweep = [beside.submit(vigilance_point, scenario.f5, rho, segments)
              for rho in scenario.f5.sweep_vigilance]
     significance = _significance_figures(beside, babbled, scenario, truth,

@@ -11,14 +11,14 @@ from mns_drake.areas.f5 import F5State, make_repertoire
 from mns_drake.diagram.phase_types import MnsDiagram
 from mns_drake.outputs.scoring.metrics import aligned_rms
 from mns_drake.outputs.scoring.truth import mean_or_none, true_label
-from mns_drake.robot.darwin_op import ARM_INDICES
 
 
-def f5_segments(state: F5State, q_sensed) -> list:
-    """The arm's joint angles (frames x arm joints) of every segment F5
-    learned while babbling (its ``state``), in order."""
-    arm = q_sensed[:, ARM_INDICES]
-    return [arm[first:last + 1] for first, last, _ in state.learned]
+def f5_segments(state: F5State, q_sensed, joints) -> list:
+    """The angles of the ``joints`` F5 learns (frames x joints: those the
+    repertoire moves) of every segment it learned while babbling (its
+    ``state``), in order."""
+    moved = q_sensed[:, joints]
+    return [moved[first:last + 1] for first, last, _ in state.learned]
 
 
 def vigilance_point(config, rho: float, segments) -> dict:
@@ -50,11 +50,12 @@ def score_f5(state: F5State, truth, q_sensed, scenario, sweep=None) -> dict:
     labelled = [(c, lab) for _, _, c, lab in segments if lab]
     purity = (sum(names[c] == lab for c, lab in labelled) / len(labelled)
               if labelled else 0.0)
-    arm_segments = f5_segments(state, q_sensed)
+    moved = f5_segments(state, q_sensed,
+                        scenario.repertoire.model().moved_joints())
     rms = [aligned_rms(repertoire.classes_[c].generate(len(O)), O)
-           for O, (_, _, c, _) in zip(arm_segments, segments)]
+           for O, (_, _, c, _) in zip(moved, segments)]
     if sweep is None:
-        sweep = [vigilance_point(scenario.f5, rho, arm_segments)
+        sweep = [vigilance_point(scenario.f5, rho, moved)
                  for rho in scenario.f5.sweep_vigilance]
     true_actions = {g.label for g in truth}
     return {

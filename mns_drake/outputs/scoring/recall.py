@@ -17,7 +17,6 @@ from mns_drake.intervals import frames, most_overlapping
 from mns_drake.outputs.scoring.metrics import aligned_rms, segmentation_scores
 from mns_drake.outputs.scoring.truth import mean_or_none, true_primitives
 from mns_drake.perception.seen_through import clean_cut, feature_views
-from mns_drake.robot.darwin_op import ARM_INDICES
 
 
 def recall_table(records, truth, class_of, names, *, trained: bool):
@@ -255,7 +254,8 @@ def score_recall(data: RecallData, scenario, learned, names) -> dict:
 
     noise = _noise(data, scenario, per_view["v0"], names)
     early = _early_recognition(data, outcomes_v0, names)
-    imitation = _imitation(data, outcomes_v0, names)
+    imitation = _imitation(data, outcomes_v0, names,
+                           scenario.repertoire.model().moved_joints())
     return {
         "recall": {"per_view": per_view,
                    "overall_pct": summary["overall_pct"],
@@ -317,9 +317,10 @@ def _early_recognition(data: RecallData, outcomes_v0, names) -> list:
             for g, r, recalled in outcomes_v0 if recalled == g.label]
 
 
-def _imitation(data: RecallData, outcomes_v0, names) -> list:
+def _imitation(data: RecallData, outcomes_v0, names, joints) -> list:
     """Each primitive the observer played after a self-view recall against
-    the partner's demonstration (arm joints, DTW)."""
+    the partner's demonstration (the ``joints`` the repertoire moves,
+    DTW)."""
     q_observer = data.q_observer
     by_record = {id(r): g for g, r, _ in outcomes_v0 if r is not None}
     records = data.pf_recalls["v0"]
@@ -331,8 +332,8 @@ def _imitation(data: RecallData, outcomes_v0, names) -> list:
             continue
         stop = min(start + n_frames, len(q_observer),
                    played[k + 1][1] if k + 1 < len(played) else np.inf)
-        executed = q_observer[start:int(stop), ARM_INDICES]
-        demo = data.q_partner[g.start:g.end + 1, ARM_INDICES]
+        executed = q_observer[start:int(stop), joints]
+        demo = data.q_partner[g.start:g.end + 1, joints]
         if len(executed) >= 2:
             imitation.append({"label": g.label,
                               "played": names.get(c),

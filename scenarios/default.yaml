@@ -54,6 +54,7 @@ viewpoint_variety:      # moving cameras while babbling (0 = none)
 repertoire:             # Table 1's 24 (repertoires/table1.yaml), and what a file adds
   poses: {}             # name -> {ROBOTIS joint: angle}; the rest at rest
   primitives: {}        # label -> {description, start, end, duration_range_s}
+  behaviours: {}        # name -> {description, primitives: [labels, rest to rest]}
 babbling:
   actions: [RAR180, RBAF, RAL180, LBAF, LAR180, RLAF90, LAL180, LLAF90,
             BAR180, RRAF, BAL180, LRAF, LAR90, RRAF90, LAL90, LRAF90,
@@ -142,6 +143,13 @@ recall:
     scale: 1.0          # uniform, about its torso
     urdf: ""            # "" = robot.urdf
   routing: pixels       # a camera's STSp: pixels (its part detectors) | declared (pose)
+  behaviours:           # behaviours performed instead of primitives (scenarios/behaviours.yaml)
+    names: []           # the repertoire's behaviours ([] = primitives, as schedule says)
+    watched: 1          # each shown this often first, named, to be learned
+    repetitions: 2      # ... then performed this often, in a random order
+    unknown_chains: 6   # chains of primitives that are no behaviour, mixed in
+    pause_range_s: [1.0, 1.5]   # between chains; within one, none
+    chain_gap_s: 0.75   # the observer's: a pause this long ends a chain
 ground_truth:
   speed_threshold_rad_s: 0.1
   min_frames: 3

@@ -412,6 +412,35 @@ class TestQuickRun(unittest.TestCase):
                              {"u1": "v2", "u2": "v1"})
             self.assertEqual({r.by for r in routes.values()}, {"declared"})
 
+    def test_behaviours_are_learned_watched_and_named(self):
+        """The partner shows two behaviours, then performs them and a
+        chain that is no behaviour, fluidly: the trained perspectives
+        name both and reject the chain, no view names one wrong, and the
+        self view's imitation of a behaviour is close."""
+        from mns_drake.pipeline.experiment import recall_only
+        out = ROOT / "tests" / "artifacts" / "quick_behaviours"
+        shutil.rmtree(out, ignore_errors=True)
+        _, yaml_text = load_model(OUT / "model.npz")
+        scenario = load_scenario(
+            [ROOT / "tests/scenarios/quick_behaviours.yaml"],
+            base=("model", yaml_text))
+        report = recall_only(model_path=OUT / "model.npz",
+                             scenario=scenario, out_dir=out, workers=2)
+        behaviours = report["behaviours"]
+        self.assertEqual(behaviours["learned"], ["flap", "salute"])
+        rows = behaviours["per_view"]
+        self.assertEqual(set(rows), {"v0", "v1", "v2", "v3"})
+        for view in ("v1", "v2"):
+            row = rows[view]
+            self.assertEqual((row["trials"], row["correct"]), (2, 2), view)
+            self.assertEqual(row["unknown_rejected"], 1, view)
+        for view, row in rows.items():
+            self.assertEqual(row["wrong"], 0, view)
+        imitated = behaviours["imitation"]["behaviours"]
+        self.assertTrue(imitated)
+        self.assertLess(behaviours["imitation"]["max_rmse_rad"], 0.05)
+        self.assertIn("## Behaviours", (out / "report.md").read_text())
+
     def test_recall_reads_no_declared_pose(self):
         """The recall with the untrained view's declared pose withheld from
         everything but the renderer (the scenario says v3 is elsewhere; the

@@ -32,6 +32,8 @@ def report_markdown(report: dict) -> str:
         lines += _association_lines(report["association"])
     if report.get("recall"):
         lines += _recall_lines(report["recall"]) + _noise_lines(report)
+    if report.get("behaviours"):
+        lines += _behaviour_lines(report["behaviours"])
     lines += _detector_lines(report.get("body_part_detector"))
     return "\n".join(lines) + "\n"
 
@@ -168,6 +170,42 @@ def _recall_lines(recall: dict) -> list:
         lines += ["Primitives never babbled, rejected (failed "
                   f"explicitly): {recall['open_set']['rejected_pct']:.1f}"
                   " % over every view."]
+    return lines
+
+
+def _pct(value) -> str:
+    return "-" if value is None else f"{value:.1f}"
+
+
+def _behaviour_lines(behaviours: dict) -> list:
+    """The behaviours table, per view, and its summary."""
+    lines = ["", "## Behaviours", "",
+             "Learned from the trained views' recalls of each behaviour "
+             f"watched: {', '.join(behaviours['learned']) or 'none'}. "
+             "Per view: the behaviours performed after, named right, "
+             "wrong or none; the chains that are no behaviour, rejected.",
+             "", "| view | trained | behaviours | right | wrong | failed | "
+             "right % | unknown chains rejected |",
+             "|---|---|---|---|---|---|---|---|"]
+    for view, v in behaviours["per_view"].items():
+        lines.append(f"| {view} | {'yes' if v['trained'] else 'no'} | "
+                     f"{v['trials']} | {v['correct']} | {v['wrong']} | "
+                     f"{v['failed']} | {_pct(v['recognised_pct'])} | "
+                     f"{v['unknown_rejected']} / {v['unknown_trials']} |")
+    for part, title in (("trained", "Trained views"),
+                        ("never_trained", "Views never trained")):
+        t = behaviours[part]
+        if t:
+            lines.append(f"{title} ({t['views']}): "
+                         f"{_pct(t['recognised_pct'])} % right, "
+                         f"{_pct(t['wrong_pct'])} % wrong; unknown chains "
+                         f"{_pct(t['unknown_rejected_pct'])} % rejected.")
+    m = behaviours["imitation"]
+    if m["joint_rmse_rad"] is not None:
+        lines.append(f"Imitation of whole behaviours (self view): "
+                     f"{len(m['behaviours'])} imitated; joint RMS after DTW "
+                     f"mean {m['joint_rmse_rad']:.4f} rad, max "
+                     f"{m['max_rmse_rad']:.4f} rad.")
     return lines
 
 

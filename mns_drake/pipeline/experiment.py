@@ -34,6 +34,7 @@ from mns_drake.outputs.figures import (
     vigilance_figure,
 )
 from mns_drake.outputs.report import write_report
+from mns_drake.outputs.scoring.behaviours import score_behaviours
 from mns_drake.outputs.scoring.body_parts import detector_accuracy
 from mns_drake.outputs.scoring.motor import (
     f5_segments,
@@ -230,6 +231,12 @@ def run_recall(*, scenario: Scenario, learned: Learned, class_names: dict,
         logged = mns.logs(context)
         recording = meshcat.StaticHtml() if meshcat is not None else None
     result = score_recall(data, scenario, learned, class_names)
+    behaviours = score_behaviours(
+        data, schedule, scenario,
+        set(scenario.view_names(trained_only=True)) & set(learned.stsp),
+        scenario.repertoire.model().moved_joints())
+    if behaviours is not None:
+        result["behaviours"] = behaviours
     result["body_part_detector"] = detector_accuracy(
         scenario, learned, data.q_partner,
         {v: row["seen_through"]

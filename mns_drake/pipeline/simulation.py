@@ -17,7 +17,11 @@ from threadpoolctl import threadpool_limits
 
 from mns_drake.blas import ONE_BLAS_THREAD
 from mns_drake.diagram.phase_types import MnsDiagram
-from mns_drake.robot.actions import Schedule, make_schedule
+from mns_drake.robot.actions import (
+    Schedule,
+    make_behaviour_schedule,
+    make_schedule,
+)
 from mns_drake.robot.darwin_op import mirror_matrix, rest_pose
 from mns_drake.scenario import Scenario
 from mns_drake.seeds import stream
@@ -30,6 +34,17 @@ def phase_schedule(scenario: Scenario, phase: str) -> Schedule:
          "recall": scenario.recall.schedule}[phase]
     rng = np.random.default_rng(
         stream(scenario.random_seed, f"{phase}_schedule"))
+    chains = scenario.recall.behaviours
+    if phase == "recall" and chains.names:
+        return make_behaviour_schedule(
+            names=chains.names, watched=chains.watched,
+            repetitions=chains.repetitions,
+            unknown_chains=chains.unknown_chains,
+            duration_range_s=b.duration_range_s,
+            pause_range_s=chains.pause_range_s, rng=rng,
+            known=scenario.actions_of(scenario.babbling),
+            head_tilt=scenario.robot.head_tilt_rad,
+            repertoire=scenario.repertoire.model())
     return make_schedule(labels=scenario.actions_of(b),
                          repetitions=b.repetitions,
                          duration_range_s=b.duration_range_s,

@@ -58,12 +58,31 @@ class ScheduledPrimitive:
 
 
 @dataclasses.dataclass(frozen=True)
+class ScheduledChain:
+    """Primitives ``first`` .. ``first + length - 1`` of a schedule,
+    performed without pauses: the behaviour ``behaviour``, or a chain that
+    is none (None); ``watched``: shown, and named, to be learned."""
+    behaviour: str | None
+    first: int
+    length: int
+    watched: bool = False
+
+
+@dataclasses.dataclass(frozen=True)
 class Schedule:
-    """A babbling schedule: primitives in time order, then a final hold."""
+    """A schedule: primitives in time order, then a final hold; in a
+    recall of behaviours, the chains they make."""
     primitives: tuple[ScheduledPrimitive, ...]
     end_time: float
     head_tilt: float = HEAD_TILT_DEFAULT
     repertoire: Repertoire = TABLE1
+    chains: tuple[ScheduledChain, ...] = ()
+
+    def chain_span(self, chain: ScheduledChain) -> tuple[float, float]:
+        """When ``chain`` is performed: its first primitive's start and
+        its last's end (s)."""
+        return (self.primitives[chain.first].t0,
+                self.primitives[chain.first + chain.length - 1].t1)
 
     def __post_init__(self):
         starts = np.array([p.t0 for p in self.primitives])
@@ -121,6 +140,52 @@ def make_schedule(*, labels, repetitions: int, duration_range_s,
             t += float(rng.uniform(*pause_range_s))
     return Schedule(tuple(primitives), end_time=t + lead_in_s,
                     head_tilt=head_tilt, repertoire=repertoire)
+
+
+def make_behaviour_schedule(*, names, watched: int, repetitions: int,
+                            unknown_chains: int, duration_range_s,
+                            pause_range_s, rng: np.random.Generator,
+                            known=None, lead_in_s: float = 0.5,
+                            head_tilt: float = HEAD_TILT_DEFAULT,
+                            repertoire: Repertoire = TABLE1) -> Schedule:
+    """A partner's performance of behaviours: each of ``names`` shown
+    ``watched`` times in turn (to be learned), then each ``repetitions``
+    times and ``unknown_chains`` chains that are no behaviour (one to
+    three random excursions from rest, ``Repertoire.random_chain``, each
+    leaving rest by a primitive among ``known`` if given), all in a
+    random order. A chain's primitives follow each other without a
+    pause; chains are apart by a pause drawn from ``pause_range_s``."""
+    order = [(name, True) for _ in range(watched) for name in names]
+    tests = [(name, False) for name in names for _ in range(repetitions)]
+    tests += [(None, False)] * unknown_chains
+    rng.shuffle(tests)
+    t, primitives, chains = lead_in_s, [], []
+    for name, shown in order + tests:
+        labels = repertoire.behaviours[name].primitives if name else \
+            _unknown_chain(repertoire, rng, known)
+        chains.append(ScheduledChain(name, len(primitives), len(labels),
+                                     shown))
+        for label in labels:
+            duration = float(rng.uniform(
+                *(repertoire.primitives[label].duration_range_s
+                  or duration_range_s)))
+            primitives.append(ScheduledPrimitive(label, t, duration))
+            t += duration
+        t += float(rng.uniform(*pause_range_s))
+    return Schedule(tuple(primitives), end_time=t + lead_in_s,
+                    head_tilt=head_tilt, repertoire=repertoire,
+                    chains=tuple(chains))
+
+
+def _unknown_chain(repertoire: Repertoire, rng, known,
+                   tries: int = 1000) -> tuple:
+    # Drawn again until it is no behaviour's chain.
+    for _ in range(tries):
+        chain = repertoire.random_chain(rng, int(rng.integers(1, 4)), known)
+        if repertoire.behaviour_of(chain) is None:
+            return chain
+    raise ValueError("recall.behaviours.unknown_chains: every chain of one "
+                     "to three excursions drawn is a behaviour's")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -7,7 +7,10 @@ repertoire is the paper's Table 1 (``repertoires/table1.yaml``); a
 scenario adds poses and primitives of its own (``scenario.repertoire``).
 
 Babbling walks the pose graph (``Repertoire.walk``): every primitive
-starts where the last one ended. Pure numpy: no pydrake here.
+starts where the last one ended. A behaviour is a named chain of
+primitives from rest back to rest (the paper's Discussion: "a new
+behaviour could be created from a combination of two or more motion
+primitives"), performed without pauses. Pure numpy: no pydrake here.
 """
 
 from __future__ import annotations
@@ -45,7 +48,10 @@ def _read(path: pathlib.Path) -> Repertoire:
         label: Primitive(label, p.get("description", ""),
                          p.get("start", REST), p.get("end", REST),
                          tuple(p.get("duration_range_s", ())))
-        for label, p in (data.get("primitives") or {}).items()})
+        for label, p in (data.get("primitives") or {}).items()}, {
+        name: Behaviour(name, b.get("description", ""),
+                        tuple(b.get("primitives", ())))
+        for name, b in (data.get("behaviours") or {}).items()})
 
 
 class RepertoireError(ValueError):
@@ -70,6 +76,15 @@ class Primitive:
 
 
 @dataclasses.dataclass(frozen=True)
+class Behaviour:
+    """A named chain of primitives (labels), from rest back to rest, each
+    starting at the pose the one before it ended."""
+    name: str
+    description: str
+    primitives: tuple
+
+
+@dataclasses.dataclass(frozen=True)
 class Action:
     """A primitive's start and end joint angles (ROBOTIS order)."""
     label: str
@@ -79,20 +94,26 @@ class Action:
 
 
 class Repertoire:
-    """Poses (name -> {joint name: angle}) and primitives (label ->
-    ``Primitive``, in the order reports list them). Checked on
-    construction: every joint and pose named exists, and every primitive
-    lies on a walk from rest back to rest."""
+    """Poses (name -> {joint name: angle}), primitives (label ->
+    ``Primitive``, in the order reports list them) and behaviours (name ->
+    ``Behaviour``). Checked on construction: every joint, pose and
+    primitive named exists, every primitive lies on a walk from rest back
+    to rest, and every behaviour is a chain from rest to rest that no
+    other behaviour repeats."""
 
-    def __init__(self, poses: dict, primitives: dict):
+    def __init__(self, poses: dict, primitives: dict,
+                 behaviours: dict | None = None):
         self.poses = {REST: {}, **{name: dict(joints) for name, joints
                                    in poses.items()}}
         self.primitives = dict(primitives)
+        self.behaviours = dict(behaviours or {})
         self._check()
+        self._check_behaviours()
 
     def __eq__(self, other):
         return isinstance(other, Repertoire) and (
-            self.poses, self.primitives) == (other.poses, other.primitives)
+            self.poses, self.primitives, self.behaviours) == (
+            other.poses, other.primitives, other.behaviours)
 
     def __hash__(self):
         return hash(tuple(self.primitives))
@@ -172,6 +193,29 @@ class Repertoire:
                 label = min(self.exits(pose), key=performed.__getitem__)
         return walk
 
+    def random_chain(self, rng, excursions: int, starts=None) -> tuple:
+        """A chain of ``excursions`` random excursions from rest back to
+        rest (each exit drawn uniformly; from rest, among ``starts`` if
+        given), which may or may not be a behaviour's."""
+        chain = []
+        for _ in range(excursions):
+            pose = REST
+            while True:
+                exits = self.exits(pose)
+                if pose == REST and starts is not None:
+                    exits = [e for e in exits if e in starts] or exits
+                label = exits[int(rng.integers(len(exits)))]
+                chain.append(label)
+                pose = self.primitives[label].end
+                if pose == REST:
+                    break
+        return tuple(chain)
+
+    def behaviour_of(self, chain) -> str | None:
+        """The behaviour whose primitives are ``chain``, if any."""
+        return next((name for name, b in self.behaviours.items()
+                     if b.primitives == tuple(chain)), None)
+
     def _excursion_starts(self, labels) -> list:
         # A primitive that does not leave rest brings in the first exit
         # of rest from which it is reached.
@@ -226,6 +270,34 @@ class Repertoire:
                 raise RepertoireError(
                     f"repertoire.poses.{pose}", "no primitive leads from it "
                     "back to rest")
+
+    def _check_behaviours(self) -> None:
+        chains = {}
+        for name, b in self.behaviours.items():
+            field = f"repertoire.behaviours.{name}.primitives"
+            if len(b.primitives) < 2:
+                raise RepertoireError(
+                    field, "a behaviour chains two or more primitives, not "
+                    f"{len(b.primitives)}")
+            pose = REST
+            for i, label in enumerate(b.primitives):
+                if label not in self.primitives:
+                    raise RepertoireError(
+                        f"{field}[{i}]", f"unknown primitive {label!r}; "
+                        f"allowed: {', '.join(self.primitives)}")
+                p = self.primitives[label]
+                if p.start != pose:
+                    raise RepertoireError(
+                        f"{field}[{i}]", f"{label} starts at {p.start!r}, "
+                        f"not where the chain is ({pose!r})")
+                pose = p.end
+            if pose != REST:
+                raise RepertoireError(field, f"ends at {pose!r}; a "
+                                      "behaviour ends at rest")
+            if b.primitives in chains:
+                raise RepertoireError(field, "the same chain as behaviour "
+                                      f"{chains[b.primitives]!r}")
+            chains[b.primitives] = name
 
     def _homeward(self, pose: str) -> set:
         seen, todo = set(), [pose]

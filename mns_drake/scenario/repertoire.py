@@ -13,6 +13,8 @@ loader merges maps into their defaults), e.g.::
               end: r_elbow_bent}
         RUE: {description: Right Elbow Unbend, start: r_elbow_bent,
               end: r_sideways90}
+      behaviours:
+        elbow_wave: {primitives: [RAR90, RBE, RUE, RBE, RUE, RAL90]}
 
 (No ``from __future__ import annotations``: ``yaml_load_typed`` reads
 the fields' types.)
@@ -21,7 +23,13 @@ the fields' types.)
 import dataclasses
 
 from mns_drake.robot.darwin_op import JOINT_NAMES
-from mns_drake.robot.repertoire import REST, Primitive, Repertoire, table1
+from mns_drake.robot.repertoire import (
+    REST,
+    Behaviour,
+    Primitive,
+    Repertoire,
+    table1,
+)
 
 
 @dataclasses.dataclass
@@ -33,6 +41,14 @@ class PrimitiveConfig:
     start: str = "rest"
     end: str = "rest"
     duration_range_s: list[float] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
+class BehaviourConfig:
+    """A behaviour: the labels of the primitives it chains, from rest back
+    to rest, each starting where the one before it ended."""
+    description: str = ""
+    primitives: list[str] = dataclasses.field(default_factory=list)
 
 
 # A pose: an angle (radians) for each joint it changes, by its ROBOTIS
@@ -52,10 +68,13 @@ def pose_joints(pose) -> dict:
 
 @dataclasses.dataclass
 class RepertoireConfig:
-    """Poses (name -> ``PoseConfig``) and primitives (label ->
-    ``PrimitiveConfig``, in the order the reports list them)."""
+    """Poses (name -> ``PoseConfig``), primitives (label ->
+    ``PrimitiveConfig``, in the order the reports list them) and
+    behaviours (name -> ``BehaviourConfig``)."""
     poses: dict[str, PoseConfig] = dataclasses.field(default_factory=dict)
     primitives: dict[str, PrimitiveConfig] = dataclasses.field(
+        default_factory=dict)
+    behaviours: dict[str, BehaviourConfig] = dataclasses.field(
         default_factory=dict)
 
     def model(self) -> Repertoire:
@@ -75,7 +94,9 @@ def config_of(repertoire: Repertoire) -> RepertoireConfig:
                in repertoire.poses.items() if name != REST},
         primitives={label: PrimitiveConfig(
             p.description, p.start, p.end, list(p.duration_range_s))
-            for label, p in repertoire.primitives.items()})
+            for label, p in repertoire.primitives.items()},
+        behaviours={name: BehaviourConfig(b.description, list(b.primitives))
+                    for name, b in repertoire.behaviours.items()})
 
 
 def _model(config: RepertoireConfig) -> Repertoire:
@@ -83,4 +104,6 @@ def _model(config: RepertoireConfig) -> Repertoire:
                        in config.poses.items()}, {
         label: Primitive(label, p.description, p.start, p.end,
                          tuple(p.duration_range_s))
-        for label, p in config.primitives.items()})
+        for label, p in config.primitives.items()}, {
+        name: Behaviour(name, b.description, tuple(b.primitives))
+        for name, b in config.behaviours.items()})

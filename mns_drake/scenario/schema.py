@@ -250,11 +250,37 @@ class Partner:
 
 
 @dataclasses.dataclass
+class BehaviourRecall:
+    """A recall of behaviours (the repertoire's, ``repertoire.behaviours``):
+    the partner performs each behaviour's primitives without pauses, the
+    observer learns each behaviour from watching it and then names the
+    chains it sees (learning/behaviour_map.py)."""
+    # The behaviours performed (empty: primitives, as ``schedule`` says).
+    names: list[str] = dataclasses.field(default_factory=list)
+    # Times each is shown first, named, to be learned (from what the
+    # trained views recall of it).
+    watched: int = 1
+    # Times each is then performed, in a random order among the others.
+    repetitions: int = 2
+    # Chains of the repertoire's primitives that are no behaviour, mixed in:
+    # to be reported unknown.
+    unknown_chains: int = 6
+    # Pause between two chains, drawn uniformly from this range (s).
+    pause_range_s: list[float] = dataclasses.field(
+        default_factory=lambda: [1.0, 1.5])
+    # The observer's: a pause this long between two recalled primitives
+    # ends a chain (s).
+    chain_gap_s: float = 0.75
+
+
+@dataclasses.dataclass
 class Recall:
     """The recall phase: a partner performs primitives before the cameras.
 
     Its schedule draws a new order and new speeds from the seed;
-    ``schedule.actions: []`` means the babbling's actions.
+    ``schedule.actions: []`` means the babbling's actions. With
+    ``behaviours.names`` it performs behaviours instead (its primitives'
+    durations from ``schedule.duration_range_s``).
     """
     schedule: Babbling = dataclasses.field(default_factory=lambda: Babbling(
         actions=[], repetitions=1, duration_range_s=[1.0, 2.0],
@@ -278,6 +304,8 @@ class Recall:
     # trained camera nearest by the scenario's azimuth and elevation: an
     # oracle, for ablation).
     routing: str = "pixels"
+    behaviours: BehaviourRecall = dataclasses.field(
+        default_factory=BehaviourRecall)
 
 
 def _default_association() -> Babbling:

@@ -325,6 +325,29 @@ def _check_recall(s: Scenario) -> None:
             and 0 <= r.denoise_change_half_width <= 10,
             "recall.denoise_change_half_width", r.denoise_change_half_width,
             "0..10")
+    _check_behaviour_recall(s)
+
+
+def _check_behaviour_recall(s: Scenario) -> None:
+    """The behaviours the partner performs, and how often."""
+    b, name = s.recall.behaviours, "recall.behaviours"
+    known = list(s.repertoire.behaviours)
+    for i, behaviour in enumerate(b.names):
+        require(behaviour in known, f"{name}.names[{i}]", behaviour,
+                ", ".join(known) or "the repertoire's behaviours (it has "
+                "none: add them under repertoire.behaviours)")
+    require(len(set(b.names)) == len(b.names), f"{name}.names", b.names,
+            "each behaviour once")
+    for field, lo in (("watched", 1), ("repetitions", 0),
+                      ("unknown_chains", 0)):
+        value = getattr(b, field)
+        require(isinstance(value, int) and lo <= value <= 100,
+                f"{name}.{field}", value, f"{lo}..100")
+    _check_range_pair(b.pause_range_s, f"{name}.pause_range_s", 0.0, 10.0)
+    require(finite(b.chain_gap_s) and 0 < b.chain_gap_s
+            < b.pause_range_s[0], f"{name}.chain_gap_s", b.chain_gap_s,
+            "(0, pause_range_s's min) s: a pause between chains must end "
+            "one")
 
 
 def _check_blocks_and_outputs(s: Scenario) -> None:

@@ -248,8 +248,74 @@ NOTEBOOKS = {
             "and a whole AIP). A block that breaks its contract is refused "
             "with one line naming it and what is wrong."),
     ],
+    "05_your_own_repertoire.ipynb": [
+        new_markdown_cell(
+            "# Your own primitive and behaviour\n\n"
+            "The repertoire is data (docs/design.md, \"The repertoire\" and "
+            "\"Behaviours\"): a pose names the joints it changes (ROBOTIS "
+            "names, radians; the rest stay at rest), a primitive moves from "
+            "one pose to another, a behaviour is a chain of primitives from "
+            "rest back to rest. Here: both arms raised to 135 degrees "
+            "sideways and lowered, a behaviour of it alone and one that "
+            "begins with Table 1's right arm forward. The observer babbles "
+            "the new primitives with two of Table 1's; in the recall the "
+            "partner shows each behaviour once, naming it, then performs "
+            "each again beside a chain that is no behaviour."),
+        new_code_cell(
+            "import pathlib, tempfile\n"
+            "from IPython.display import Markdown\n"
+            "from mns_drake.pipeline import experiment\n"
+            "from mns_drake.scenario import load_scenario\n\n"
+            "mine = '''\n"
+            "repertoire:\n"
+            "  poses:\n"
+            "    both_sideways135: {r_shoulder_roll: 1.5, "
+            "l_shoulder_roll: -1.5}\n"
+            "  primitives:\n"
+            "    BAR135: {description: Both Arms Raise 135deg, start: rest,\n"
+            "             end: both_sideways135}\n"
+            "    BAL135: {description: Both Arms Lower 135deg,\n"
+            "             start: both_sideways135, end: rest}\n"
+            "  behaviours:\n"
+            "    jumping_jack: {description: Both arms up sideways twice,\n"
+            "                   primitives: [BAR135, BAL135, BAR135, "
+            "BAL135]}\n"
+            "    salute_jack: {description: The right arm forward then both "
+            "sideways,\n"
+            "                  primitives: [RRAF90, LRAF90, BAR135, "
+            "BAL135]}\n"
+            "babbling: {actions: [BAR135, RRAF90, RAR90], repetitions: 2}\n"
+            "recall:\n"
+            "  salt_pepper: [0.0]\n"
+            "  behaviours: {names: [jumping_jack, salute_jack], watched: 1,\n"
+            "               repetitions: 1, unknown_chains: 1}\n"
+            "'''\n"
+            "scenario = load_scenario(['scenarios/quick.yaml'],\n"
+            "                         extra=[('this cell', mine)])\n"
+            "out = pathlib.Path(tempfile.mkdtemp()) / 'run'\n"
+            "report = experiment.run(scenario=scenario, out_dir=out)\n"
+            "per_action = report['segmentation']['per_action']\n"
+            "{label: per_action[label] for label in ('BAR135', 'BAL135')}"),
+        new_markdown_cell(
+            "F5 learned the new primitives as motor classes of their own, "
+            "and the behaviour level (`areas/behaviours.py`) learned each "
+            "behaviour from what each view recalled of its one showing. "
+            "The behaviours table, view by view:"),
+        new_code_cell(
+            "behaviours = report['behaviours']\n"
+            "assert behaviours['learned'] == ['jumping_jack', 'salute_jack']\n"
+            "rows = behaviours['per_view'].values()\n"
+            "assert all(row['wrong'] == 0 for row in rows)\n"
+            "assert max(row['correct'] for row in rows) == 2\n"
+            "Markdown('## Behaviours' + (out / 'report.md').read_text()\n"
+            "         .split('## Behaviours')[1].split('\\n## ')[0])"),
+        new_markdown_cell(
+            "`recording_recall.html` in the run's folder replays the recall "
+            "in a browser; the plate under the legend names the behaviour "
+            "of the self view's last chain. From a shell: put the YAML in a "
+            "file and `mns-drake run scenarios/quick.yaml mine.yaml`."),
+    ],
 }
-
 
 
 def notebook_texts() -> dict:

@@ -154,7 +154,7 @@ ground_truth:
   speed_threshold_rad_s: 0.1
   min_frames: 3
 area_blocks: {}         # area -> a registered block: {aip: {name: ..., settings: ...}}
-log_signals: ["stsp_*.*", "f5.*", "pf.*", "stsa.*", "aip.*"]   # SYSTEM.PORT
+log_signals: ["stsp_*.*", "f5.*", "pf.*", "stsa.*", "aip.*", "behaviours.*"]   # SYSTEM.PORT
 visualization:          # Drake's VisualizationConfig (Meshcat's replay)
   publish_period: 0.03333333333333333
   publish_proximity: false

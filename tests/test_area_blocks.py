@@ -12,6 +12,7 @@ from test_blocks import PluginFolder, cli
 
 from mns_drake import plugins
 from mns_drake.areas.aip import AIP
+from mns_drake.areas.behaviours import Behaviours
 from mns_drake.areas.f5 import F5
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
@@ -27,7 +28,11 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 TINY = str(ROOT / "tests" / "sweeps" / "tiny.yaml")
 MOTOR = ROOT / "examples" / "template_motor_model.py"
 AIP_BLOCK = ROOT / "examples" / "confident_aip.py"
-SHIPPED = {"stsp": STSp, "f5": F5, "pf": PF, "stsa": STSa, "aip": AIP}
+SHIPPED = {"stsp": STSp, "f5": F5, "pf": PF, "stsa": STSa, "aip": AIP,
+           "behaviours": Behaviours}
+# TINY with a recall of behaviours, so that every area is built.
+WAVE = ("repertoire: {behaviours: {wave: {primitives: [RAR90, RAL90, "
+        "RAR90, RAL90]}}}, recall: {behaviours: {names: [wave]}}")
 
 
 def untrained_diagram(scenario, phase):
@@ -44,21 +49,23 @@ class TestShippedAreasMeetTheirContracts(unittest.TestCase):
             plugins.register_area(area, f"shipped_{area}", cls)(
                 lambda settings, cls=cls, **kwargs: cls(**kwargs))
         chosen = ", ".join(f"{a}: {{name: shipped_{a}}}" for a in SHIPPED)
-        scenario = load_scenario([TINY], overrides=f"{{area_blocks: "
+        scenario = load_scenario([TINY], overrides=f"{{{WAVE}, area_blocks: "
                                  f"{{{chosen}}}}}")
         preflight(scenario)
+        mns = untrained_diagram(scenario, "recall")
+        self.assertIsInstance(mns.behaviours, Behaviours)
 
     def test_a_changed_contract_is_noticed(self):
         from mns_drake.areas.contracts import AreaContract, Port, check_area
         aip = AIP(streams=["v0"], period=0.1, learning=True)
-        ok = AreaContract("aip", (Port("unit_v0", 4, ""),),
-                          (Port("recall_v0", 4, ""),), ("memory",), True,
+        ok = AreaContract("aip", (Port("unit_v0", 6, ""),),
+                          (Port("recall_v0", 6, ""),), ("memory",), True,
                           0.1)
         check_area("shipped", aip, ok)
         for change, needle in (
                 ({"inputs": (Port("unit_v9", 4, "x"),)}, "'unit_v9'"),
-                ({"outputs": (Port("recall_v0", 5, ""),)}, "size 4, not "
-                 "size 5"),
+                ({"outputs": (Port("recall_v0", 7, ""),)}, "size 6, not "
+                 "size 7"),
                 ({"methods": ("forget",)}, "method forget"),
                 ({"period": 0.05}, "made 2 state updates")):
             with self.subTest(needle):
@@ -272,8 +279,8 @@ class TestWholeArea(PluginFolder):
                         return super().DeclareVectorOutputPort(
                             name, size + 1 if name == "recall_v0" else
                             size, *a, **k)
-                ''', "Wide", "output port 'recall_v0' has size 5, not "
-                "size 4"),
+                ''', "Wide", "output port 'recall_v0' has size 7, not "
+                "size 6"),
             "a missing method": ('''
                 class Amnesic(AIP):
                     memory = None

@@ -1,17 +1,27 @@
 """Behaviours above the primitives: the repertoire's chains, the partner's
 performance of them, the behaviour map and its scoring."""
 
+import dataclasses
 import pathlib
 import subprocess
 import sys
 import unittest
 
 import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from mns_drake.learning.behaviour_map import BehaviourMap, Chain, Recalled
+from mns_drake.areas.behaviours import Behaviours
+from mns_drake.areas.events import NamedChain, Recall, pack, size
+from mns_drake.learning.behaviour_map import (
+    BehaviourMap,
+    BehaviourStream,
+    Chain,
+    Named,
+    Recalled,
+)
 from mns_drake.outputs.scoring.behaviours import (
     behaviour_row,
-    learn_behaviours,
     performed_chains,
 )
 from mns_drake.pipeline.simulation import phase_schedule
@@ -21,6 +31,7 @@ from mns_drake.scenario import ScenarioError, load_scenario
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 BEHAVIOURS = ROOT / "scenarios" / "behaviours.yaml"
+FPS = 30.0
 
 
 def _with(**behaviours):
@@ -38,7 +49,9 @@ class TestRepertoireBehaviours(unittest.TestCase):
 
     def test_bad_behaviours_name_their_field(self):
         for chain, field, words in (
-                (["RAR180"], "behaviours.b.primitives", "two or more"),
+                (["RAR180"], "behaviours.b.primitives", "2 to 8"),
+                (["RAR180", "RAL180"] * 5, "behaviours.b.primitives",
+                 "not 10"),
                 (["RAR180", "XX"], "behaviours.b.primitives[1]",
                  "unknown primitive 'XX'"),
                 (["RAR180", "LAL180"], "behaviours.b.primitives[1]",
@@ -103,11 +116,43 @@ class TestBehaviourSchedule(unittest.TestCase):
 
 class TestBehaviourMap(unittest.TestCase):
     def test_a_pause_ends_a_chain(self):
-        bmap = BehaviourMap(max_gap_frames=10)
-        chains = bmap.chains([Recalled(0, 30, 1), Recalled(35, 60, 2),
-                              Recalled(75, 90, 3), Recalled(92, 99, -1)])
-        self.assertEqual(chains, [Chain(0, 60, (1, 2)),
-                                  Chain(75, 99, (3, -1))])
+        stream = BehaviourStream(BehaviourMap(max_gap_frames=10),
+                                 max_wait_frames=40)
+        for r in (Recalled(0, 30, 1), Recalled(35, 60, 2),
+                  Recalled(75, 90, 3), Recalled(92, 99, -1)):
+            stream.add(r, None)
+        self.assertEqual([n.chain for n in stream.named_],
+                         [Chain(0, 60, (1, 2))])
+        self.assertEqual(stream.pending().chain, Chain(75, 99, (3, -1)))
+        # Nothing more within the wait: the chain has ended.
+        self.assertFalse(stream.due(139))
+        stream.tick(140)
+        self.assertEqual([n.chain for n in stream.named_],
+                         [Chain(0, 60, (1, 2)), Chain(75, 99, (3, -1))])
+        self.assertIsNone(stream.pending())
+
+    def test_a_taught_chain_is_learned_then_named_when_seen_again(self):
+        stream = BehaviourStream(BehaviourMap(max_gap_frames=10),
+                                 max_wait_frames=40)
+        for first, taught in ((0, "clap"), (100, None), (200, None)):
+            stream.add(Recalled(first, first + 20, 4), taught)
+            stream.add(Recalled(first + 25, first + 45, 5), taught)
+            stream.tick(first + 90)
+        self.assertEqual(stream.named_, [
+            Named(Chain(0, 45, (4, 5)), "clap", True, learned=True),
+            Named(Chain(100, 145, (4, 5)), "clap", False, sequence=(4, 5)),
+            Named(Chain(200, 245, (4, 5)), "clap", False, sequence=(4, 5))])
+        # A chain of the same primitives, one more: no behaviour.
+        stream.add(Recalled(300, 320, 4), None)
+        stream.add(Recalled(325, 345, 5), None)
+        stream.add(Recalled(350, 370, 4), None)
+        self.assertEqual(stream.pending(),
+                         Named(Chain(300, 370, (4, 5, 4)), None, False))
+
+    def test_the_wait_must_outlast_the_gap(self):
+        with self.assertRaisesRegex(ValueError, "max_wait_frames"):
+            BehaviourStream(BehaviourMap(max_gap_frames=10),
+                            max_wait_frames=10)
 
     def test_learned_once_named_exactly_and_nothing_else(self):
         bmap = BehaviourMap().partial_fit(Chain(0, 9, (1, 2, 1, 2)), "wave")
@@ -135,9 +180,27 @@ class TestBehaviourMap(unittest.TestCase):
         strict.sequences_ = bmap.sequences_
         self.assertIsNone(strict.predict(Chain(0, 9, (1, -1, 1, 2))))
 
-    def test_a_chain_with_a_failed_recall_teaches_nothing(self):
-        bmap = BehaviourMap().partial_fit(Chain(0, 9, (1, -1)), "clap")
-        self.assertEqual(bmap.sequences_, {})
+    def test_a_failed_recall_watched_is_learned_as_not_known(self):
+        bmap = BehaviourMap(max_failed=1)
+        bmap.partial_fit(Chain(0, 9, (4, 5, 24, -1)), "star")
+        bmap.partial_fit(Chain(0, 9, (4, 5, 26, 27)), "other")
+        self.assertEqual(bmap.predict(Chain(0, 9, (4, 5, 24, 25))), "star")
+        # What is imitated: the learned classes, the one not known there
+        # taken from the chain.
+        self.assertEqual(bmap.match(Chain(0, 9, (4, 5, 24, 25))),
+                         ("star", (4, 5, 24, 25)))
+        self.assertEqual(bmap.match(Chain(0, 9, (4, 5, 24, -1))),
+                         ("star", (4, 5, 24, -1)))
+        self.assertEqual(bmap.match(Chain(0, 9, (4, 5, 26, -1))),
+                         ("other", (4, 5, 26, 27)))
+        # Not known at two places (its and the chain's), or disagreeing
+        # where both know: none.
+        for classes in ((4, -1, 24, 25), (4, 5, 23, 25)):
+            self.assertIsNone(bmap.predict(Chain(0, 9, classes)), classes)
+        # Two failed, or all: too little to learn.
+        for classes in ((1, -1, -1, 2), (-1,)):
+            bmap.partial_fit(Chain(0, 9, classes), "x")
+        self.assertNotIn("x", bmap.behaviours_)
 
     def test_a_bad_gap_is_refused(self):
         with self.assertRaisesRegex(ValueError, "max_gap_frames"):
@@ -160,8 +223,10 @@ class TestBehaviourScoring(unittest.TestCase):
         # index of its label, but the second unknown chain's first one as
         # clap's first primitive.
         labels = list(repertoire.labels)
-        found, unknown_seen = [], 0
-        for c, (first, last) in performed:
+        stream = BehaviourStream(BehaviourMap(max_gap_frames=10),
+                                 max_wait_frames=40)
+        unknown_seen = 0
+        for c, _ in performed:
             ps = schedule.primitives[c.first:c.first + c.length]
             classes = [labels.index(p.label) for p in ps]
             if c.behaviour is None and not c.watched:
@@ -169,31 +234,105 @@ class TestBehaviourScoring(unittest.TestCase):
                 if unknown_seen == 2:
                     classes = [labels.index("RBAF90"), labels.index(
                         "LBAF90")]
-            found.append(Chain(first, last, tuple(classes)))
-        bmap = learn_behaviours(BehaviourMap(), [found], performed)
-        self.assertEqual(bmap.behaviours_, {"clap", "star"})
-        row = behaviour_row(bmap, found, performed, trained=True)
+            for p, k in zip(ps, classes):
+                stream.add(Recalled(round(p.t0 * 30), round(p.t1 * 30), k),
+                           c.behaviour if c.watched else None)
+        stream.tick(10 ** 6)
+        found = stream.named_
+        row = behaviour_row(found, performed, trained=True)
+        self.assertEqual(row["learned"], ["clap", "star"])
         self.assertEqual((row["trials"], row["correct"], row["wrong"],
                           row["failed"]), (2, 2, 0, 0))
         self.assertEqual((row["unknown_trials"], row["unknown_rejected"]),
                          (2, 1))
         # Every chain of the view found nothing: all failed.
-        empty = behaviour_row(bmap, [], performed, trained=False)
+        empty = behaviour_row([], performed, trained=False)
         self.assertEqual((empty["correct"], empty["failed"]), (0, 2))
+        # A test chain that ran into the teacher's is not answered by the
+        # teacher's name.
+        (c, span), = [(c, s) for c, s in performed if c.watched
+                      and c.behaviour == "clap"]
+        merged = [Named(Chain(span[0], span[1] + 200, (1, 2)), "clap",
+                        True)]
+        row = behaviour_row(merged, [(dataclasses.replace(
+            c, watched=False), (span[1] + 50, span[1] + 150))],
+            trained=True)
+        self.assertEqual((row["correct"], row["failed"]), (0, 1))
+
+class _Recalls(LeafSystem):
+    """PF's or AIP's ``recall`` of a plan: (first, last, class) of each
+    primitive, each reported ``delay`` frames after it ends."""
+
+    def __init__(self, plan, delay=5):
+        super().__init__()
+        self._plan, self._delay = plan, delay
+        self.DeclareVectorOutputPort("recall", size(Recall), self._calc,
+                                     prerequisites_of_calc={
+                                         self.time_ticket()})
+
+    def _calc(self, context, output):
+        frame = round(context.get_time() * FPS)
+        done = [p for p in self._plan if p[1] + self._delay <= frame]
+        if not done:
+            output.SetFromVector(pack(Recall, count=0, response=-1,
+                                      confidence=0, failed=0, first=-1,
+                                      last=-1))
+            return
+        first, last, c = done[-1]
+        output.SetFromVector(pack(Recall, count=len(done), response=c,
+                                  confidence=1, failed=c < 0, first=first,
+                                  last=last))
 
 
-    def test_learned_from_what_most_trained_views_agree_on(self):
-        schedule = make_behaviour_schedule(
-            names=["clap"], watched=1, repetitions=0, unknown_chains=0,
-            duration_range_s=[1, 1], pause_range_s=[1, 1],
-            rng=np.random.default_rng(0),
-            repertoire=_with(clap=["RBAF90", "LBAF90"]))
-        performed = performed_chains(schedule, 30.0)
-        (_, (first, last)), = performed
-        views = [[Chain(first, last, classes)] for classes in
-                 ((7, -1), (7, 8), (7, 9), (7, 8))]
-        bmap = learn_behaviours(BehaviourMap(), views, performed)
-        self.assertEqual(list(bmap.sequences_), [(7, 8)])
+class TestBehaviourLevel(unittest.TestCase):
+    def test_taught_once_then_named_in_the_diagram(self):
+        # clap taught over frames 0-60, then performed, then a chain that
+        # is no behaviour, each chain 2 s after the last.
+        plan = [(0, 25, 3), (26, 55, 4), (120, 150, 3), (151, 175, 4),
+                (240, 270, 4), (271, 300, 3)]
+        builder = DiagramBuilder()
+        level = builder.AddSystem(Behaviours(
+            names=["wave", "clap"], streams=["v0", "v1"], period=1 / FPS,
+            max_gap_frames=15, max_wait_frames=60))
+        for s in ("v0", "v1"):
+            recalls = builder.AddSystem(_Recalls(
+                plan if s == "v0" else plan[:4]))
+            builder.Connect(recalls.get_output_port(),
+                            level.GetInputPort(f"recall_{s}"))
+        taught = builder.AddSystem(_Taught(until=100))
+        builder.Connect(taught.get_output_port(),
+                        level.GetInputPort("taught_behaviour"))
+        simulator = Simulator(builder.Build())
+        context = level.GetMyContextFromRoot(simulator.get_context())
+        for frame, want in ((200, (1, 1, 1)), (240, (2, 1, 0))):
+            # The taught chain, then the next: named once nothing more of
+            # it came for max_wait_frames.
+            simulator.AdvanceTo(frame / FPS)
+            latest = NamedChain(level.GetOutputPort("behaviour_v0").Eval(
+                context))
+            self.assertEqual((latest.count, latest.behaviour, latest.taught),
+                             want)
+        simulator.AdvanceTo(400 / FPS)
+        named = level.named(context)
+        self.assertEqual([(n.behaviour, n.taught) for n in named["v0"]],
+                         [("clap", True), ("clap", False), (None, False)])
+        # Each stream on its own: v1 saw clap taught and clap again.
+        self.assertEqual([(n.behaviour, n.taught) for n in named["v1"]],
+                         [("clap", True), ("clap", False)])
+        latest = NamedChain(level.GetOutputPort("behaviour_v0").Eval(context))
+        self.assertEqual((latest.count, latest.first, latest.last,
+                          latest.behaviour), (3, 240, 300, -1))
+
+
+class _Taught(LeafSystem):
+    """The teacher naming clap (index 1) until frame ``until``."""
+
+    def __init__(self, until):
+        super().__init__()
+        self.DeclareVectorOutputPort(
+            "taught_behaviour", 1, lambda c, o: o.SetAtIndex(
+                0, 1 if c.get_time() * FPS < until else -1),
+            prerequisites_of_calc={self.time_ticket()})
 
 
 class TestBehaviourValidation(unittest.TestCase):

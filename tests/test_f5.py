@@ -6,10 +6,12 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
+from mns_drake.areas.events import MotorSequence, pack, size
 from mns_drake.areas.f5 import F5
 from mns_drake.diagram.build import joint_layout
 from mns_drake.outputs.scoring.metrics import aligned_rms
 from mns_drake.robot.actions import make_action, min_jerk
+from mns_drake.robot.repertoire import MAX_BEHAVIOUR_PRIMITIVES
 from mns_drake.robot.darwin_op import (
     ARM_INDICES,
     JOINT_NAMES,
@@ -166,9 +168,9 @@ class Recall(LeafSystem):
     def __init__(self, c, at):
         super().__init__()
         self.DeclareVectorOutputPort(
-            "recall", 4, lambda ctx, o: o.SetFromVector(
-                [1, c, 1, 0] if ctx.get_time() * FPS >= at - 1e-9
-                else [0, -1, 0, 0]))
+            "recall", 6, lambda ctx, o: o.SetFromVector(
+                [1, c, 1, 0, 0, at] if ctx.get_time() * FPS >= at - 1e-9
+                else [0, -1, 0, 0, -1, -1]))
 
 
 class TestImitation(unittest.TestCase):
@@ -205,3 +207,52 @@ class TestImitation(unittest.TestCase):
         np.testing.assert_allclose(played[-1, :NUM_JOINTS],
                                    make_action("RAL180").q_end, atol=0.05)
         self.assertTrue(np.all(played[-1, NUM_JOINTS:] == 0))
+
+
+class Sequence(LeafSystem):
+    """Names one behaviour at frame ``at``: its ``classes`` one after
+    another (the behaviour level's ``motor_sequence``)."""
+
+    def __init__(self, classes, at):
+        super().__init__()
+        named = pack(MotorSequence, count=1, length=len(classes), **{
+            f"class_{i}": classes[i] if i < len(classes) else -1
+            for i in range(MAX_BEHAVIOUR_PRIMITIVES)})
+        self.DeclareVectorOutputPort(
+            "motor_sequence", size(MotorSequence),
+            lambda ctx, o: o.SetFromVector(
+                named if ctx.get_time() * FPS >= at - 1e-9
+                else np.zeros(size(MotorSequence))))
+
+
+class TestBehaviourImitation(unittest.TestCase):
+    def test_a_behaviour_is_played_as_one_movement(self):
+        builder = DiagramBuilder()
+        source = builder.AddSystem(Demonstrator())
+        f5 = builder.AddSystem(F5(F5Config(covariance_floor=1e-2),
+                                  joints=JOINTS, period=1 / FPS))
+        # Lower, raise, lower, from where the babbling left the arm
+        # (raised); -1, a class not known, is left out.
+        named = builder.AddSystem(Sequence([1, 0, -1, 1], at=180))
+        builder.Connect(source.GetOutputPort("q"), f5.GetInputPort("q_sensed"))
+        builder.Connect(source.GetOutputPort("segment"),
+                        f5.GetInputPort("segment"))
+        builder.Connect(named.get_output_port(),
+                        f5.GetInputPort("motor_sequence"))
+        simulator = Simulator(builder.Build())
+        context = f5.GetMyContextFromRoot(simulator.get_context())
+        executed = []
+        for frame in range(181, 320):
+            simulator.AdvanceTo(frame / FPS + 1e-6)
+            executed.append(f5.GetOutputPort("executed_class").Eval(
+                context)[0])
+        (count, start, n, classes), = f5.state(context).played_sequences
+        self.assertEqual((count, start, classes), (1, 181, (1, 0, 1)))
+        # One movement: each class's primitive straight after the last's.
+        runs = [int(c) for k, c in enumerate(executed)
+                if k == 0 or c != executed[k - 1]]
+        self.assertEqual(runs, [1, 0, 1, -1])
+        self.assertEqual(executed.index(-1), n)
+        q = f5.GetOutputPort("desired_state").Eval(context)[:NUM_JOINTS]
+        np.testing.assert_allclose(q, make_action("RAL180").q_end,
+                                   atol=0.05)

@@ -204,9 +204,11 @@ class TestPathways(unittest.TestCase):
         self.assertEqual(list(pf.GetOutputPort("recall_v0").Eval(
             mine(pf))[:2]), [len(plan), truth[-1]])
         for v in views:
-            count, c, confidence, failed = aip.GetOutputPort(
+            count, c, confidence, failed, first, last = aip.GetOutputPort(
                 f"recall_{v}").Eval(mine(aip))
             self.assertEqual((count, c, failed), (len(plan), truth[-1], 0), v)
+            seen = stsa.state(mine(stsa)).recalls[v][-1]
+            self.assertEqual((first, last), (seen.first, seen.last), v)
             self.assertGreater(confidence, 0.0)
         # Nothing is learned in recall.
         self.assertEqual(len(pf.state(mine(pf)).memory.memory_), 3)
@@ -345,9 +347,11 @@ class TestPathways(unittest.TestCase):
                                         learned=self.learned)
         finally:
             del CLASSES[3]
-        count, c, _, failed = pf.GetOutputPort("recall_v0").Eval(mine(pf))
+        count, c, _, failed, *_ = pf.GetOutputPort("recall_v0").Eval(
+            mine(pf))
         self.assertEqual((count, c, failed), (1, -1, 1))
-        count, c, _, failed = aip.GetOutputPort("recall_v0").Eval(mine(aip))
+        count, c, _, failed, *_ = aip.GetOutputPort("recall_v0").Eval(
+            mine(aip))
         self.assertEqual((count, c, failed), (1, -1, 1))
 
 

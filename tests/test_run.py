@@ -414,10 +414,14 @@ class TestQuickRun(unittest.TestCase):
 
     def test_behaviours_are_learned_watched_and_named(self):
         """The partner shows two behaviours, then performs them and a
-        chain that is no behaviour, fluidly: the trained perspectives
-        name both and reject the chain, no view names one wrong, and the
-        self view's imitation of a behaviour is close."""
+        chain that is no behaviour, fluidly: the brain's behaviour level
+        learns each from the teacher's naming, the trained perspectives
+        name both and reject the chain, no view names one wrong, the
+        self view's imitation of a behaviour is close, and the replay
+        shows the names."""
+        from mns_drake.outputs.signals import load_signals
         from mns_drake.pipeline.experiment import recall_only
+        from mns_drake.pipeline.simulation import make_meshcat
         out = ROOT / "tests" / "artifacts" / "quick_behaviours"
         shutil.rmtree(out, ignore_errors=True)
         _, yaml_text = load_model(OUT / "model.npz")
@@ -425,9 +429,28 @@ class TestQuickRun(unittest.TestCase):
             [ROOT / "tests/scenarios/quick_behaviours.yaml"],
             base=("model", yaml_text))
         report = recall_only(model_path=OUT / "model.npz",
-                             scenario=scenario, out_dir=out, workers=2)
+                             scenario=scenario, out_dir=out, workers=2,
+                             meshcat=make_meshcat())
         behaviours = report["behaviours"]
         self.assertEqual(behaviours["learned"], ["flap", "salute"])
+        # What the report scores is what the block said, logged.
+        signals, _, _ = load_signals(out / "signals.npz")
+        _, said = signals["recall"]["behaviours.behaviour_v1"]
+        v1 = behaviours["per_view"]["v1"]["chains"]
+        ended = {int(count): (int(first), int(b)) for count, first, _, b, _
+                 in said if count > 0}
+        self.assertGreaterEqual(len(ended), len(v1) - 1)
+        names = scenario.recall.behaviours.names
+        for count, (first, b) in ended.items():
+            chain = v1[count - 1]
+            self.assertEqual(first, chain["first"])
+            self.assertEqual(names[b] if b >= 0 else None, chain["named"])
+        # The replay names a behaviour the self view recognised.
+        tracks = animation_tracks(
+            (out / "recording_recall.html").read_text(), ".visible")
+        named = {p for p, v in tracks.items()
+                 if "/behaviour/named_" in p and v.any()}
+        self.assertTrue(named, sorted(tracks))
         rows = behaviours["per_view"]
         self.assertEqual(set(rows), {"v0", "v1", "v2", "v3"})
         for view in ("v1", "v2"):
@@ -436,8 +459,11 @@ class TestQuickRun(unittest.TestCase):
             self.assertEqual(row["unknown_rejected"], 1, view)
         for view, row in rows.items():
             self.assertEqual(row["wrong"], 0, view)
+        # F5 imitates each behaviour named as one movement, not each
+        # primitive.
         imitated = behaviours["imitation"]["behaviours"]
         self.assertTrue(imitated)
+        self.assertEqual(report["imitation"]["primitives"], [])
         self.assertLess(behaviours["imitation"]["max_rmse_rad"], 0.05)
         self.assertIn("## Behaviours", (out / "report.md").read_text())
 

@@ -11,8 +11,9 @@ Ports
 -----
 per stream ``s``: input ``unit_<s>`` (STSa's ``recall_<s>``), output
 ``recall_<s>`` ([recalls so far, motor class (-1: failed), confidence, 1
-if failed else 0]); input ``learned_pair`` (STSa's, learning only). The
-answer to one recall is ``motor_class``, which the report reads too.
+if failed else 0, the primitive's first and last frames]); input
+``learned_pair`` (STSa's, learning only). The answer to one recall is
+``motor_class``, which the report reads too.
 """
 
 from __future__ import annotations
@@ -80,4 +81,5 @@ class AIP(LeafSystem):
             context, int(unit.response), unit.confidence)
         return pack(Recall, count=unit.count, response=c,
                     confidence=unit.confidence,
-                    failed=c < 0 and unit.count > 0)
+                    failed=c < 0 and unit.count > 0, first=unit.first,
+                    last=unit.last)

@@ -24,6 +24,8 @@ from pydrake.systems.framework import PortDataType
 from mns_drake.areas.events import (
     LearnedPair,
     MotorSegment,
+    MotorSequence,
+    NamedChain,
     Recall,
     Segment,
     size,
@@ -103,6 +105,8 @@ def _f5(config, joints, period, learning=True, repertoire=None, hold=None,
         Port("segment", size(Segment), "STSp v0's last_segment"),
         Port("recalled_class", size(Recall),
              "the class to imitate (PF's recall_v0)"),
+        Port("motor_sequence", size(MotorSequence),
+             "a behaviour to imitate (the behaviour level's)"),
     ), (
         Port("active_node", 1, "most likely node of the pose (Eq 14)"),
         Port("node_count", 1, "nodes over all classes"),
@@ -127,8 +131,8 @@ def _visual_memory(area, methods):
         inputs.append(Port("motor_segment", size(MotorSegment),
                            "F5's motor_segment (learning)"))
         outputs = [Port(f"recall_{s.name}", size(Recall),
-                        "[count, response, confidence, failed] of the "
-                        "stream's latest recall")
+                        "[count, response, confidence, failed, first, "
+                        "last] of the stream's latest recall")
                    for s in streams if not s.fallback_only]
         outputs.append(Port("learned_pair", size(LearnedPair),
                             "[count, response, motor class] of the latest "
@@ -145,13 +149,30 @@ def _aip(streams, period, learning, memory=None):
         Port("learned_pair", size(LearnedPair),
              "STSa's learned_pair (learning)"),), tuple(
         Port(f"recall_{s}", size(Recall),
-             "[count, motor class, confidence, failed] of the stream")
+             "[count, motor class, confidence, failed, first, last] "
+             "of the stream")
         for s in streams), ("memory", "motor_class"), learning, period)
+
+
+def _behaviours(names, streams, period, max_gap_frames, max_wait_frames,
+                max_failed=1):
+    return AreaContract("behaviours", tuple(
+        Port(f"recall_{s}", size(Recall), "PF's or AIP's recall of the "
+             "stream") for s in streams) + (
+        Port("taught_behaviour", 1, "the teacher's [behaviour named, -1 "
+             "none]"),), tuple(
+        Port(f"behaviour_{s}", size(NamedChain),
+             "[count, first, last, behaviour, taught] of the stream's "
+             "latest chain") for s in streams) + tuple(
+        Port("motor_sequence", size(MotorSequence),
+             "[count, length, classes] of the self view's latest behaviour")
+        for s in streams if s == "v0"), ("named",), True, period)
 
 
 _CONTRACTS = {"stsp": _stsp, "f5": _f5,
               "pf": _visual_memory("pf", ("state", "labels_of")),
-              "stsa": _visual_memory("stsa", ("state",)), "aip": _aip}
+              "stsa": _visual_memory("stsa", ("state",)), "aip": _aip,
+              "behaviours": _behaviours}
 
 
 def contract(area: str, kwargs: dict) -> AreaContract:

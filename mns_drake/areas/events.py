@@ -14,15 +14,28 @@ import fnmatch
 import numpy as np
 from pydrake.common.containers import namedview
 
+from mns_drake.robot.repertoire import MAX_BEHAVIOUR_PRIMITIVES
+
 # STSp's ``last_segment``: the latest primitive found, frames first..last.
 Segment = namedview("Segment", ["count", "first", "last"])
 # F5's ``motor_segment``: the latest primitive and its motor class.
 MotorSegment = namedview("MotorSegment",
                          ["count", "first", "last", "motor_class"])
 # PF's, STSa's and AIP's ``recall_<view>``: the latest recall, its
-# response (a motor class or STSa unit, -1 none), its resonance and
-# whether it failed explicitly (1) .
-Recall = namedview("Recall", ["count", "response", "confidence", "failed"])
+# response (a motor class or STSa unit, -1 none), its resonance, whether
+# it failed explicitly (1) and the frames of the primitive recalled.
+Recall = namedview("Recall", ["count", "response", "confidence", "failed",
+                              "first", "last"])
+# The behaviour level's ``behaviour_<view>``: the latest chain ended, its
+# frames, the behaviour it was named (an index, -1 none) and whether the
+# teacher named it (1).
+NamedChain = namedview("NamedChain",
+                      ["count", "first", "last", "behaviour", "taught"])
+# The behaviour level's ``motor_sequence``: the latest behaviour named on
+# the self view, as the motor classes F5 plays one after another (``length``
+# of them; -1 a class not known, and past the length).
+MotorSequence = namedview("MotorSequence", ["count", "length", *(
+    f"class_{i}" for i in range(MAX_BEHAVIOUR_PRIMITIVES))])
 # STSa's ``learned_pair``: the latest unit and the motor class it goes with.
 LearnedPair = namedview("LearnedPair", ["count", "unit", "motor_class"])
 
@@ -32,7 +45,9 @@ LearnedPair = namedview("LearnedPair", ["count", "unit", "motor_class"])
 EVENT_PORTS = (("*.last_segment", Segment), ("*.segment", Segment),
                ("*.motor_segment", MotorSegment),
                ("*.learned_pair", LearnedPair), ("*.recall_*", Recall),
-               ("*.unit_*", Recall), ("*.recalled_class", Recall))
+               ("*.unit_*", Recall), ("*.recalled_class", Recall),
+               ("*.behaviour_*", NamedChain),
+               ("*.motor_sequence", MotorSequence))
 
 
 def event_view(signal: str):

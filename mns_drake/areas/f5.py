@@ -11,8 +11,10 @@ Ports
 inputs ``q_sensed`` (20, ROBOTIS order), ``segment`` ([primitives
 completed, first frame, last frame], from STSp) and, optionally,
 ``recalled_class`` ([recalls so far, motor class to imitate (-1 none),
-...]: a pathway's ``recall_v0``); ``segment`` is optional too (unconnected
-in the recall phase); outputs
+...]: a pathway's ``recall_v0``) or ``motor_sequence`` ([behaviours so far,
+length, motor classes]: the behaviour level's, a behaviour to imitate as
+one movement, its primitives one after another); ``segment`` is optional
+too (unconnected in the recall phase); outputs
 ``active_node`` (the most likely node of the current pose, numbered
 across classes; -1 before any), ``node_count``, ``motor_class`` (of the
 last primitive learned or classified; -1 before any), ``motor_segment``
@@ -47,6 +49,7 @@ from pydrake.systems.framework import LeafSystem
 
 from mns_drake.areas.events import (
     MotorSegment,
+    MotorSequence,
     Recall,
     Segment,
     pack,
@@ -98,15 +101,18 @@ class F5State:
     active_node: int = -1
     # Each learned segment: (first frame, last frame, class).
     learned: list = dataclasses.field(default_factory=list)
-    # Imitation: the pose held (ROBOTIS order), the recalled class being
-    # played, the first frame of its playback and its arm trajectory.
+    # Imitation: the pose held (ROBOTIS order), the first frame of the
+    # playback, its arm trajectory and the class of each of its frames.
     hold: np.ndarray | None = None
-    last_recalled: int = -1
     playback_start: int = -1
     playback: np.ndarray | None = None
+    playback_classes: np.ndarray | None = None
     recalls_seen: int = 0
-    # Each primitive played: (recalls seen, first frame, frames, class).
+    sequences_seen: int = 0
+    # Each primitive played: (recalls seen, first frame, frames, class);
+    # each behaviour: (behaviours seen, first frame, frames, classes).
     played: list = dataclasses.field(default_factory=list)
+    played_sequences: list = dataclasses.field(default_factory=list)
     # Every node of every class stacked (means, inverse Cholesky factors,
     # 1/2 log-determinants), for the active node; derived from the
     # repertoire, rebuilt after it learns, shared by copies as it is.
@@ -117,6 +123,8 @@ class F5State:
                                    recent_frames=self.recent_frames.copy(),
                                    learned=list(self.learned),
                                    played=list(self.played),
+                                   played_sequences=list(
+                                       self.played_sequences),
                                    hold=self.hold.copy())
 
     def learn(self, O) -> int:
@@ -178,8 +186,11 @@ class F5(LeafSystem):
         self._memory = int(round(memory_s / period))
         self.DeclareVectorInputPort("q_sensed", n)
         self.DeclareVectorInputPort("segment", size(Segment))
-        # Optional (the recall phase): the motor class to imitate, -1 none.
+        # Optional (the recall phase): the motor class to imitate, -1 none;
+        # or a behaviour, its classes one after another.
         self.DeclareVectorInputPort("recalled_class", size(Recall))
+        self._sequence = self.DeclareVectorInputPort("motor_sequence",
+                                                     size(MotorSequence))
         self._state_index = self.DeclareAbstractState(Value(F5State(
             repertoire if repertoire is not None
             else make_repertoire(self._config, n_joints=len(arm)),
@@ -255,27 +266,64 @@ class F5(LeafSystem):
         if recalled is not None and int(recalled.count) > s.recalls_seen:
             s.recalls_seen = int(recalled.count)
             self._start_playback(s, int(recalled.response), frame)
+        sequence = read(MotorSequence, self._sequence, context)
+        if sequence is not None and int(sequence.count) > s.sequences_seen:
+            s.sequences_seen = int(sequence.count)
+            self._play_sequence(s, [int(getattr(sequence, f"class_{i}"))
+                                    for i in range(int(sequence.length))],
+                                frame)
+
+    def _generated(self, s, c) -> np.ndarray:
+        """Class ``c``'s primitive generated over its mean training
+        duration (frames x arm joints)."""
+        model = s.repertoire.classes_[c]
+        n = max(2, int(round(model.n_samples_seen_ / model.n_sequences_)))
+        return model.generate(n)
 
     def _start_playback(self, s, c, frame):
         """A newly recalled class starts its generated primitive at the
-        next frame, over the class's mean training duration; the arms
-        are held where the previous command left them."""
-        s.last_recalled = c
+        next frame; the arms are held where the previous command left
+        them."""
         if not 0 <= c < len(s.repertoire.classes_):
             return
+        self._begin(s, frame, [self._generated(s, c)], [c])
+        s.played.append((s.recalls_seen, frame + 1, len(s.playback), c))
+
+    def _play_sequence(self, s, classes, frame):
+        """A behaviour named: its classes' primitives one after another,
+        as one movement (a class not known is left out), from the next
+        frame or, while a playback is under way, after it."""
+        known = [c for c in classes if 0 <= c < len(s.repertoire.classes_)]
+        if not known:
+            return
+        parts = [self._generated(s, c) for c in known]
+        start = frame + 1
+        if s.playback is not None and frame < s.playback_start + len(
+                s.playback):
+            start = s.playback_start + len(s.playback)
+            s.playback_classes = np.concatenate([s.playback_classes, *(
+                np.full(len(p), c) for p, c in zip(parts, known))])
+            s.playback = np.concatenate([s.playback, *parts])
+        else:
+            self._begin(s, frame, parts, known)
+        s.played_sequences.append((s.sequences_seen, start,
+                                   sum(len(p) for p in parts), tuple(known)))
+
+    def _begin(self, s, frame, parts, classes):
+        # A new playback from the next frame, the arms held where the
+        # previous command left them.
         arm = self._joints.arm
         s.hold[arm] = self._commanded(s, frame)[0][arm]
-        model = s.repertoire.classes_[c]
-        n = max(2, int(round(model.n_samples_seen_ / model.n_sequences_)))
-        s.playback = model.generate(n)
+        s.playback = np.concatenate(parts)
+        s.playback_classes = np.concatenate(
+            [np.full(len(p), c) for p, c in zip(parts, classes)])
         s.playback_start = frame + 1
-        s.played.append((s.recalls_seen, frame + 1, n, c))
 
     def _calc_executed_class(self, context, output):
         s = self.state(context)
         k = int(round(context.get_time() / self._period)) - s.playback_start
         playing = s.playback is not None and 0 <= k < len(s.playback)
-        output.SetAtIndex(0, s.last_recalled if playing else -1)
+        output.SetAtIndex(0, s.playback_classes[k] if playing else -1)
 
     def _calc_desired_state(self, context, output):
         q, v = self._commanded(self.state(context),

@@ -309,10 +309,11 @@ class VisualMemory(LeafSystem):
         records = state.recalls[s]
         if not records:
             return pack(Recall, count=0, response=-1, confidence=0.0,
-                        failed=0)
+                        failed=0, first=-1, last=-1)
         r = records[-1]
         return pack(Recall, count=len(records), response=r.response,
-                    confidence=r.score, failed=r.label is FAILED)
+                    confidence=r.score, failed=r.label is FAILED,
+                    first=r.first, last=r.last)
 
     @staticmethod
     def _learned_output(state):

@@ -21,6 +21,7 @@ from pydrake.systems.framework import DiagramBuilder, PortDataType
 from pydrake.systems.primitives import LogVectorOutput, Multiplexer
 
 from mns_drake.areas.aip import AIP
+from mns_drake.areas.behaviours import Behaviours
 from mns_drake.areas.contracts import make_area
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
@@ -45,6 +46,7 @@ from mns_drake.diagram.senses import (
 from mns_drake.diagram.visualization import add_meshcat_visualizer
 from mns_drake.perception.seen_through import pf_streams, stsa_streams
 from mns_drake.robot.actions import Schedule
+from mns_drake.robot.scene import Teacher
 from mns_drake.scenario import Scenario
 
 __all__ = ["PHASES", "BuildMnsDiagram", "area_ports", "joint_layout",
@@ -117,12 +119,16 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
     if phase == "recall" or (phase == "association" and shard is None):
         pf, stsa, aip = _add_pathways(brain.builder, scenario, phase,
                                       learned, shard, senses, area_block)
+    behaviours = None
+    if phase == "recall" and scenario.recall.behaviours.names:
+        behaviours = _add_behaviours(brain, scenario, schedule, senses, pf,
+                                     aip, area_block)
     show = meshcat is not None and scene is not None and (
         shard is None or shard.self_view)
     logged = _logged_area_ports(scenario, phase, shard, replay, stsp, f5,
-                                pf, stsa, aip)
+                                pf, stsa, aip, behaviours)
     scene_system, brain_system = _close_brain(builder, brain, phase, senses,
-                                              pf, logged, show)
+                                              pf, behaviours, logged, show)
 
     # Add the loggers, sampled at the camera rate.
     loggers = _add_loggers(builder, {**senses.signals, **{
@@ -132,30 +138,47 @@ def BuildMnsDiagram(*, scenario: Scenario, schedule: Schedule,
         _export_scene(builder, scene, scene_system)
     if show:
         # Meshcat's visualizer (a shard's replay is the self view's).
-        visualizer = add_meshcat_visualizer(
-            builder, scenario, phase, learned, meshcat,
-            scene_system.GetOutputPort("geometry_query"),
-            brain_system.GetOutputPort("stsp_v0.segment_state"),
-            brain_system.GetOutputPort("pf.recall_v0")
-            if pf is not None else None, period)
+        visualizer = _visualize(builder, scenario, phase, learned, meshcat,
+                                scene_system, brain_system, period)
 
     diagram = builder.Build()
     diagram.set_name(f"mns_{phase}")
     return MnsDiagram(diagram, scene, schedule, phase, loggers, visualizer,
                       stsp, f5, pf, stsa, aip, share_columns=senses.shared,
-                      routes=senses.routes, brain=brain_system)
+                      routes=senses.routes, brain=brain_system,
+                      behaviours=behaviours)
 
 
-def _close_brain(builder, brain: Nested, phase, senses: Senses, pf, logged,
-                 show: bool):
+def _visualize(builder, scenario, phase, learned, meshcat, scene, brain,
+               period):
+    """Meshcat's visualizer of the ``scene`` sub-diagram and the markers of
+    what the ``brain`` sub-diagram exports of the self view."""
+    def exported(name):
+        return brain.GetOutputPort(name) if brain.HasOutputPort(name) \
+            else None
+    return add_meshcat_visualizer(
+        builder, scenario, phase, learned, meshcat,
+        scene.GetOutputPort("geometry_query"),
+        exported("stsp_v0.segment_state"), exported("pf.recall_v0"),
+        exported("behaviours.behaviour_v0"), period)
+
+
+def _close_brain(builder, brain: Nested, phase, senses: Senses, pf,
+                 behaviours, logged, show: bool):
     """(the scene's sub-diagram, the brain's): the brain's last wires and
     exported outputs (what is ``logged``, what Meshcat shows if ``show``,
     F5's commands in the recall phase), the scene and the brain built into
     ``builder``, the brain fed from the scene, F5 wired to the observer."""
     stsp, f5 = senses.stsp, senses.f5
     if phase == "recall":
-        brain.builder.Connect(pf.GetOutputPort("recall_v0"),
-                              f5.GetInputPort("recalled_class"))
+        # F5 imitates each primitive PF recalls of the self view or, in a
+        # recall of behaviours, each behaviour named there as a whole.
+        if behaviours is None:
+            brain.builder.Connect(pf.GetOutputPort("recall_v0"),
+                                  f5.GetInputPort("recalled_class"))
+        else:
+            brain.builder.Connect(behaviours.GetOutputPort("motor_sequence"),
+                                  f5.GetInputPort("motor_sequence"))
         brain.export(f5.GetOutputPort("desired_state"), "f5.desired_state")
     for name, port in logged.items():
         brain.export(port, name)
@@ -164,6 +187,9 @@ def _close_brain(builder, brain: Nested, phase, senses: Senses, pf, logged,
                      "stsp_v0.segment_state")
         if pf is not None:
             brain.export(pf.GetOutputPort("recall_v0"), "pf.recall_v0")
+        if behaviours is not None:
+            brain.export(behaviours.GetOutputPort("behaviour_v0"),
+                         "behaviours.behaviour_v0")
     scene = None if senses.scene is None else nest_scene(builder, senses,
                                                           brain)
     brain_system = brain.add_to(builder, source=scene)
@@ -185,12 +211,12 @@ def _export_scene(builder, scene, system) -> None:
 
 
 def _logged_area_ports(scenario, phase, shard, replay, stsp, f5, pf, stsa,
-                       aip) -> dict:
+                       aip, behaviours=None) -> dict:
     """SYSTEM.PORT -> port of the areas' outputs the loggers sample: those
     the scenario asks for, STSp's significance ratios (the figures need
     them) and, in an association shard, what the pathways would read."""
     areas = [pf, stsa, aip] if replay is not None else [
-        *stsp.values(), f5, pf, stsa, aip]
+        *stsp.values(), f5, pf, stsa, aip, behaviours]
     ports = {name: port for name, port in area_ports(
         [a for a in areas if a is not None]).items()
         if any(fnmatch.fnmatchcase(name, pattern)
@@ -300,6 +326,34 @@ def _add_pathways(builder, scenario, phase, learned, shard, senses,
             builder.Connect(stsa.GetOutputPort("learned_pair"),
                             aip.GetInputPort("learned_pair"))
     return pf, stsa, aip
+
+
+def _add_behaviours(brain: Nested, scenario, schedule, senses, pf, aip,
+                    area_block):
+    """The behaviour level on every stream the pathways recall (PF's self
+    view, AIP's other views), taught by the partner naming what it shows
+    (``Teacher``, in the scene)."""
+    b, fps = scenario.recall.behaviours, scenario.camera.fps
+    streams = {"v0": pf.GetOutputPort("recall_v0")}
+    if aip is not None:
+        streams.update({v: aip.GetOutputPort(f"recall_{v}")
+                        for v in senses.views if v != "v0"})
+    # A chain may still grow while its next primitive, begun within the
+    # gap, lasts as long as the longest the observer babbled and is
+    # reported up to a gap after it ends.
+    wait_s = 2 * b.chain_gap_s + max(scenario.babbling.duration_range_s)
+    block = brain.builder.AddNamedSystem("behaviours", area_block(
+        "behaviours", Behaviours, names=b.names, streams=list(streams),
+        period=1.0 / fps, max_gap_frames=int(round(b.chain_gap_s * fps)),
+        max_wait_frames=int(round(wait_s * fps))))
+    for s, port in streams.items():
+        brain.builder.Connect(port, block.GetInputPort(f"recall_{s}"))
+    teacher = senses.scene_part.builder.AddNamedSystem(
+        "teacher", Teacher(schedule, b.names))
+    brain.feed(teacher.get_output_port(),
+               block.GetInputPort("taught_behaviour"),
+               "teacher.taught_behaviour")
+    return block
 
 
 def _add_loggers(builder, signals: dict, period: float) -> dict:

@@ -17,6 +17,7 @@ from pydrake.systems.framework import Diagram
 from pydrake.systems.primitives import VectorLogSink
 
 from mns_drake.areas.aip import AIP
+from mns_drake.areas.behaviours import Behaviours
 from mns_drake.areas.f5 import F5, make_repertoire
 from mns_drake.areas.pf import PF
 from mns_drake.areas.stsa import STSa
@@ -135,6 +136,8 @@ class MnsDiagram:
     routes: dict = dataclasses.field(default_factory=dict)
     # The brain sub-diagram: the areas and their pathways.
     brain: Diagram | None = None
+    # A recall of behaviours: the behaviour level.
+    behaviours: Behaviours | None = None
 
     def learned(self, root_context) -> Learned:
         """What the diagram's areas hold in ``root_context``."""

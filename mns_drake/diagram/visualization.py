@@ -4,8 +4,11 @@ Over the demonstrator's head: a sphere that is grey while the self view's
 STSp is idle and green while it reports a primitive under way
 (``segment_state``), and, in the recall phase, a cube in the colour of the
 motor class PF last recalled (black: recall failed), with a legend plate
-beside them that says so. Each change is sent live and written into
-Meshcat's recording, so ``recording*.html`` replays it.
+beside them that says so and, in a recall of behaviours, under the legend
+a plate naming the behaviour of the self view's last chain ("shown: ..."
+for one the teacher named, "no behaviour known" for none). Each change is
+sent live and written into Meshcat's recording, so ``recording*.html``
+replays it.
 
 The perspective cameras are drawn small and thin, each named by a plate
 above its frustum, under ``/perspectives/<name>`` (Meshcat's controls
@@ -31,6 +34,7 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem
 
+from mns_drake.areas.events import NamedChain, Recall, read, size
 from mns_drake.robot.cameras import perspective_pose
 from mns_drake.robot.scene import CHEST_HEIGHT_M, TORSO_HEIGHT_M
 
@@ -45,18 +49,20 @@ def class_colour(c: int) -> Rgba:
 
 class AreaMarkers(LeafSystem):
     """See the module docstring. Inputs ``segment_state`` (STSp's) and,
-    optionally, ``recall`` (a pathway's [count, class, confidence,
-    failed])."""
+    optionally, ``recall`` (a pathway's ``Recall``) and ``behaviour`` (the
+    behaviour level's, ``behaviours`` its names)."""
 
     def __init__(self, meshcat: Meshcat, *, position, n_classes: int,
-                 period: float):
+                 period: float, behaviours=()):
         super().__init__()
         self._meshcat = meshcat
         self._position = np.asarray(position, float)
         self._n_classes = n_classes
+        self._behaviours = list(behaviours)
         self._shown = {}
         self.DeclareVectorInputPort("segment_state", 1)
-        self.DeclareVectorInputPort("recall", 4)
+        self.DeclareVectorInputPort("recall", size(Recall))
+        self.DeclareVectorInputPort("behaviour", size(NamedChain))
         self.DeclareInitializationPublishEvent(self._create)
         self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
 
@@ -64,7 +70,32 @@ class AreaMarkers(LeafSystem):
         return ([f"{PREFIX}/segment/idle", f"{PREFIX}/segment/active",
                  f"{PREFIX}/recalled/failed"]
                 + [f"{PREFIX}/recalled/class_{c}"
-                   for c in range(self._n_classes)])
+                   for c in range(self._n_classes)]
+                + [self._behaviour_path(i, taught) for i, taught
+                   in self._plates()])
+
+    def _plates(self):
+        # (behaviour index, taught) of each plate: -1 no behaviour known.
+        return [(-1, False)] + [(i, taught) for taught in (False, True)
+                                for i in range(len(self._behaviours))]
+
+    @staticmethod
+    def _behaviour_path(i: int, taught: bool) -> str:
+        name = "none" if i < 0 else f"{'taught' if taught else 'named'}_{i}"
+        return f"{PREFIX}/behaviour/{name}"
+
+    def _create_behaviour_plates(self, folder):
+        m = self._meshcat
+        for i, taught in self._plates():
+            text = "no behaviour known" if i < 0 else (
+                f"shown: {self._behaviours[i]}" if taught
+                else self._behaviours[i])
+            path = self._behaviour_path(i, taught)
+            m.SetObject(path, Mesh(_plate_mesh(
+                folder, path.rsplit("/", 1)[1], [text],
+                BEHAVIOUR_WIDTH_M)))
+            m.SetTransform(path, RigidTransform(
+                self._position + BEHAVIOUR_OFFSET_M))
 
     def _create(self, context):
         m, p = self._meshcat, self._position
@@ -73,9 +104,13 @@ class AreaMarkers(LeafSystem):
         if self._n_classes:
             legend += ["cube: PF's recalled class",
                        "  its colour; black failed"]
+        if self._behaviours:
+            legend += ["plate: the behaviour of", "  the last chain",
+                       "  (shown: the teacher's)"]
         with tempfile.TemporaryDirectory(prefix="mns_legend_") as folder:
             m.SetObject(f"{PREFIX}/legend", Mesh(_plate_mesh(
                 pathlib.Path(folder), "legend", legend, LEGEND_WIDTH_M)))
+            self._create_behaviour_plates(pathlib.Path(folder))
         m.SetTransform(f"{PREFIX}/legend",
                        RigidTransform(p + LEGEND_OFFSET_M))
         for name, rgba in (("idle", Rgba(0.6, 0.6, 0.6, 1)),
@@ -107,10 +142,15 @@ class AreaMarkers(LeafSystem):
         active = self.get_input_port(0).Eval(context)[0] > 0
         visible = {f"{PREFIX}/segment/{'active' if active else 'idle'}"}
         if self.get_input_port(1).HasValue(context):
-            count, c, _, failed = self.get_input_port(1).Eval(context)
-            if count > 0:
-                visible.add(f"{PREFIX}/recalled/failed" if failed or c < 0
-                            else f"{PREFIX}/recalled/class_{int(c)}")
+            r = read(Recall, self.get_input_port(1), context)
+            if r.count > 0:
+                visible.add(f"{PREFIX}/recalled/failed"
+                            if r.failed or r.response < 0
+                            else f"{PREFIX}/recalled/class_{int(r.response)}")
+        b = read(NamedChain, self.get_input_port(2), context)
+        if b is not None and b.count > 0:
+            visible.add(self._behaviour_path(int(b.behaviour),
+                                             bool(b.taught)))
         self._show(context.get_time(), visible)
 
 
@@ -128,6 +168,9 @@ LABEL_WIDTH_M, LABEL_RAISE_M = 0.035, 0.03
 # observer, over the gap between the robots).
 LEGEND_WIDTH_M = 0.26
 LEGEND_OFFSET_M = np.array([-0.3, 0.0, 0.0])
+# The behaviour's plate: this wide, under the legend.
+BEHAVIOUR_WIDTH_M = 0.2
+BEHAVIOUR_OFFSET_M = np.array([-0.3, 0.0, -0.11])
 
 
 def _plate_mesh(folder, name: str, lines, width_m: float) -> str:
@@ -193,11 +236,13 @@ def _stage_perspectives(meshcat, folder, perspectives, corners):
 
 
 def add_meshcat_visualizer(builder, scenario, phase, learned, meshcat,
-                           geometry_query, segment_state, recall, period):
+                           geometry_query, segment_state, recall, behaviour,
+                           period):
     """Meshcat's visualizer of the scene's ``geometry_query`` port, the
     cameras staged and the areas' markers over the demonstrator: the self
-    view's STSp ``segment_state`` and PF's ``recall`` of it (None: no PF)
-    ports."""
+    view's STSp ``segment_state``, PF's ``recall`` of it (None: no PF) and
+    the behaviour level's ``behaviour`` of it (None: a recall of
+    primitives) ports."""
     robot = scenario.robot
     params = MeshcatVisualizerParams(
         publish_period=scenario.visualization.publish_period,
@@ -223,8 +268,11 @@ def add_meshcat_visualizer(builder, scenario, phase, learned, meshcat,
     markers = builder.AddNamedSystem("area_markers", AreaMarkers(
         meshcat, position=[2 * robot.mirror_distance_m, 0, 0.62],
         n_classes=len(learned.f5.classes_) if learned else 0,
-        period=period))
+        period=period, behaviours=scenario.recall.behaviours.names
+        if behaviour is not None else ()))
     builder.Connect(segment_state, markers.GetInputPort("segment_state"))
     if recall is not None:
         builder.Connect(recall, markers.GetInputPort("recall"))
+    if behaviour is not None:
+        builder.Connect(behaviour, markers.GetInputPort("behaviour"))
     return visualizer

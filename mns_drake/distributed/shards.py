@@ -235,7 +235,9 @@ def merge_recall(parts: list[RecallData], views: list) -> RecallData:
         first, views=list(views), pf_recalls=union("pf_recalls"),
         stsa_recalls=union("stsa_recalls") if stsa else None,
         aip_classes=union("aip_classes") if stsa else None,
-        segments=union("segments"), routes=union("routes"))
+        segments=union("segments"), routes=union("routes"),
+        behaviour_chains=union("behaviour_chains")
+        if first.behaviour_chains is not None else None)
 
 
 def merge_signals(parts: list[dict], names: list, part_columns: list,

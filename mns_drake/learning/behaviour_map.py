@@ -9,18 +9,26 @@ knows two things:
 
 - where a chain ends: a pause. A partner performs a behaviour's
   primitives without pauses, so a recalled primitive that starts more
-  than ``max_gap_frames`` after the last one ended starts a new chain;
+  than ``max_gap_frames`` after the last one ended starts a new chain
+  (``BehaviourStream``);
 - which behaviour a chain is: the sequence of its motor classes, learned
   from watching the behaviour (``partial_fit``: one chain, named). A
   chain is the behaviour whose learned sequences hold it, exactly. A
-  failed recall is no evidence either way: a chain with up to
-  ``max_failed`` of them is the behaviour whose sequences of its length
-  agree with it at every recalled primitive, if just one behaviour's do.
-  Any other chain is no behaviour known (None). A sequence is the
+  failed recall is no evidence either way, in a chain watched or named:
+  the chain and a learned sequence of its length agree when they hold the
+  same class wherever both know it, at no more than ``max_failed`` places
+  where one does not, and a chain is the behaviour whose sequences agree
+  with it, if just one behaviour's do. Any other chain is no behaviour
+  known (None). A sequence is the
   abstraction the paper asks for at its simplest: a chain of known
   primitives in another order, or one primitive more or less, is another
   behaviour, so nearness between sequences is no evidence, and an unknown
   chain is not named as the nearest behaviour.
+
+``BehaviourStream`` reads one view's recalls as they come, as the brain's
+behaviour level does (areas/behaviours.py): each chain, once it has ended,
+is learned if the teacher named it while it was shown, else named by the
+map.
 
 Pure Python: no pydrake here.
 """
@@ -56,8 +64,9 @@ class BehaviourMap:
     ----------
     max_gap_frames : a pause of more frames between two recalled
         primitives ends a chain.
-    max_failed : failed recalls a chain may hold and still be named (none
-        of the chain's primitives all failed).
+    max_failed : places of a chain and a learned sequence where either
+        does not know the class (a failed recall) that they may hold and
+        still agree (not all of them).
 
     Attributes
     ----------
@@ -74,46 +83,143 @@ class BehaviourMap:
         self.max_failed = max_failed
         self.sequences_ = {}
 
-    def chains(self, recalled) -> list[Chain]:
-        """The chains of ``recalled`` (``Recalled``s in frame order)."""
-        chains, run = [], []
-        for r in recalled:
-            if run and r.first - run[-1].last > self.max_gap_frames:
-                chains.append(_chain(run))
-                run = []
-            run.append(r)
-        if run:
-            chains.append(_chain(run))
-        return chains
-
     def partial_fit(self, chain: Chain, name: str) -> BehaviourMap:
-        """Learns ``chain`` as a performance of behaviour ``name``; a chain
-        with a failed recall in it teaches nothing."""
-        if -1 not in chain.classes:
+        """Learns ``chain`` as a performance of behaviour ``name``. A
+        failed recall in it is learned as not known (any class), if the
+        chain ``teaches``."""
+        if self.teaches(chain):
             self.sequences_.setdefault(chain.classes, Counter())[name] += 1
         return self
 
+    def teaches(self, chain: Chain) -> bool:
+        """Whether ``chain``, watched, is learned: no more than
+        ``max_failed`` of its recalls failed, and not all."""
+        return self._may_hold(chain.classes.count(-1), len(chain.classes))
+
     def predict(self, chain: Chain) -> str | None:
-        """The behaviour ``chain`` is (the one it was watched as most, the
-        first learned on a tie), None for a chain no behaviour was (see
-        the module for failed recalls in it)."""
+        """The behaviour ``chain`` is: the one whose learned sequence it is
+        (watched as it most, the first learned on a tie), else the only
+        behaviour whose sequences of its length agree with it wherever
+        both know the class, with no more than ``max_failed`` places
+        either does not; None for a chain no behaviour was."""
+        match = self.match(chain)
+        return match[0] if match else None
+
+    def match(self, chain: Chain) -> tuple[str, tuple] | None:
+        """(the behaviour ``chain`` is, as ``predict``; its motor classes:
+        the learned sequence it agrees with, each class not known there
+        taken from the chain, -1 if neither knows it), or None."""
         classes = chain.classes
-        failed = classes.count(-1)
-        if failed == 0:
-            names = self.sequences_.get(classes)
-            return names.most_common(1)[0][0] if names else None
-        if failed > self.max_failed or failed == len(classes):
+        exact = self.sequences_.get(classes) if -1 not in classes else None
+        if exact:
+            return exact.most_common(1)[0][0], classes
+        agreeing = {}
+        for sequence, names in self.sequences_.items():
+            if _agree(classes, sequence, self._may_hold):
+                for name in names:
+                    agreeing.setdefault(name, sequence)
+        if len(agreeing) != 1:
             return None
-        agreeing = {name for sequence, names in self.sequences_.items()
-                    if len(sequence) == len(classes) and all(
-                        c in (-1, s) for c, s in zip(classes, sequence))
-                    for name in names}
-        return agreeing.pop() if len(agreeing) == 1 else None
+        (name, sequence), = agreeing.items()
+        return name, tuple(s if s >= 0 else c
+                           for s, c in zip(sequence, classes))
+
+    def _may_hold(self, unknown: int, length: int) -> bool:
+        # Places not known (failed recalls): some class must be known.
+        return unknown <= self.max_failed and unknown < length
 
     @property
     def behaviours_(self) -> set:
         """The names learned."""
         return {n for names in self.sequences_.values() for n in names}
+
+
+@dataclasses.dataclass(frozen=True)
+class Named:
+    """A chain and its name: the teacher's (``taught``; ``learned`` if it
+    taught the map), or the map's answer (None: no behaviour known) and
+    the behaviour's motor classes as the map knows them (``match``)."""
+    chain: Chain
+    behaviour: str | None
+    taught: bool
+    learned: bool = False
+    sequence: tuple = ()
+
+
+class BehaviourStream:
+    """One stream's recalled primitives, read online: cut into chains (a
+    pause of more than ``bmap.max_gap_frames`` between two, or
+    ``max_wait_frames`` with no primitive recalled after the last ended,
+    ends one) and each chain, as it ends, learned or named.
+
+    A chain whose first primitive came while the teacher named a behaviour
+    is a performance of it (``BehaviourMap.partial_fit``); any other is
+    named by the map (``predict``). ``named_`` holds every chain ended, in
+    order.
+    """
+
+    def __init__(self, bmap: BehaviourMap, *, max_wait_frames: int):
+        if max_wait_frames <= bmap.max_gap_frames:
+            raise ValueError(
+                f"max_wait_frames ({max_wait_frames}) must exceed the map's "
+                f"max_gap_frames ({bmap.max_gap_frames})")
+        self.map = bmap
+        self.max_wait_frames = max_wait_frames
+        self.named_ = []
+        self._run, self._taught = [], None
+
+    def add(self, recalled: Recalled, taught: str | None) -> None:
+        """``recalled`` came while the teacher named ``taught`` (None:
+        nothing)."""
+        if self._run and (recalled.first - self._run[-1].last
+                          > self.map.max_gap_frames):
+            self._end()
+        if not self._run:
+            self._taught = taught
+        self._run.append(recalled)
+
+    def due(self, frame: int) -> bool:
+        """Whether the chain under way has ended by ``frame``: no primitive
+        recalled ``max_wait_frames`` after its last one ended."""
+        return bool(self._run) and (frame - self._run[-1].last
+                                    > self.max_wait_frames)
+
+    def tick(self, frame: int) -> None:
+        """Ends the chain under way if it is ``due``."""
+        if self.due(frame):
+            self._end()
+
+    def pending(self) -> Named | None:
+        """The chain under way as it would be named now (nothing learned),
+        None if there is none."""
+        if not self._run:
+            return None
+        chain = _chain(self._run)
+        if self._taught is not None:
+            return Named(chain, self._taught, True)
+        match = self.map.match(chain)
+        if match is None:
+            return Named(chain, None, False)
+        return Named(chain, match[0], False, sequence=match[1])
+
+    def _end(self) -> None:
+        named = self.pending()
+        if named.taught and self.map.teaches(named.chain):
+            self.map.partial_fit(named.chain, named.behaviour)
+            named = dataclasses.replace(named, learned=True)
+        self.named_.append(named)
+        self._run, self._taught = [], None
+
+
+def _agree(classes, sequence, may_hold) -> bool:
+    """Whether ``classes`` and ``sequence`` are one length and agree
+    wherever both know the class (-1: not known), at few enough places
+    not known (``may_hold(unknown, length)``)."""
+    if len(classes) != len(sequence):
+        return False
+    unknown = sum(-1 in (c, s) for c, s in zip(classes, sequence))
+    return may_hold(unknown, len(classes)) and all(
+        c == s for c, s in zip(classes, sequence) if -1 not in (c, s))
 
 
 def _chain(run) -> Chain:

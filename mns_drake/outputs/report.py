@@ -180,15 +180,17 @@ def _pct(value) -> str:
 def _behaviour_lines(behaviours: dict) -> list:
     """The behaviours table, per view, and its summary."""
     lines = ["", "## Behaviours", "",
-             "Learned from the trained views' recalls of each behaviour "
-             f"watched: {', '.join(behaviours['learned']) or 'none'}. "
+             "Each view learns from its own recalls of each behaviour "
+             "watched, named by the teacher (learned by some view: "
+             f"{', '.join(behaviours['learned']) or 'none'}). "
              "Per view: the behaviours performed after, named right, "
              "wrong or none; the chains that are no behaviour, rejected.",
-             "", "| view | trained | behaviours | right | wrong | failed | "
-             "right % | unknown chains rejected |",
-             "|---|---|---|---|---|---|---|---|"]
+             "", "| view | trained | learned | behaviours | right | wrong | "
+             "failed | right % | unknown chains rejected |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for view, v in behaviours["per_view"].items():
         lines.append(f"| {view} | {'yes' if v['trained'] else 'no'} | "
+                     f"{len(v['learned'])} | "
                      f"{v['trials']} | {v['correct']} | {v['wrong']} | "
                      f"{v['failed']} | {_pct(v['recognised_pct'])} | "
                      f"{v['unknown_rejected']} / {v['unknown_trials']} |")
@@ -202,7 +204,8 @@ def _behaviour_lines(behaviours: dict) -> list:
                          f"{_pct(t['unknown_rejected_pct'])} % rejected.")
     m = behaviours["imitation"]
     if m["joint_rmse_rad"] is not None:
-        lines.append(f"Imitation of whole behaviours (self view): "
+        lines.append(f"Imitation of whole behaviours (self view; F5 plays "
+                     f"each behaviour named as one movement): "
                      f"{len(m['behaviours'])} imitated; joint RMS after DTW "
                      f"mean {m['joint_rmse_rad']:.4f} rad, max "
                      f"{m['max_rmse_rad']:.4f} rad.")

@@ -27,7 +27,8 @@ def preflight(scenario: Scenario) -> None:
                               schedule=phase_schedule(scenario, phase),
                               phase=phase, learned=learned)
         ports.update(area_ports(a for a in [
-            *mns.stsp.values(), mns.f5, mns.pf, mns.stsa, mns.aip]
+            *mns.stsp.values(), mns.f5, mns.pf, mns.stsa, mns.aip,
+            mns.behaviours]
             if a is not None))
         context = mns.diagram.CreateDefaultContext()
         if phase == "babbling":

@@ -11,7 +11,8 @@ features        ``register_features``       ``stsp: {features: !Plugin ..}``
 motor_model     ``register_motor_model``    ``f5: {model: !Plugin ..}``
 memory          ``register_memory``         ``pf`` / ``stsa: {memory: ..}``
 stsp, f5, pf,   ``register_area(AREA, ..)`` ``area_blocks: {AREA: {name:
-stsa, aip                                   .., settings: ..}}``
+stsa, aip,                                  .., settings: ..}}``
+behaviours
 ==============  ==========================  ================================
 
 A module registers a factory::

@@ -32,6 +32,9 @@ from mns_drake.robot.darwin_op import (
 )
 
 REST = "rest"
+# The longest behaviour: what the observer imitates as one movement is a
+# vector of this many motor classes (areas/events.py, MotorSequence).
+MAX_BEHAVIOUR_PRIMITIVES = 8
 TABLE1_PATH = pathlib.Path(__file__).resolve().parents[2] / "repertoires" \
     / "table1.yaml"
 
@@ -275,9 +278,10 @@ class Repertoire:
         chains = {}
         for name, b in self.behaviours.items():
             field = f"repertoire.behaviours.{name}.primitives"
-            if len(b.primitives) < 2:
+            if not 2 <= len(b.primitives) <= MAX_BEHAVIOUR_PRIMITIVES:
                 raise RepertoireError(
-                    field, "a behaviour chains two or more primitives, not "
+                    field, "a behaviour chains 2 to "
+                    f"{MAX_BEHAVIOUR_PRIMITIVES} primitives, not "
                     f"{len(b.primitives)}")
             pose = REST
             for i, label in enumerate(b.primitives):

@@ -159,6 +159,32 @@ class MotorBabbling(LeafSystem):
         output.SetFromVector(np.concatenate([q, v]))
 
 
+class Teacher(LeafSystem):
+    """The partner naming the behaviour it shows, in a recall of
+    behaviours: output ``taught_behaviour``, [the index in ``names`` of
+    the behaviour of the watched chain under way, -1 none], from the
+    chain's first primitive until the next chain begins (so that a recall
+    reported in the pause after it is still named)."""
+
+    def __init__(self, schedule: Schedule, names):
+        super().__init__()
+        names = list(names)
+        chains = sorted(schedule.chains, key=lambda c: c.first)
+        starts = [schedule.chain_span(c)[0] for c in chains]
+        self._spans = [
+            (t0, t1, names.index(c.behaviour))
+            for c, t0, t1 in zip(chains, starts, [*starts[1:], np.inf])
+            if c.watched and c.behaviour is not None]
+        self.DeclareVectorOutputPort(
+            "taught_behaviour", 1, self._calc,
+            prerequisites_of_calc={self.time_ticket()})
+
+    def _calc(self, context, output):
+        t = context.get_time()
+        output.SetAtIndex(0, next((i for t0, t1, i in self._spans
+                                   if t0 <= t < t1), -1))
+
+
 @dataclasses.dataclass
 class Scene:
     """What ``AddMirrorScene`` built, for wiring and tests.

@@ -14,7 +14,7 @@ import typing
 from mns_drake.scenario.errors import finite, require
 
 # The areas a whole block may replace, as the scenario names them.
-AREAS = ("stsp", "f5", "pf", "stsa", "aip")
+AREAS = ("stsp", "f5", "pf", "stsa", "aip", "behaviours")
 
 @dataclasses.dataclass
 class IncKsfa:

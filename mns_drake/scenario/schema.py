@@ -366,11 +366,13 @@ class Scenario:
     ground_truth: GroundTruth = dataclasses.field(default_factory=GroundTruth)
     # The areas' output ports to log in every phase and save in
     # signals.npz, as SYSTEM.PORT patterns (shell-style wildcards): systems
-    # stsp_<view>, f5, pf, stsa, aip (`mns-drake plot` draws them).
+    # stsp_<view>, f5, pf, stsa, aip, behaviours (`mns-drake plot` draws
+    # them).
     log_signals: list[str] = dataclasses.field(default_factory=lambda: [
-        "stsp_*.*", "f5.*", "pf.*", "stsa.*", "aip.*"])
+        "stsp_*.*", "f5.*", "pf.*", "stsa.*", "aip.*", "behaviours.*"])
     # Whole areas replaced by registered blocks (plugins/registry.py): area
-    # (stsp, f5, pf, stsa or aip) -> {name, settings}; empty: the paper's.
+    # (stsp, f5, pf, stsa, aip or behaviours) -> {name, settings}; empty:
+    # the paper's.
     area_blocks: dict[str, Plugin] = dataclasses.field(default_factory=dict)
     # The poses and primitives babbled and recalled: Table 1's
     # (repertoires/table1.yaml) and any the scenario adds

@@ -356,7 +356,7 @@ def _check_blocks_and_outputs(s: Scenario) -> None:
         require(area in AREAS, "area_blocks", area,
                 "keys among " + ", ".join(AREAS))
         block.check(f"area_blocks.{area}")
-    areas = ["f5", "pf", "stsa", "aip"] + [
+    areas = ["f5", "pf", "stsa", "aip", "behaviours"] + [
         f"stsp_{v}" for v in s.view_names() + list(s.noise_streams())]
     for i, pattern in enumerate(s.log_signals):
         require(isinstance(pattern, str) and pattern.count(".") == 1

@@ -189,6 +189,11 @@ class RecallData:
     played: list
     # View -> routing.Route of each perspective.
     routes: dict = dataclasses.field(default_factory=dict)
+    # A recall of behaviours: stream -> the behaviour level's ``Named``
+    # chains (None: a recall of primitives), and F5: each behaviour played
+    # (behaviours seen, first frame, frames, classes).
+    behaviour_chains: dict | None = None
+    played_sequences: list = dataclasses.field(default_factory=list)
 
 
 def recall_data(mns: MnsDiagram, context, scenario) -> RecallData:
@@ -209,14 +214,18 @@ def recall_data(mns: MnsDiagram, context, scenario) -> RecallData:
     segments = {stream: list(area.channel(mine(area)).segmenter_.segments_)
                 for stream, area in mns.stsp.items()
                 if stream == "v0" or stream in scenario.noise_streams()}
+    f5_state = mns.f5.state(mine(mns.f5))
     return RecallData(
         views=list(mns.scene.cameras), truth=truth, q_partner=q_partner,
         q_observer=q_observer, pf_recalls=dict(pf_state.recalls),
         stsa_recalls=stsa_recalls, aip_classes=aip_classes,
         segments=segments, pf_memory=pf_state.memory,
         pf_labels_v0=mns.pf.labels_of(pf_state.memory, "v0"),
-        played=list(mns.f5.state(mine(mns.f5)).played),
-        routes=dict(mns.routes))
+        played=list(f5_state.played),
+        played_sequences=list(f5_state.played_sequences),
+        routes=dict(mns.routes),
+        behaviour_chains=None if mns.behaviours is None
+        else mns.behaviours.named(mine(mns.behaviours)))
 
 
 def score_recall(data: RecallData, scenario, learned, names) -> dict:

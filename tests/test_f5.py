@@ -11,13 +11,13 @@ from mns_drake.areas.f5 import F5
 from mns_drake.diagram.build import joint_layout
 from mns_drake.outputs.scoring.metrics import aligned_rms
 from mns_drake.robot.actions import make_action, min_jerk
-from mns_drake.robot.repertoire import MAX_BEHAVIOUR_PRIMITIVES
 from mns_drake.robot.darwin_op import (
     ARM_INDICES,
     JOINT_NAMES,
     NUM_JOINTS,
     URDF_PATH,
 )
+from mns_drake.robot.repertoire import MAX_BEHAVIOUR_PRIMITIVES
 from mns_drake.scenario import F5Config
 
 FPS = 30.0

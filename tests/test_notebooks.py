@@ -14,8 +14,8 @@ NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 
 
 class TestNotebooks(unittest.TestCase):
-    def test_there_are_four(self):
-        self.assertEqual(len(NOTEBOOKS), 4)
+    def test_there_are_five(self):
+        self.assertEqual(len(NOTEBOOKS), 5)
 
     def test_checked_in_notebooks_match_their_source(self):
         spec = importlib.util.spec_from_file_location(

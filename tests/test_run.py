@@ -326,14 +326,15 @@ class TestQuickRun(unittest.TestCase):
         )
         signals, _, fps = load_signals(OUT / "signals.npz")
         recall = signals["recall"]
-        self.assertEqual(component_names("aip.recall_v1", 4),
-                         ["count", "response", "confidence", "failed"])
+        self.assertEqual(component_names("aip.recall_v1", 6),
+                         ["count", "response", "confidence", "failed",
+                          "first", "last"])
         self.assertEqual(component_names("stsp_v0.slow_features", 3),
                          ["[0]", "[1]", "[2]"])
         self.assertEqual(motor_class_component(
-            "aip.recall_v1", component_names("aip.recall_v1", 4)), 1)
+            "aip.recall_v1", component_names("aip.recall_v1", 6)), 1)
         self.assertIsNone(motor_class_component(
-            "stsa.recall_v1", component_names("stsa.recall_v1", 4)))
+            "stsa.recall_v1", component_names("stsa.recall_v1", 6)))
         names = run_class_names(OUT)
         report = json.loads((OUT / "report.json").read_text())
         self.assertEqual(names, {int(c): n for c, n in

@@ -65,8 +65,9 @@ class Behaviours(LeafSystem):
 
     ``max_gap_frames``: a longer pause between two recalled primitives ends
     a chain; ``max_wait_frames``: so does this long without a primitive
-    recalled after the last one ended; ``max_failed``: failed recalls a
-    chain may hold and still be named (``BehaviourMap``).
+    recalled after the last one ended; ``max_failed``: places where a
+    chain or a learned sequence does not know the class (a failed recall)
+    that they may hold and still agree (``BehaviourMap``).
     """
 
     def __init__(self, *, names, streams, period: float, max_gap_frames: int,

@@ -41,6 +41,7 @@ from mns_drake.learning.behaviour_map import (
     BehaviourMap,
     BehaviourStream,
     Recalled,
+    imitated,
 )
 from mns_drake.robot.repertoire import MAX_BEHAVIOUR_PRIMITIVES
 
@@ -136,8 +137,7 @@ class Behaviours(LeafSystem):
 
     def _to_imitate(self, context):
         # The behaviours named on the self view, the latest one's classes.
-        named = [n for n in self.state(context).streams[SELF_VIEW].named_
-                 if n.behaviour is not None and not n.taught]
+        named = imitated(self.state(context).streams[SELF_VIEW].named_)
         # A chain split into more episodes than a behaviour may hold is
         # imitated as far as the vector holds.
         classes = list(named[-1].sequence)[:MAX_BEHAVIOUR_PRIMITIVES] \

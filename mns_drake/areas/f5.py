@@ -301,8 +301,8 @@ class F5(LeafSystem):
         if s.playback is not None and frame < s.playback_start + len(
                 s.playback):
             start = s.playback_start + len(s.playback)
-            s.playback_classes = np.concatenate([s.playback_classes, *(
-                np.full(len(p), c) for p, c in zip(parts, known))])
+            s.playback_classes = np.concatenate(
+                [s.playback_classes, _frame_classes(parts, known)])
             s.playback = np.concatenate([s.playback, *parts])
         else:
             self._begin(s, frame, parts, known)
@@ -315,8 +315,7 @@ class F5(LeafSystem):
         arm = self._joints.arm
         s.hold[arm] = self._commanded(s, frame)[0][arm]
         s.playback = np.concatenate(parts)
-        s.playback_classes = np.concatenate(
-            [np.full(len(p), c) for p, c in zip(parts, classes)])
+        s.playback_classes = _frame_classes(parts, classes)
         s.playback_start = frame + 1
 
     def _calc_executed_class(self, context, output):
@@ -348,3 +347,10 @@ class F5(LeafSystem):
         numbered class after class."""
         return int(np.argmax(gaussian_log_likelihoods(
             np.asarray(q, float)[None], *s.stacked_nodes())[0]))
+
+
+def _frame_classes(parts, classes) -> np.ndarray:
+    """The class of each frame of the primitives ``parts`` played one
+    after another (part i of class ``classes[i]``)."""
+    return np.concatenate([np.full(len(p), c)
+                           for p, c in zip(parts, classes)])

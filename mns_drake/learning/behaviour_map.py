@@ -211,6 +211,13 @@ class BehaviourStream:
         self._run, self._taught = [], None
 
 
+def imitated(named: list) -> list:
+    """Of a stream's ``Named`` chains, those the observer imitates: each
+    named a behaviour the teacher did not show (F5's n-th behaviour played
+    is the n-th of them)."""
+    return [n for n in named if n.behaviour is not None and not n.taught]
+
+
 def _agree(classes, sequence, may_hold) -> bool:
     """Whether ``classes`` and ``sequence`` are one length and agree
     wherever both know the class (-1: not known), at few enough places

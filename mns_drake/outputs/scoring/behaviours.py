@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections import Counter
 
 from mns_drake.intervals import frames, most_overlapping
-from mns_drake.learning.behaviour_map import Named
+from mns_drake.learning.behaviour_map import Named, imitated
 from mns_drake.outputs.scoring.metrics import aligned_rms
 from mns_drake.outputs.scoring.truth import mean_or_none
 
@@ -80,7 +80,7 @@ def behaviour_imitation(data, found: list, performed: list, joints) -> list:
     sequences``, the n-th for the n-th behaviour named) in the observer's
     joints, against the partner's whole behaviour (joint RMS after
     DTW)."""
-    named = [n for n in found if n.behaviour is not None and not n.taught]
+    named = imitated(found)
     played = {count: (start, n) for count, start, n, _ in
               data.played_sequences}
     rows = []

@@ -45,6 +45,7 @@ viewpoint_variety:      # moving cameras while babbling (0 = none)
   distance_scale: [1.0, 1.0]
   detector_azimuth_deg: 0.0   # the part detector's frames: wider (0 = as above)
   detector_elevation_deg: 0.0
+  detector_pixel_stride: 2  # ... which reads every n-th pixel each way
   max_dictionary: 500   # STSp's, for a view with a moving camera
   block_frames: 300     # ... whose view-tolerant features learn in these blocks
   n_components: 0       # ... and how many (0 = stsp.n_components)

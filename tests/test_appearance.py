@@ -8,6 +8,8 @@ import xml.etree.ElementTree as ET
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
+from mns_drake.areas.stsp import grey_frame
+from mns_drake.perception.framing import frame_warp, measure_framing
 from mns_drake.robot.appearance import dressed
 from mns_drake.robot.darwin_op import NUM_JOINTS, URDF_PATH, rest_pose
 from mns_drake.robot.scene import AddMirrorScene
@@ -93,6 +95,24 @@ class TestRenderedPartner(unittest.TestCase):
         self.assertLess(sizes[0], sizes[1])
         self.assertLess(sizes[1], sizes[2])
         self.assertAlmostEqual(sizes[2] / sizes[1], 1.21, delta=0.1)
+
+
+class TestFraming(unittest.TestCase):
+    def test_a_partner_of_another_size_is_zoomed_back(self):
+        # Scaled about its torso, a partner looks as a camera nearer or
+        # farther shows the twin: every trained camera's STSp zooms its
+        # frames back (perception/framing.py), the head camera too.
+        scenario = load_scenario([])
+        for view in ("v0", "v2", "v5"):
+            twin = measure_framing(grey_frame(
+                render_partner(Partner(), view)[0], scenario.stsp))
+            for scale in (0.9, 1.1):
+                seen = measure_framing(grey_frame(render_partner(
+                    Partner(scale=scale), view)[0], scenario.stsp))
+                warp = frame_warp(seen, twin, (240, 320))
+                self.assertIsNotNone(warp, (view, scale))
+                zoom = np.hypot(*warp[:, 0])
+                self.assertAlmostEqual(zoom, 1 / scale, delta=0.02)
 
 
 class TestValidation(unittest.TestCase):

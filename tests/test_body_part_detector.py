@@ -1,13 +1,21 @@
 """The body-part detector learned from one's own body (depth only)."""
 
+import copy
+import dataclasses
 import pathlib
 import tempfile
 import unittest
 
 import numpy as np
+from sklearn.ensemble import RandomForestClassifier
 
-from mns_drake.areas.stsp import part_targets
-from mns_drake.learning.body_part_detector import BodyPartDetector
+from mns_drake.areas.stsp import make_varied_channel, part_targets
+from mns_drake.learning.body_part_detector import (
+    BodyPartDetector,
+    _forest_votes,
+    _tree_arrays,
+    demonstrator_band,
+)
 from mns_drake.perception.body_parts import (
     PARTS,
     body_part_vector,
@@ -60,6 +68,46 @@ class TestBodyPartDetector(unittest.TestCase):
                             enumerate(truths) for b in truths[:i]])
         # Well under how far apart the poses' own vectors lie.
         self.assertLess(np.median(gaps), 0.3 * spread)
+
+    def test_walk_reads_what_scikit_learn_predicts(self):
+        # The trees walked on features read where a node asks for them
+        # give the votes scikit-learn's forest gives on every feature.
+        det = self.detector
+        depth = self.frames["train"][0][0].astype(np.float32)
+        band = demonstrator_band(depth, det.band_m)
+        rows, cols = np.nonzero(band[0])
+        X = det.features(depth, rows, cols, band)
+        truth = self.targets[self.frames["train"][0][1].astype(np.int16)
+                             .view(np.uint16)][rows, cols]
+        y = np.where(truth < 0, len(PARTS), truth)
+        forest = RandomForestClassifier(n_estimators=3, max_depth=8,
+                                        random_state=0).fit(X, y)
+        votes = _forest_votes(_tree_arrays(forest, len(PARTS) + 1),
+                              det._feature_reader(depth, rows, cols, band),
+                              len(rows))
+        expected = np.zeros_like(votes)
+        expected[:, forest.classes_] = 3 * forest.predict_proba(X)
+        np.testing.assert_allclose(votes, expected, atol=3e-3)
+        self.assertGreater(len(np.unique(forest.apply(X))), 10)
+
+    def test_a_finer_grid_reads_more_pixels_of_the_same_parts(self):
+        depth = self.frames["test"][0][0]
+        coarse = self.detector.predict(depth)
+        fine = copy.copy(self.detector)
+        fine.stride = 2
+        rows, cols, parts = fine.predict(depth)
+        self.assertGreater(len(rows), 3 * len(coarse[0]))
+        on_coarse = (rows % 4 == 0) & (cols % 4 == 0)
+        np.testing.assert_array_equal(parts[on_coarse], coarse[2])
+
+    def test_a_channel_reads_at_the_scenarios_stride(self):
+        scenario = load_scenario([])
+        self.assertEqual(
+            scenario.viewpoint_variety.detector_pixel_stride, 2)
+        variety = dataclasses.replace(scenario.viewpoint_variety,
+                                      detector_pixel_stride=3)
+        channel = make_varied_channel(scenario.stsp, variety, seed=1)
+        self.assertEqual(channel.part_detector.stride, 3)
 
     def test_an_untrained_forest_finds_nothing_by_chance(self):
         # Targets drawn at random: the forest cannot learn the parts, and

@@ -114,14 +114,14 @@ class TestDefaultScenario(unittest.TestCase):
         # that recalled it whole when every channel was tried by hand
         # (docs/view_invariance.md, "Routing from pixels").
         for view, least, channel in (
-                ("v7", 17, "v1"), ("v8", 19, "v6"), ("v9", 16, "v1"),
+                ("v7", 17, "v1"), ("v8", 22, "v6"), ("v9", 19, "v1"),
                 ("v10", 24, "v4"), ("v11", 24, "v6")):
             self.assertEqual(per_view[view]["routed_by"], "pixels", view)
             self.assertEqual(per_view[view]["seen_through"], channel, view)
             self.assertFalse(per_view[view]["trained"])
             self.assertEqual(per_view[view]["trials"], 24)
             self.assertGreaterEqual(per_view[view]["correct"], least, view)
-            self.assertLessEqual(per_view[view]["wrong"], 3, view)
+            self.assertLessEqual(per_view[view]["wrong"], 1, view)
         # Fig 15, each noisy stream cut by its own STSp (seed 0 reached
         # 100 % at 0.2 and 0.3, F1 0.98 and 1.0).
         rows = {(r["salt_pepper"], r["denoise"]): r

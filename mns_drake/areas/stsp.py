@@ -158,7 +158,8 @@ def make_varied_channel(config, variety, seed=0) -> SlowFeatureSegmenter:
         tolerant_input=variety.tolerant_input)
     if variety.learns_detector():
         channel.part_detector = BodyPartDetector(
-            n_parts=len(PARTS), random_state=seed)
+            n_parts=len(PARTS), stride=variety.detector_pixel_stride,
+            random_state=seed)
     return channel
 
 

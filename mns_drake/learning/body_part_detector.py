@@ -239,8 +239,34 @@ class BodyPartDetector:
         rows, cols = rows * s, cols * s
         if rows.size == 0:
             return rows, cols, np.zeros((0, self.n_parts + 1), np.float32)
-        X = self.features(depth, rows, cols, band)
-        return rows, cols, _forest_votes(self.trees_, X)
+        return rows, cols, _forest_votes(
+            self.trees_, self._feature_reader(depth, rows, cols, band),
+            rows.size)
+
+    def _feature_reader(self, depth, rows, cols, band):
+        """f(pixels, features) -> the feature ``features[i]`` (an offset
+        pair's index) of grid pixel ``pixels[i]``: ``features``' Eq 1,
+        computed only where a tree asks for it (a walk reads 16 of the
+        128 features of a pixel a tree)."""
+        mask, d0 = band
+        far = d0 + BEHIND_M
+        d = np.where(mask, depth, far).astype(np.float32)
+        rim = np.pad(d, 1, constant_values=far).ravel()
+        h, w = d.shape[0] + 2, d.shape[1] + 2
+        scale = 1.0 / d[rows, cols]
+        r0, c0 = rows + 1.0, cols + 1.0
+
+        def read(pixels, features):
+            def probe(o):                # o: (m, 2) of (col, row)
+                r = np.clip(np.rint(r0[pixels] + o[:, 1] * scale[pixels]),
+                            0, h - 1)
+                c = np.clip(np.rint(c0[pixels] + o[:, 0] * scale[pixels]),
+                            0, w - 1)
+                return rim[(r * w + c).astype(np.intp)]
+            pairs = self.offsets_[features]
+            return (probe(pairs[:, 0]) - probe(pairs[:, 1])).astype(
+                np.float32)
+        return read
 
     def part_map(self, depth: np.ndarray) -> np.ndarray:
         """``predict`` as an image of depth's shape: the class of each grid
@@ -279,21 +305,29 @@ def _tree_arrays(forest, n_classes: int) -> dict:
     return out
 
 
-def _forest_votes(trees: dict, X: np.ndarray) -> np.ndarray:
-    """(pixels, classes) summed leaf distributions of ``trees`` for the
-    rows of ``X`` (every pixel descends one level at a time)."""
-    votes = np.zeros((len(X), trees["value"].shape[2]), np.float32)
-    pixels = np.arange(len(X))
-    for k in range(len(trees["left"])):
-        left, right = trees["left"][k], trees["right"][k]
-        feature, threshold = trees["feature"][k], trees["threshold"][k]
-        node = np.zeros(len(X), np.intp)
-        while True:
-            inner = left[node] >= 0
-            if not inner.any():
-                break
-            go = X[pixels, feature[node]] <= threshold[node]
-            node = np.where(inner, np.where(go, left[node], right[node]),
-                            node)
-        votes += trees["value"][k][node]
+def _forest_votes(trees: dict, read, n_pixels: int) -> np.ndarray:
+    """(pixels, classes) summed leaf distributions of ``trees`` for
+    ``n_pixels`` pixels whose features ``read(pixels, features)`` gives:
+    every (pixel, tree) descends one level at a time, all trees at once,
+    and only those not yet at a leaf read a feature."""
+    n_trees, n_nodes = trees["left"].shape
+    first = (np.arange(n_trees) * n_nodes)[:, None]
+    left = np.where(trees["left"] >= 0, trees["left"] + first, -1).ravel()
+    right = (trees["right"] + first).ravel()
+    feature = trees["feature"].ravel()
+    threshold = trees["threshold"].ravel()
+    # node[i, k]: where pixel i stands in tree k (flat over the trees).
+    node = np.repeat(first.T, n_pixels, axis=0).ravel()
+    pixel = np.repeat(np.arange(n_pixels), n_trees)
+    walking = np.flatnonzero(left[node] >= 0)
+    while walking.size:
+        at = node[walking]
+        go = read(pixel[walking], feature[at]) <= threshold[at]
+        node[walking] = np.where(go, left[at], right[at])
+        walking = walking[left[node[walking]] >= 0]
+    value = trees["value"].reshape(n_trees * n_nodes, -1)
+    node = node.reshape(n_pixels, n_trees)
+    votes = np.zeros((n_pixels, value.shape[1]), np.float32)
+    for k in range(n_trees):          # tree by tree, as fitted
+        votes += value[node[:, k]]
     return votes

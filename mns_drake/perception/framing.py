@@ -153,7 +153,9 @@ def zoom_anisotropy(seen: FramingReference, reference: FramingReference,
                                                        a, zy))
         zy = min(zs, key=lambda b: _registration_error(seen, reference,
                                                        zx, b))
-    return float(abs(np.log(zx / zy)))
+    # Rounded to well under the search's 1 % steps: three steps are 0.03,
+    # within MAX_ZOOM_ANISOTROPY, not a rounding error above it.
+    return round(float(abs(np.log(zx / zy))), 6)
 
 
 def frame_warp(seen: FramingReference, reference: FramingReference,

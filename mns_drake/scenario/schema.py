@@ -137,6 +137,10 @@ class ViewpointVariety:
     # its camera and the next (docs/view_invariance.md, section 6).
     detector_azimuth_deg: float = 0.0
     detector_elevation_deg: float = 0.0
+    # A part detector reads every detector_pixel_stride-th pixel of the
+    # depth image each way: the parts' centroids are means over those
+    # pixels (docs/view_invariance.md, section 6).
+    detector_pixel_stride: int = 2
     # The kernel dictionary budget of the view-tolerant features: a
     # sector's frames need more atoms than one pose's (docs/
     # view_invariance.md).

@@ -168,6 +168,10 @@ def _check_variety(s: Scenario) -> None:
         value = getattr(v, name)
         require(finite(value) and 0 <= value <= hi,
                  f"viewpoint_variety.{name}", value, f"[0, {hi}] deg")
+    require(isinstance(v.detector_pixel_stride, int)
+             and 1 <= v.detector_pixel_stride <= 8,
+             "viewpoint_variety.detector_pixel_stride",
+             v.detector_pixel_stride, "1..8")
     _check_range_pair(v.distance_scale, "viewpoint_variety.distance_scale",
                       0.5, 2.0)
     require(isinstance(v.max_dictionary, int)

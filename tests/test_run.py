@@ -206,8 +206,10 @@ class TestQuickRun(unittest.TestCase):
         one of 6 from the other trained views and no wrong answer (v2, 180
         degrees, fails BAL180: its own classes fail it and, on body parts,
         so does its view-tolerant fallback, which on frames recalled it;
-        measured, 6 of 6 with scenarios/ablation_tolerant_images.yaml); the
-        view never trained gets an answer or an explicit failure for every
+        measured, 6 of 6 with scenarios/ablation_tolerant_images.yaml; v1
+        fails BAR180, its own right class refused by the check through
+        the part detector, docs/view_invariance.md section 5); the view
+        never trained gets an answer or an explicit failure for every
         primitive; a raise is never recalled as its lower nor the
         reverse."""
         report = json.loads((OUT / "report.json").read_text())
@@ -228,9 +230,15 @@ class TestQuickRun(unittest.TestCase):
             for recalled in row:
                 self.assertNotIn(recalled, (LOWER_OF.get(true),
                                             RAISE_OF.get(true)), true)
-        # Over the trained views' 18 primitives, at most the one above.
+        # Over the trained views' 18 primitives, at most the two above;
+        # v1's is the check's: without it v1 recalls all 6.
         self.assertGreaterEqual(report["recall"]["overall_pct"],
-                                100.0 * 17 / 18 - 1e-9)
+                                100.0 * 16 / 18 - 1e-9)
+        from mns_drake.pipeline.replay import replay_recall
+        unchecked = replay_recall(OUT, overrides=(
+            "{stsa: {own_view_tolerant_end_vigilance: 0}}"))["per_view"]
+        self.assertEqual(unchecked["v1"]["correct"], 6)
+        self.assertEqual(unchecked["v1"]["wrong"], 0)
 
     def test_noise_early_recognition_and_imitation(self):
         report = json.loads((OUT / "report.json").read_text())

@@ -144,22 +144,10 @@ class BodyPartDetector:
         (``demonstrator_band``'s mask and d0) a probe reads d0 +
         BEHIND_M."""
         offsets = self.offsets_ if offsets is None else offsets
-        mask, d0 = band
-        far = d0 + BEHIND_M
-        d = np.where(mask, depth, far).astype(np.float32)
-        # A rim of far depth: a probe off the image lands on it.
-        rim = np.pad(d, 1, constant_values=far).ravel()
-        h, w = d.shape[0] + 2, d.shape[1] + 2
-        scale = (1.0 / d[rows, cols])[:, None]
-        r0, c0 = rows[:, None] + 1.0, cols[:, None] + 1.0
-
-        def probe(o):                    # o: (n_offsets, 2) of (col, row)
-            r = np.clip(np.rint(r0 + o[None, :, 1] * scale), 0, h - 1)
-            c = np.clip(np.rint(c0 + o[None, :, 0] * scale), 0, w - 1)
-            return rim[(r * w + c).astype(np.intp)]
-
-        return (probe(offsets[:, 0]) - probe(offsets[:, 1])).astype(
-            np.float32)
+        n, m = len(rows), len(offsets)
+        read = self._feature_reader(depth, rows, cols, band, offsets)
+        return read(np.repeat(np.arange(n), m),
+                    np.tile(np.arange(m), n)).reshape(n, m)
 
     def partial_fit(self, depth: np.ndarray, targets: np.ndarray
                     ) -> BodyPartDetector:
@@ -243,14 +231,18 @@ class BodyPartDetector:
             self.trees_, self._feature_reader(depth, rows, cols, band),
             rows.size)
 
-    def _feature_reader(self, depth, rows, cols, band):
-        """f(pixels, features) -> the feature ``features[i]`` (an offset
-        pair's index) of grid pixel ``pixels[i]``: ``features``' Eq 1,
-        computed only where a tree asks for it (a walk reads 16 of the
-        128 features of a pixel a tree)."""
+    def _feature_reader(self, depth, rows, cols, band, offsets=None):
+        """f(pixels, features) -> the feature ``features[i]`` (an index
+        into ``offsets``, the learned pairs by default) of pixel
+        ``pixels[i]`` of (rows, cols): Eq 1, computed only where asked
+        (a tree's walk reads 16 of a pixel's 128). Outside ``band``
+        (``demonstrator_band``'s mask and d0) a probe reads d0 +
+        BEHIND_M."""
+        offsets = self.offsets_ if offsets is None else offsets
         mask, d0 = band
         far = d0 + BEHIND_M
         d = np.where(mask, depth, far).astype(np.float32)
+        # A rim of far depth: a probe off the image lands on it.
         rim = np.pad(d, 1, constant_values=far).ravel()
         h, w = d.shape[0] + 2, d.shape[1] + 2
         scale = 1.0 / d[rows, cols]
@@ -263,7 +255,7 @@ class BodyPartDetector:
                 c = np.clip(np.rint(c0[pixels] + o[:, 0] * scale[pixels]),
                             0, w - 1)
                 return rim[(r * w + c).astype(np.intp)]
-            pairs = self.offsets_[features]
+            pairs = offsets[features]
             return (probe(pairs[:, 0]) - probe(pairs[:, 1])).astype(
                 np.float32)
         return read

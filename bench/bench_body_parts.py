@@ -8,10 +8,11 @@ camera sees it while babbling), fits a ``BodyPartDetector`` on them as a
 channel does, and times, per frame of a camera never used to fit it:
 
 - the label image's parts (``body_part_vector``: the oracle's read);
-- the detector's (``part_map``, then ``detected_centroids`` and
-  ``centred_vector``: STSp's read after babbling) on the default grid
+- the detector's (``predict``, then ``centroids_of`` and
+  ``centred_vector``: STSp's read after babbling,
+  ``SlowFeatureSegmenter.part_centroids``) on the default grid
   (``viewpoint_variety.detector_pixel_stride``) and on every fourth
-  pixel, the grid before. Target <= 6 ms a frame on the default grid
+  pixel, the grid before. Target <= 2 ms a frame on the default grid
   (the recall phase reads 11 cameras at 30 frames a second);
 - the fit itself (once a channel, at the end of babbling), reported.
 """
@@ -28,7 +29,7 @@ from mns_drake.learning.body_part_detector import BodyPartDetector
 from mns_drake.perception.body_parts import (
     body_part_vector,
     centred_vector,
-    detected_centroids,
+    centroids_of,
 )
 from mns_drake.robot.sector_renders import render_sector
 from mns_drake.scenario import load_scenario
@@ -64,9 +65,9 @@ def main(argv=None):
     default = load_scenario([]).viewpoint_variety.detector_pixel_stride
     for stride in (default, 4):
         detector.stride = stride
-        detected = per_frame(lambda d, l: centred_vector(detected_centroids(
-            detector.part_map(d), detector.min_part_pixels)))
-        target = " (target <= 6)" if stride == default else ""
+        detected = per_frame(lambda d, l: centred_vector(centroids_of(
+            *detector.predict(d), detector.min_part_pixels)))
+        target = " (target <= 2)" if stride == default else ""
         print(f"| part detector on depth, grid stride {stride} | "
               f"{detected:.2f}{target} |")
     print(f"\nFit: {fit_s:.1f} s on {detector.n_samples_} pixels "

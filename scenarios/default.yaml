@@ -46,6 +46,7 @@ viewpoint_variety:      # moving cameras while babbling (0 = none)
   detector_azimuth_deg: 0.0   # the part detector's frames: wider (0 = as above)
   detector_elevation_deg: 0.0
   detector_pixel_stride: 2  # ... which reads every n-th pixel each way
+  detector_frame_stride: 15 # ... and learns from every n-th frame
   max_dictionary: 500   # STSp's, for a view with a moving camera
   block_frames: 300     # ... whose view-tolerant features learn in these blocks
   n_components: 0       # ... and how many (0 = stsp.n_components)

@@ -13,6 +13,7 @@ from mns_drake.areas.stsp import make_varied_channel, part_targets
 from mns_drake.learning.body_part_detector import (
     BodyPartDetector,
     _forest_votes,
+    _probes,
     _tree_arrays,
     demonstrator_band,
 )
@@ -82,9 +83,11 @@ class TestBodyPartDetector(unittest.TestCase):
         y = np.where(truth < 0, len(PARTS), truth)
         forest = RandomForestClassifier(n_estimators=3, max_depth=8,
                                         random_state=0).fit(X, y)
-        votes = _forest_votes(_tree_arrays(forest, len(PARTS) + 1),
-                              det._feature_reader(depth, rows, cols, band),
-                              len(rows))
+        trees = _tree_arrays(forest, len(PARTS) + 1)
+        votes = _forest_votes(
+            *_probes(depth, rows, cols, band), det.offsets_, trees["left"],
+            trees["right"], trees["feature"], trees["threshold"],
+            trees["value"].astype(np.float32))
         expected = np.zeros_like(votes)
         expected[:, forest.classes_] = 3 * forest.predict_proba(X)
         np.testing.assert_allclose(votes, expected, atol=3e-3)
@@ -105,9 +108,16 @@ class TestBodyPartDetector(unittest.TestCase):
         self.assertEqual(
             scenario.viewpoint_variety.detector_pixel_stride, 2)
         variety = dataclasses.replace(scenario.viewpoint_variety,
-                                      detector_pixel_stride=3)
+                                      detector_pixel_stride=3,
+                                      detector_frame_stride=7)
         channel = make_varied_channel(scenario.stsp, variety, seed=1)
         self.assertEqual(channel.part_detector.stride, 3)
+        # ... and learns from the frames the scenario says.
+        self.assertEqual(channel.part_detector.frame_stride, 7)
+        channel.n_frames_ = 14
+        self.assertTrue(channel.parts_due())
+        channel.n_frames_ = 15
+        self.assertFalse(channel.parts_due())
 
     def test_an_untrained_forest_finds_nothing_by_chance(self):
         # Targets drawn at random: the forest cannot learn the parts, and

@@ -150,6 +150,10 @@ class TestScenario(unittest.TestCase):
                 "viewpoint_variety.detector_pixel_stride",
             "viewpoint_variety: {detector_pixel_stride: 9}":
                 "viewpoint_variety.detector_pixel_stride",
+            "viewpoint_variety: {detector_frame_stride: 0}":
+                "viewpoint_variety.detector_frame_stride",
+            "viewpoint_variety: {detector_frame_stride: 61}":
+                "viewpoint_variety.detector_frame_stride",
             "pf: {vigilance_features: -1}": "pf.vigilance_features",
             "stsa: {vigilance_features: 16, memory: !Plugin {name: m}}":
                 "stsa.vigilance_features",

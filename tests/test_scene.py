@@ -406,3 +406,20 @@ class TestMovingViewpoints(unittest.TestCase):
         self.assertEqual(default.half_widths(FRAME_STRIDE),
                          (self.variety.azimuth_deg,
                           self.variety.elevation_deg))
+
+    def test_the_scene_draws_the_detectors_frames_at_its_frame_stride(self):
+        variety = dataclasses.replace(self.variety, detector_frame_stride=4,
+                                      detector_elevation_deg=25.0)
+        builder = DiagramBuilder()
+        AddMirrorScene(
+            builder, plant_config=self.scenario.plant, motion="kinematic",
+            kp=1, kd=0,
+            mirror_distance_m=self.scenario.robot.mirror_distance_m,
+            demonstrator="twin", camera=self.scenario.camera,
+            perspectives=[self.perspective], moving=[self.perspective.name],
+            variety=variety, seed=[7, 4, 0])
+        viewpoints = builder.Build().GetSubsystemByName("moving_viewpoints")
+        wide = (variety.azimuth_deg, 25.0)
+        self.assertEqual([viewpoints.half_widths(k) == wide
+                          for k in range(1, 9)],
+                         [False, False, False, True] * 2)

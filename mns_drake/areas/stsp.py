@@ -159,7 +159,7 @@ def make_varied_channel(config, variety, seed=0) -> SlowFeatureSegmenter:
     if variety.learns_detector():
         channel.part_detector = BodyPartDetector(
             n_parts=len(PARTS), stride=variety.detector_pixel_stride,
-            random_state=seed)
+            frame_stride=variety.detector_frame_stride, random_state=seed)
     return channel
 
 

@@ -25,14 +25,16 @@ cost.
 
 The forest is fitted by scikit-learn and kept as plain arrays (each tree's
 children, split features, thresholds and leaf distributions), so a model
-file holds no pickle; ``predict`` walks the trees in numpy, every pixel at
-once. Pure numpy and scikit-learn.
+file holds no pickle; ``predict`` walks them compiled by Numba, each pixel
+reading only the features its path asks for. numpy, Numba and
+scikit-learn.
 """
 
 from __future__ import annotations
 
 import copy
 
+import numba
 import numpy as np
 
 # What a pixel is that is not one of the detector's parts: another part of
@@ -106,7 +108,7 @@ class BodyPartDetector:
     def __init__(self, *, n_parts: int = 6, n_offsets: int = 128,
                  offset_radius: float = 60.0, n_trees: int = 4,
                  max_depth: int = 16, min_samples_leaf: int = 5,
-                 pixels_per_frame: int = 200, max_samples: int = 60000,
+                 pixels_per_frame: int = 200, max_samples: int = 200000,
                  frame_stride: int = FRAME_STRIDE, min_part_pixels: int = 2,
                  stride: int = 4, band_m: float = 0.3,
                  max_roll_deg: float = 15.0,
@@ -144,10 +146,8 @@ class BodyPartDetector:
         (``demonstrator_band``'s mask and d0) a probe reads d0 +
         BEHIND_M."""
         offsets = self.offsets_ if offsets is None else offsets
-        n, m = len(rows), len(offsets)
-        read = self._feature_reader(depth, rows, cols, band, offsets)
-        return read(np.repeat(np.arange(n), m),
-                    np.tile(np.arange(m), n)).reshape(n, m)
+        return _all_features(*_probes(depth, rows, cols, band),
+                             np.ascontiguousarray(offsets, np.float64))
 
     def partial_fit(self, depth: np.ndarray, targets: np.ndarray
                     ) -> BodyPartDetector:
@@ -227,38 +227,19 @@ class BodyPartDetector:
         rows, cols = rows * s, cols * s
         if rows.size == 0:
             return rows, cols, np.zeros((0, self.n_parts + 1), np.float32)
+        t = self.trees_
         return rows, cols, _forest_votes(
-            self.trees_, self._feature_reader(depth, rows, cols, band),
-            rows.size)
+            *_probes(depth, rows, cols, band), self.offsets_, t["left"],
+            t["right"], t["feature"], t["threshold"], self._leaf_votes())
 
-    def _feature_reader(self, depth, rows, cols, band, offsets=None):
-        """f(pixels, features) -> the feature ``features[i]`` (an index
-        into ``offsets``, the learned pairs by default) of pixel
-        ``pixels[i]`` of (rows, cols): Eq 1, computed only where asked
-        (a tree's walk reads 16 of a pixel's 128). Outside ``band``
-        (``demonstrator_band``'s mask and d0) a probe reads d0 +
-        BEHIND_M."""
-        offsets = self.offsets_ if offsets is None else offsets
-        mask, d0 = band
-        far = d0 + BEHIND_M
-        d = np.where(mask, depth, far).astype(np.float32)
-        # A rim of far depth: a probe off the image lands on it.
-        rim = np.pad(d, 1, constant_values=far).ravel()
-        h, w = d.shape[0] + 2, d.shape[1] + 2
-        scale = 1.0 / d[rows, cols]
-        r0, c0 = rows + 1.0, cols + 1.0
-
-        def read(pixels, features):
-            def probe(o):                # o: (m, 2) of (col, row)
-                r = np.clip(np.rint(r0[pixels] + o[:, 1] * scale[pixels]),
-                            0, h - 1)
-                c = np.clip(np.rint(c0[pixels] + o[:, 0] * scale[pixels]),
-                            0, w - 1)
-                return rim[(r * w + c).astype(np.intp)]
-            pairs = offsets[features]
-            return (probe(pairs[:, 0]) - probe(pairs[:, 1])).astype(
-                np.float32)
-        return read
+    def _leaf_votes(self) -> np.ndarray:
+        """The trees' leaf distributions in float32 (kept as float16 in a
+        model file), converted once a forest."""
+        cached = getattr(self, "_leaves", None)
+        if cached is None or cached[0] is not self.trees_:
+            cached = (self.trees_, self.trees_["value"].astype(np.float32))
+            self._leaves = cached
+        return cached[1]
 
     def part_map(self, depth: np.ndarray) -> np.ndarray:
         """``predict`` as an image of depth's shape: the class of each grid
@@ -267,6 +248,9 @@ class BodyPartDetector:
         out = np.full(np.shape(depth), OUTSIDE, np.int16)
         out[rows, cols] = parts
         return out
+
+    # Not saved: derived from trees_ when first needed.
+    _transient = ("_leaves",)
 
     def __deepcopy__(self, memo):
         # The arrays are rebound, never written into: a copy may share them.
@@ -297,29 +281,61 @@ def _tree_arrays(forest, n_classes: int) -> dict:
     return out
 
 
-def _forest_votes(trees: dict, read, n_pixels: int) -> np.ndarray:
-    """(pixels, classes) summed leaf distributions of ``trees`` for
-    ``n_pixels`` pixels whose features ``read(pixels, features)`` gives:
-    every (pixel, tree) descends one level at a time, all trees at once,
-    and only those not yet at a leaf read a feature."""
-    n_trees, n_nodes = trees["left"].shape
-    first = (np.arange(n_trees) * n_nodes)[:, None]
-    left = np.where(trees["left"] >= 0, trees["left"] + first, -1).ravel()
-    right = (trees["right"] + first).ravel()
-    feature = trees["feature"].ravel()
-    threshold = trees["threshold"].ravel()
-    # node[i, k]: where pixel i stands in tree k (flat over the trees).
-    node = np.repeat(first.T, n_pixels, axis=0).ravel()
-    pixel = np.repeat(np.arange(n_pixels), n_trees)
-    walking = np.flatnonzero(left[node] >= 0)
-    while walking.size:
-        at = node[walking]
-        go = read(pixel[walking], feature[at]) <= threshold[at]
-        node[walking] = np.where(go, left[at], right[at])
-        walking = walking[left[node[walking]] >= 0]
-    value = trees["value"].reshape(n_trees * n_nodes, -1)
-    node = node.reshape(n_pixels, n_trees)
-    votes = np.zeros((n_pixels, value.shape[1]), np.float32)
-    for k in range(n_trees):          # tree by tree, as fitted
-        votes += value[node[:, k]]
+def _probes(depth, rows, cols, band) -> tuple:
+    """What Eq 1 reads for the pixels (rows, cols) of ``depth``: the depth
+    image padded with a rim (flat) and its width and height, each pixel's
+    row and column in it and its 1 / d(x). Outside ``band``
+    (``demonstrator_band``'s mask and d0) and on the rim the depth is d0 +
+    BEHIND_M, so a probe off the image lands on it."""
+    mask, d0 = band
+    far = d0 + BEHIND_M
+    d = np.where(mask, depth, far).astype(np.float32)
+    rim = np.pad(d, 1, constant_values=far).ravel()
+    return (rim, d.shape[1] + 2, d.shape[0] + 2, rows + 1.0, cols + 1.0,
+            (1.0 / d[rows, cols]).astype(np.float32))
+
+
+@numba.njit(cache=True)
+def _probe(rim, w, h, r0, c0, scale, col, row):
+    r = min(max(np.rint(r0 + row * scale), 0.0), h - 1.0)
+    c = min(max(np.rint(c0 + col * scale), 0.0), w - 1.0)
+    return rim[int(r) * w + int(c)]
+
+
+@numba.njit(cache=True)
+def _eq1(rim, w, h, r0, c0, scale, pair):
+    """Eq 1 of one pixel for one offset pair ((u_col, u_row), (v_col,
+    v_row))."""
+    return (_probe(rim, w, h, r0, c0, scale, pair[0, 0], pair[0, 1])
+            - _probe(rim, w, h, r0, c0, scale, pair[1, 0], pair[1, 1]))
+
+
+@numba.njit(cache=True)
+def _all_features(rim, w, h, r0, c0, scale, offsets):
+    out = np.empty((r0.size, offsets.shape[0]), np.float32)
+    for i in range(r0.size):
+        for f in range(offsets.shape[0]):
+            out[i, f] = _eq1(rim, w, h, r0[i], c0[i], scale[i], offsets[f])
+    return out
+
+
+@numba.njit(cache=True)
+def _forest_votes(rim, w, h, r0, c0, scale, offsets, left, right, feature,
+                  threshold, value):
+    """(pixels, classes) summed leaf distributions ``value`` of the trees
+    (children ``left``/``right``, -1 at a leaf; split ``feature`` and
+    ``threshold``) for the pixels whose Eq 1 reads ``_probes``: each pixel
+    walks each tree, reading only the features on its path, and adds the
+    leaves tree by tree, as scikit-learn's forest sums them."""
+    votes = np.zeros((r0.size, value.shape[2]), np.float32)
+    for i in range(r0.size):
+        for k in range(left.shape[0]):
+            node = 0
+            while left[k, node] >= 0:
+                x = _eq1(rim, w, h, r0[i], c0[i], scale[i],
+                         offsets[feature[k, node]])
+                node = left[k, node] if x <= threshold[k, node] \
+                    else right[k, node]
+            for c in range(value.shape[2]):
+                votes[i, c] += value[k, node, c]
     return votes

@@ -23,8 +23,6 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.sensors import CameraConfig, ImageRgba8U, RgbdSensor
 
-from mns_drake.learning.body_part_detector import FRAME_STRIDE
-
 # Renderers: the head camera sees everything; perspective cameras see only
 # the demonstrator (they stand for "the action seen from elsewhere", and
 # would otherwise see the observer behind it).
@@ -308,7 +306,8 @@ def add_cameras(builder, plant, scene_graph, camera, perspectives, *,
             scene_graph, movers, target=target, variety=variety,
             period=1.0 / camera.fps, seed=seed,
             draws=[list(moving).index(p.name) for p in movers],
-            detector_stride=FRAME_STRIDE if variety.learns_detector()
+            detector_stride=variety.detector_frame_stride
+            if variety.learns_detector()
             else 0))
         builder.Connect(viewpoints.get_output_port(),
                         scene_graph.get_source_pose_port(

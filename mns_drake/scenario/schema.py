@@ -141,6 +141,9 @@ class ViewpointVariety:
     # depth image each way: the parts' centroids are means over those
     # pixels (docs/view_invariance.md, section 6).
     detector_pixel_stride: int = 2
+    # A part detector learns from every detector_frame_stride-th frame of
+    # its moving camera (BodyPartDetector.pixels_per_frame pixels each).
+    detector_frame_stride: int = 15
     # The kernel dictionary budget of the view-tolerant features: a
     # sector's frames need more atoms than one pose's (docs/
     # view_invariance.md).

@@ -172,6 +172,10 @@ def _check_variety(s: Scenario) -> None:
              and 1 <= v.detector_pixel_stride <= 8,
              "viewpoint_variety.detector_pixel_stride",
              v.detector_pixel_stride, "1..8")
+    require(isinstance(v.detector_frame_stride, int)
+             and 1 <= v.detector_frame_stride <= 60,
+             "viewpoint_variety.detector_frame_stride",
+             v.detector_frame_stride, "1..60")
     _check_range_pair(v.distance_scale, "viewpoint_variety.distance_scale",
                       0.5, 2.0)
     require(isinstance(v.max_dictionary, int)

@@ -47,9 +47,10 @@ OUTSIDE = -1
 BEHIND_M = 1.0
 
 
-# A channel's detector learns every FRAME_STRIDE-th frame by default, the
-# frames its moving camera draws from the detector's sector
-# (robot/cameras.py, MovingViewpoints).
+# The estimator's own default; a scenario's channels take
+# viewpoint_variety.detector_frame_stride, which also tells the moving
+# camera on which frames to draw the detector's sector (robot/cameras.py,
+# MovingViewpoints).
 FRAME_STRIDE = 15
 
 
